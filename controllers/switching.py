@@ -1,0 +1,151 @@
+"""The thesis' switching strategies: bang-bang (control 1) and trajectory-aware (control 2).
+
+Bang-bang: the damper is low except for a hold window ``W`` after each zero
+crossing of the arm-motor error, when it is high: damp while arm and motor
+diverge (from the crossing to the overshoot peak), release while they
+converge. Crossings before the arm time are ignored (the error starts at
+zero); a crossing inside an open window restarts it.
+
+Trajectory-aware: it knows the planned move, so it also holds the damper
+high from ``pre_step_lead`` before the move until ``post_step_window`` after
+it starts, with control 1's crossing logic running alongside.
+
+Crossings are located by witnesses (:mod:`seacd_drake.crossings`), the end of
+a window by a witness on time, scheduled windows by timed events: every
+change of the command happens at an event, as an unrestricted update.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    LeafSystem,
+    State,
+    UnrestrictedUpdateEvent,
+    WitnessFunctionDirection,
+)
+
+from seacd_drake.controllers.strategy_setup import StrategySetup
+from seacd_drake.crossings import ErrorCrossingDetector
+from seacd_drake.signals import ArmMotorError
+
+_NEVER = 1e12
+
+
+class BangBangDamperController(LeafSystem):
+    """Hold the damper high for ``hold_window`` after each crossing of ``e``.
+
+    Input ``arm_motor_error`` = ``[e, edot]``; output ``damper_command``.
+    ``scheduled_windows`` are extra ``(start, end)`` intervals of high damping
+    known in advance (trajectory-aware control).
+    """
+
+    def __init__(
+        self,
+        command_low: float,
+        command_high: float,
+        hold_window: float,
+        arm_time: float,
+        crossing_threshold: float,
+        scheduled_windows: Sequence[tuple[float, float]] = (),
+    ) -> None:
+        super().__init__()
+        if not hold_window > 0:
+            raise ValueError(f"hold_window = {hold_window} is out of range: accepted > 0 s")
+        self._low, self._high = float(command_low), float(command_high)
+        self._hold_window = float(hold_window)
+        self._arm_time = float(arm_time)
+        self._scheduled = tuple((float(a), float(b)) for a, b in scheduled_windows)
+        self._error_port = self.DeclareVectorInputPort(
+            "arm_motor_error", BasicVector(ArmMotorError.size)
+        )
+        self._command_index = self.DeclareDiscreteState([self._low])
+        self._window_end_index = self.DeclareDiscreteState([-math.inf])
+        self._damper_command_port = self.DeclareStateOutputPort(
+            "damper_command", self._command_index
+        )
+        self._detector = ErrorCrossingDetector(
+            self, self._error_port, crossing_threshold, self._on_crossing
+        )
+        self._window_witness = self.MakeWitnessFunction(
+            "hold window ends",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._calc_window_remaining,
+            UnrestrictedUpdateEvent(self._on_window_end),
+        )
+        for index, (start, _) in enumerate(self._scheduled):
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                period_sec=_NEVER,
+                offset_sec=max(0.0, start),
+                update=lambda c, s, i=index: self._on_scheduled_start(c, s, i),
+            )
+
+    def get_arm_motor_error_input_port(self):
+        return self._error_port
+
+    def get_damper_command_output_port(self):
+        return self._damper_command_port
+
+    def DoGetWitnessFunctions(self, context: Context):
+        witnesses = self._detector.witnesses(context)
+        if math.isfinite(self._window_end(context)):
+            witnesses.append(self._window_witness)
+        return witnesses
+
+    def _window_end(self, context: Context) -> float:
+        return context.get_discrete_state(self._window_end_index).GetAtIndex(0)
+
+    def _calc_window_remaining(self, context: Context) -> float:
+        return self._window_end(context) - context.get_time()
+
+    def _open_until(self, context: Context, state: State, end: float) -> None:
+        end = max(end, self._window_end(context))
+        state.get_mutable_discrete_state(self._window_end_index).SetAtIndex(0, end)
+        state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, self._high)
+
+    def _on_crossing(self, context: Context, state: State, rising: bool) -> None:
+        t = context.get_time()
+        if t >= self._arm_time:
+            # A crossing restarts the window, but never shortens a scheduled one.
+            self._open_until(context, state, t + self._hold_window)
+
+    def _on_scheduled_start(self, context: Context, state: State, index: int) -> None:
+        self._open_until(context, state, self._scheduled[index][1])
+
+    def _on_window_end(self, context: Context, event, state: State) -> None:
+        state.get_mutable_discrete_state(self._window_end_index).SetAtIndex(0, -math.inf)
+        state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, self._low)
+
+
+def _crossing_threshold(setup: StrategySetup) -> float:
+    return math.radians(setup.params.crossing_hysteresis_deg)
+
+
+def make_bang_bang(setup: StrategySetup) -> BangBangDamperController:
+    """Thesis control 1."""
+    p = setup.params
+    return BangBangDamperController(
+        setup.command_low,
+        setup.command_high,
+        hold_window=p.hold_window,
+        arm_time=setup.move_start + p.arm_delay,
+        crossing_threshold=_crossing_threshold(setup),
+    )
+
+
+def make_trajectory_aware(setup: StrategySetup) -> BangBangDamperController:
+    """Thesis control 2: control 1 plus a high window around the planned move."""
+    p = setup.params
+    window = (setup.move_start - p.pre_step_lead, setup.move_start + p.post_step_window)
+    return BangBangDamperController(
+        setup.command_low,
+        setup.command_high,
+        hold_window=p.hold_window,
+        arm_time=setup.move_start + p.arm_delay,
+        crossing_threshold=_crossing_threshold(setup),
+        scheduled_windows=[window],
+    )

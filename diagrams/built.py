@@ -1,0 +1,37 @@
+"""What a diagram builder hands back: the diagram and handles into it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydrake.systems.framework import Diagram, LeafSystem
+
+from seacd_drake.metrics import MetricsSpec
+from seacd_drake.recording import Trace, TraceRecorder
+
+
+@dataclass
+class BuiltDiagram:
+    """A wired diagram with the systems callers need to reach."""
+
+    diagram: Diagram
+    plant: Any
+    strategy: LeafSystem
+    recorder: TraceRecorder
+    metrics_spec: MetricsSpec
+    #: adds the columns the metrics read (thl, edot, stored energy, ...)
+    #: to the recorded ones; the builder knows how its plant is laid out
+    derive_columns: Callable[[dict], None] = lambda columns: None
+    #: sets the diagram's initial state in a root context
+    set_initial_state: Callable[[Any], None] = lambda root_context: None
+    #: extra systems by name (motor motion source, ...)
+    systems: dict[str, Any] = field(default_factory=dict)
+
+    def trace(self) -> Trace:
+        """The recorder's trace with the derived columns added."""
+        trace = self.recorder.trace()
+        if trace.time.size:
+            self.derive_columns(trace.columns)
+        return trace

@@ -1,0 +1,131 @@
+"""Prescribed-motor-motion diagrams (thesis chapters 2 and 5).
+
+    PrescribedMotorMotion --motor_motion--> SeaPlant <--damper_command-- strategy
+                                               |                            ^
+                                               +------arm_motor_error-------+
+    plant + strategy signals --Multiplexer--> TraceRecorder
+
+The motor follows the commanded move exactly; only the arm is integrated.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+
+from seacd_drake.controllers import StrategySetup, make_strategy
+from seacd_drake.diagrams.built import BuiltDiagram
+from seacd_drake.metrics import MetricsSpec
+from seacd_drake.motion import PrescribedMotorMotion
+from seacd_drake.plant import SeaPlant
+from seacd_drake.recording import TraceRecorder
+from seacd_drake.signals import MotorMotion
+
+#: recorded columns of the plant's state port (with energy accounting)
+STATE_COLUMNS = ["e", "wl", "motor_work", "damper_energy", "external_work",
+                 "friction_energy"]
+MOTION_COLUMNS = ["thm", "wm", "am"]
+
+
+def derive_columns(columns: dict, Jl: float, k: float) -> None:
+    """Angles, rates and stored energy from the recorded state and motion."""
+    columns["thl"] = columns["thm"] + columns["e"]
+    columns["edot"] = columns["wl"] - columns["wm"]
+    columns["reference"] = columns["thm"]
+    columns["reference_rate"] = columns["wm"]
+    columns["arm_kinetic"] = 0.5 * Jl * columns["wl"] ** 2
+    columns["motor_kinetic"] = np.zeros_like(columns["wl"])
+    columns["spring"] = 0.5 * k * columns["e"] ** 2
+
+
+def _set_initial_state(root_context, plant, motor) -> None:
+    """Everything at rest at the move's initial angle (the thesis' zero state)."""
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(root_context))
+    motor.set_initial_state(root_context)
+
+
+def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
+    """Wire ``scenario`` (ideal or mr) with the strategy ``strategy_name``."""
+    builder = DiagramBuilder()
+    damper = scenario.damper_law()
+    plant = builder.AddNamedSystem(
+        "sea_plant", SeaPlant(damper, scenario.Jl, scenario.k, energy_accounting=True)
+    )
+    motion = scenario.move.motion()
+    motor = builder.AddNamedSystem("motor_motion", PrescribedMotorMotion(motion))
+    external = builder.AddNamedSystem("external_torque", ConstantVectorSource([0.0]))
+    low, high = scenario.command_range()
+    setup = StrategySetup(
+        damper=damper,
+        command_low=low,
+        command_high=high,
+        motion=motion,
+        move_start=scenario.move.move_start,
+        params=scenario.control,
+        scenario=scenario,
+    )
+    strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
+
+    builder.Connect(motor.get_motor_motion_output_port(), plant.get_motor_motion_input_port())
+    builder.Connect(external.get_output_port(), plant.get_external_torque_input_port())
+    command_port = strategy.GetOutputPort("damper_command")
+    builder.Connect(command_port, plant.get_damper_command_input_port())
+    signals = {
+        "arm_motor_error": plant.get_arm_motor_error_output_port(),
+        "joint_state": plant.get_joint_state_output_port(),
+        "plant_state": plant.get_state_output_port(),
+        "motor_motion": motor.get_motor_motion_output_port(),
+    }
+    for i in range(strategy.num_input_ports()):
+        port = strategy.get_input_port(i)
+        if port.get_name() not in signals:
+            raise ValueError(
+                f"strategy {strategy_name!r} reads {port.get_name()!r}, which the "
+                f"{scenario.kind} diagram does not provide ({', '.join(signals)})"
+            )
+        builder.Connect(signals[port.get_name()], port)
+
+    groups = [
+        (plant.get_state_output_port(), STATE_COLUMNS),
+        (motor.get_motor_motion_output_port(), MOTION_COLUMNS),
+        (command_port, ["command"]),
+        (plant.get_damper_torque_output_port(), ["damper_torque"]),
+    ]
+    if plant.get_damper_mode_output_port() is not None:
+        groups.append((plant.get_damper_mode_output_port(), ["slipping", "direction"]))
+    assert len(STATE_COLUMNS) == plant.num_continuous_states()
+    assert len(MOTION_COLUMNS) == MotorMotion.size
+    mux = builder.AddNamedSystem("signals", Multiplexer([len(c) for _, c in groups]))
+    for i, (port, _) in enumerate(groups):
+        builder.Connect(port, mux.get_input_port(i))
+    columns = [name for _, cols in groups for name in cols]
+    window_end = scenario.move.move_start + scenario.simulation.metrics_window
+    threshold = math.radians(scenario.control.crossing_hysteresis_deg)
+    recorder = builder.AddNamedSystem(
+        "recorder", TraceRecorder(columns, threshold, marker_times=[window_end])
+    )
+    builder.Connect(mux.get_output_port(), recorder.get_signals_input_port())
+    builder.Connect(plant.get_arm_motor_error_output_port(),
+                    recorder.get_arm_motor_error_input_port())
+    diagram = builder.Build()
+    diagram.set_name(f"{scenario.kind}_{strategy_name}")
+    spec = MetricsSpec(
+        move_start=scenario.move.move_start,
+        move=math.radians(scenario.move.move_deg),
+        command_low=low,
+        command_high=high,
+        spring_rate=scenario.k,
+        window=scenario.simulation.metrics_window,
+        sample_period=scenario.simulation.sample_period,
+    )
+    return BuiltDiagram(
+        diagram, plant, strategy, recorder, spec,
+        derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k),
+        set_initial_state=lambda root: _set_initial_state(root, plant, motor),
+        systems={"motor_motion": motor},
+    )

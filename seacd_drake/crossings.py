@@ -1,0 +1,93 @@
+"""Zero crossings of the arm-motor error, located by Drake witnesses.
+
+A crossing of ``e = thl - thm`` is located exactly (witness isolation), but
+an error that decays to round-off would make a bare zero-crossing witness
+fire without end. So a crossing counts only once ``|e|`` has exceeded a
+threshold since the previous one (sensor-resolution hysteresis): after each
+crossing the zero witness is disarmed, and a per-step check re-arms it at
+the first step that starts with ``|e| >= threshold``. Re-arming needs no
+exact time, so it costs no witness isolation (each isolation re-integrates
+a step a dozen times).
+
+:class:`ErrorCrossingDetector` adds this to any LeafSystem that has an
+``arm_motor_error`` input ``[e, edot]``; the owner returns
+:meth:`ErrorCrossingDetector.witnesses` from ``DoGetWitnessFunctions``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from pydrake.systems.framework import (
+    Context,
+    EventStatus,
+    InputPort,
+    LeafSystem,
+    State,
+    UnrestrictedUpdateEvent,
+    WitnessFunctionDirection,
+)
+
+#: ``on_crossing(context, state, rising)`` may also write the owner's state
+CrossingCallback = Callable[[Context, State, bool], EventStatus | None]
+
+
+class ErrorCrossingDetector:
+    """Hysteretic zero-crossing detection of ``e`` on ``owner`` (see module doc)."""
+
+    def __init__(
+        self,
+        owner: LeafSystem,
+        error_port: InputPort,
+        threshold: float,
+        on_crossing: CrossingCallback,
+    ) -> None:
+        if not threshold > 0:
+            raise ValueError(f"crossing threshold = {threshold} must be > 0 rad")
+        self._owner = owner
+        self._error_port = error_port
+        self._threshold = float(threshold)
+        self._on_crossing_callback = on_crossing
+        self._armed_index = owner.DeclareDiscreteState([0.0])
+        owner.DeclareInitializationUnrestrictedUpdateEvent(self._on_initialize)
+        self._zero_witness = owner.MakeWitnessFunction(
+            "arm-motor error crosses zero",
+            WitnessFunctionDirection.kCrossesZero,
+            self._calc_error,
+            UnrestrictedUpdateEvent(self._on_crossing),
+        )
+        owner.DeclarePerStepDiscreteUpdateEvent(self._on_step_rearm)
+
+    @property
+    def threshold(self) -> float:
+        return self._threshold
+
+    def witnesses(self, context: Context) -> list:
+        """The witnesses in force: the zero witness while armed, else none."""
+        if context.get_discrete_state(self._armed_index).GetAtIndex(0) > 0.5:
+            return [self._zero_witness]
+        return []
+
+    def _calc_error(self, context: Context) -> float:
+        return self._error_port.Eval(context)[0]
+
+    def _set_armed(self, state: State, armed: bool) -> None:
+        state.get_mutable_discrete_state(self._armed_index).SetAtIndex(
+            0, 1.0 if armed else 0.0
+        )
+
+    def _on_initialize(self, context: Context, state: State) -> None:
+        self._set_armed(state, abs(self._calc_error(context)) >= self._threshold)
+
+    def _on_step_rearm(self, context: Context, discrete_state) -> EventStatus:
+        armed = discrete_state.get_mutable_vector(self._armed_index)
+        if armed.GetAtIndex(0) < 0.5 and abs(self._calc_error(context)) >= self._threshold:
+            armed.SetAtIndex(0, 1.0)
+            return EventStatus.Succeeded()
+        return EventStatus.DidNothing()
+
+    def _on_crossing(self, context: Context, event, state: State):
+        self._set_armed(state, False)
+        e, edot = self._error_port.Eval(context)
+        rising = edot > 0 if edot != 0 else e >= 0
+        return self._on_crossing_callback(context, state, bool(rising))

@@ -1,0 +1,133 @@
+"""Damper laws: the torque a semi-active damper makes, and what it can hold.
+
+A damper law maps a relative velocity ``edot = omega_l - omega_m`` and a
+physical command (viscous coefficient, MR yield stress, caliper normal force)
+to the torque ``tau_d`` that acts *against* ``edot``: the load feels
+``-tau_d``, the motor ``+tau_d``. Every law splits its torque into a
+rate-independent yield (Coulomb) part and a viscous part,
+
+    slip:  tau_d = direction * yield_torque(command) + viscous_coefficient(command) * edot
+
+with ``direction = sign(edot)`` supplied by the plant's slip mode, so
+``tau_d * edot >= 0``: the damper can only dissipate. A law with a yield part
+can also *stick*: while the torque needed to hold ``edot = 0`` is within
+``static_limit(command)``, the load locks to the motor.
+
+The math is scalar-generic (float, AutoDiffXd, symbolic Expression), so the
+plant that calls it stays convertible, and the MPC can reuse the same law in
+its prediction.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import pydrake.math as drake_math
+
+Scalar = Any  # float, AutoDiffXd or symbolic Expression
+
+
+def clip(value: Scalar, low: float, high: float) -> Scalar:
+    """``min(max(value, low), high)`` for every Drake scalar type."""
+    if isinstance(value, float):
+        return min(max(value, low), high)
+    return drake_math.min(drake_math.max(value, low), high)
+
+
+class DamperLaw(ABC):
+    """What a semi-active damper can do, as a function of its command."""
+
+    #: name of the physical command, e.g. ``"b"`` (N·m·s/rad)
+    command_name: str
+    #: SI unit of the command
+    command_unit: str
+
+    @property
+    @abstractmethod
+    def command_range(self) -> tuple[float, float]:
+        """Lowest and highest command the device can realize."""
+
+    @property
+    @abstractmethod
+    def can_stick(self) -> bool:
+        """True if the law has a yield part, so the plant needs a stick mode."""
+
+    def clip_command(self, command: Scalar) -> Scalar:
+        """The command the device actually realizes."""
+        low, high = self.command_range
+        return clip(command, low, high)
+
+    # Every method below takes the *raw* command and clips it itself, so the
+    # device never makes a torque outside its range.
+
+    @abstractmethod
+    def yield_torque(self, command: Scalar) -> Scalar:
+        """Rate-independent sliding torque magnitude, N·m (>= 0)."""
+
+    @abstractmethod
+    def viscous_coefficient(self, command: Scalar) -> Scalar:
+        """Rate-dependent coefficient in slip, N·m·s/rad (>= 0)."""
+
+    @abstractmethod
+    def static_limit(self, command: Scalar) -> Scalar:
+        """Largest torque the damper holds without slipping, N·m (>= 0)."""
+
+    def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
+        """Torque against ``edot`` while slipping in ``direction`` (+1 / -1)."""
+        return direction * self.yield_torque(command) + (
+            self.viscous_coefficient(command) * edot
+        )
+
+    def torque_bounds(self, edot: float) -> tuple[float, float]:
+        """Smallest and largest |torque| it can make at relative velocity ``edot``.
+
+        Used by controllers to bound what they ask for (float only).
+        """
+        low, high = self.command_range
+        speed = abs(edot)
+        t_low = self.yield_torque(low) + self.viscous_coefficient(low) * speed
+        t_high = self.yield_torque(high) + self.viscous_coefficient(high) * speed
+        return float(min(t_low, t_high)), float(max(t_low, t_high))
+
+
+@dataclass(frozen=True)
+class ViscousDamper(DamperLaw):
+    """Variable viscous damper of thesis chapter 2: ``tau_d = b * edot``.
+
+    ``b`` may take any value in ``[b0, b0 + b_high]`` (the thesis' high rate is
+    *added* to the baseline); changes are instantaneous.
+    """
+
+    b0: float
+    b_high: float
+    command_name = "b"
+    command_unit = "N·m·s/rad"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.b0) and self.b0 >= 0):
+            raise ValueError(f"b0 = {self.b0} is out of range: accepted >= 0")
+        if not (math.isfinite(self.b_high) and self.b_high >= 0):
+            raise ValueError(f"b_high = {self.b_high} is out of range: accepted >= 0")
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        return (self.b0, self.b0 + self.b_high)
+
+    @property
+    def can_stick(self) -> bool:
+        return False
+
+    def yield_torque(self, command: Scalar) -> Scalar:
+        return 0.0 * command
+
+    def viscous_coefficient(self, command: Scalar) -> Scalar:
+        return self.clip_command(command)
+
+    def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
+        return self.clip_command(command) * edot
+
+    def static_limit(self, command: Scalar) -> Scalar:
+        return 0.0 * command

@@ -1,0 +1,106 @@
+"""Run one scenario with one strategy: build, simulate, record, measure.
+
+The one-way flow of the project in one function::
+
+    scenario -> diagrams.build -> Drake Simulator -> Trace -> metrics
+
+A run that fails inside the simulation (a NaN command, a Zeno stop, a
+solver error) still returns what was recorded, with ``status`` and
+``error`` set, so nothing computed so far is lost.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydrake.systems.analysis import (
+    ApplySimulatorConfig,
+    SimulatorStatus,
+    Simulator,
+    SimulatorConfig,
+)
+
+from seacd_drake.diagrams import BuiltDiagram, build
+from seacd_drake.metrics import compute_metrics
+from seacd_drake.recording import Trace
+
+
+@dataclass
+class RunResult:
+    """Everything one run produced."""
+
+    scenario: Any
+    strategy: str
+    built: BuiltDiagram
+    trace: Trace
+    metrics: dict[str, Any]
+    status: str = "ok"
+    error: str | None = None
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON object of ``seacd run --json``."""
+        out: dict[str, Any] = {
+            "scenario": self.scenario.kind,
+            "strategy": self.strategy,
+            "status": self.status,
+        }
+        if self.error is not None:
+            out["error"] = self.error
+        out.update(self.metrics)
+        out.update(self.stats)
+        return out
+
+
+def make_simulator(built: BuiltDiagram, scenario: Any) -> Simulator:
+    """A simulator with the scenario's integrator; accuracy set on both the
+    integrator (error control) and the root context (witness isolation)."""
+    sim_cfg = scenario.simulation
+    simulator = Simulator(built.diagram)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme=sim_cfg.integrator,
+            max_step_size=sim_cfg.max_step,
+            accuracy=sim_cfg.accuracy,
+            use_error_control=True,
+        ),
+        simulator,
+    )
+    context = simulator.get_mutable_context()
+    context.SetAccuracy(sim_cfg.accuracy)
+    simulator.get_mutable_integrator().set_target_accuracy(sim_cfg.accuracy)
+    built.set_initial_state(context)
+    return simulator
+
+
+def simulate(scenario: Any, strategy: str) -> RunResult:
+    """Build and run ``scenario`` with ``strategy``; never raises for a
+    failure inside the simulation (see :attr:`RunResult.status`)."""
+    built = build(scenario, strategy)
+    simulator = make_simulator(built, scenario)
+    status, error = "ok", None
+    wall = 0.0
+    try:
+        simulator.Initialize()
+        start = time.perf_counter()
+        try:
+            result = simulator.AdvanceTo(scenario.simulation.duration)
+        finally:
+            wall = time.perf_counter() - start
+        if result.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+            status, error = "error", result.FormatMessage()
+    except (ValueError, RuntimeError) as err:
+        status, error = "error", str(err).strip().splitlines()[0]
+    trace = built.trace()
+    integrator = simulator.get_integrator()
+    stats = {
+        "sim_wall_s": wall,
+        "simulated_s": float(simulator.get_context().get_time()),
+        "integrator_steps": int(integrator.get_num_steps_taken()),
+        "derivative_evaluations": int(integrator.get_num_derivative_evaluations()),
+        "unrestricted_updates": int(simulator.get_num_unrestricted_updates()),
+    }
+    metrics = compute_metrics(trace, built.metrics_spec) if trace.time.size > 2 else {}
+    return RunResult(scenario, strategy, built, trace, metrics, status, error, stats)
