@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from pydrake.systems.framework import LeafSystem
-
 from seacd_drake.controllers.constant import make_locked, make_passive
 from seacd_drake.controllers.strategy_setup import StrategySetup
 from seacd_drake.controllers.switching import make_bang_bang, make_trajectory_aware

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pydrake.systems.framework import LeafSystem
-
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
 

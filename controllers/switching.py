@@ -28,8 +28,8 @@ from pydrake.systems.framework import (
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
-
 from seacd_drake.controllers.strategy_setup import StrategySetup
+
 from seacd_drake.crossings import ErrorCrossingDetector
 from seacd_drake.signals import ArmMotorError
 

@@ -14,12 +14,11 @@ import math
 from typing import Any
 
 import numpy as np
-
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
-
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram
+
 from seacd_drake.metrics import MetricsSpec
 from seacd_drake.motion import PrescribedMotorMotion
 from seacd_drake.plant import SeaPlant

@@ -17,9 +17,9 @@ from typing import Any
 
 from pydrake.systems.analysis import (
     ApplySimulatorConfig,
-    SimulatorStatus,
     Simulator,
     SimulatorConfig,
+    SimulatorStatus,
 )
 
 from seacd_drake.diagrams import BuiltDiagram, build

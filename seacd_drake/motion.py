@@ -19,7 +19,6 @@ import numpy as np
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
 from pydrake.systems.primitives import Demultiplexer, Integrator, Multiplexer
 
-
 _NEVER = 1e12  # period of one-shot timed events, s
 
 

@@ -56,7 +56,6 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from seacd_drake.dampers import DamperLaw
 from seacd_drake.signals import (
     ArmMotorError,
-    DamperMode,
     JointState,
     PowerFlows,
     StoredEnergy,

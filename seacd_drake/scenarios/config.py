@@ -1,4 +1,5 @@
-"""Scenario configs: dataclasses with documented defaults, ranges and units.
+"""Scenario config machinery: fields with units and ranges, shared parts,
+validation, YAML loading and ``--set`` overrides.
 
 One dataclass per scenario kind (the ``examples/hardware_sim`` idiom), made
 of small shared parts (move, strategy fields, simulation settings). YAML
@@ -19,12 +20,12 @@ import math
 import typing
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-from seacd_drake.dampers import DamperLaw, ViscousDamper
+from seacd_drake.dampers import ViscousDamper
 from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
 
 
@@ -176,48 +177,6 @@ class SimulationConfig:
     )
 
 
-# ---------------------------------------------------------------- scenarios
-
-
-@dc.dataclass
-class IdealScenario:
-    """Thesis chapter 2: prescribed motor motion, switchable viscous damper.
-
-    The thesis writes its parameters per degree; the equation is linear and
-    homogeneous in the angle, so the same numbers as SI values give the
-    same motion in degrees.
-    """
-
-    kind: ClassVar[str] = "ideal"
-    Jl: float = param(5.0, "kg·m²", "arm (load) inertia", gt=0.0, le=1e6)
-    k: float = param(80.0, "N·m/rad", "spring rate", gt=0.0, le=1e9)
-    damper: ViscousDamperConfig = dc.field(default_factory=ViscousDamperConfig)
-    move: MoveConfig = dc.field(default_factory=MoveConfig)
-    control: ControlConfig = dc.field(default_factory=ControlConfig)
-    simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
-
-    def damper_law(self) -> DamperLaw:
-        return self.damper.law()
-
-    def command_range(self) -> tuple[float, float]:
-        """(released, damping) commands of the switching strategies."""
-        return self.damper_law().command_range
-
-    def check(self) -> None:
-        """Cross-field checks beyond the per-field ranges."""
-        end = self.move.move_start + self.move.move_time
-        if self.simulation.duration <= end:
-            raise ConfigError(
-                f"duration = {self.simulation.duration:g} is out of range: "
-                f"accepted > move_start + move_time = {end:g} s"
-            )
-
-
-SCENARIOS: dict[str, type] = {
-    IdealScenario.kind: IdealScenario,
-}
-
-
 # ---------------------------------------------------------------- access
 
 
@@ -268,6 +227,16 @@ def validate(scenario: Any) -> Any:
         _check_field(name, get_value(scenario, path), f.metadata)
     scenario.check()
     return scenario
+
+
+#: scenario kind -> dataclass; each scenario module registers itself
+SCENARIOS: dict[str, type] = {}
+
+
+def register(cls: type) -> type:
+    """Class decorator: make a scenario dataclass known by its ``kind``."""
+    SCENARIOS[cls.kind] = cls
+    return cls
 
 
 def scenario_class(kind: str) -> type:

@@ -1,0 +1,36 @@
+"""Scenario configs: one dataclass per scenario kind, with documented
+defaults, ranges and units (see :mod:`seacd_drake.scenarios.config`).
+
+Adding a scenario kind is one module here (a ``@register``-ed dataclass) and
+one import line below.
+"""
+
+from seacd_drake.scenarios import ideal  # noqa: F401  (registers "ideal")
+from seacd_drake.scenarios.config import (
+    SCENARIOS,
+    ConfigError,
+    ControlConfig,
+    MoveConfig,
+    SimulationConfig,
+    ViscousDamperConfig,
+    apply_overrides,
+    describe_range,
+    field_index,
+    flat_dict,
+    leaf_fields,
+    load_yaml,
+    make_scenario,
+    param,
+    parse_assignment,
+    register,
+    scenario_class,
+    validate,
+)
+from seacd_drake.scenarios.ideal import IdealScenario
+
+__all__ = [
+    "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
+    "SimulationConfig", "ViscousDamperConfig", "apply_overrides", "describe_range",
+    "field_index", "flat_dict", "leaf_fields", "load_yaml", "make_scenario", "param",
+    "parse_assignment", "register", "scenario_class", "validate",
+]

@@ -1,0 +1,52 @@
+"""The ideal scenario (thesis chapter 2): prescribed motor, switchable viscous damper."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from typing import ClassVar
+
+from seacd_drake.dampers import DamperLaw
+from seacd_drake.scenarios.config import (
+    ConfigError,
+    ControlConfig,
+    MoveConfig,
+    SimulationConfig,
+    ViscousDamperConfig,
+    param,
+    register,
+)
+
+
+@register
+@dc.dataclass
+class IdealScenario:
+    """Thesis chapter 2: prescribed motor motion, switchable viscous damper.
+
+    The thesis writes its parameters per degree; the equation is linear and
+    homogeneous in the angle, so the same numbers as SI values give the
+    same motion in degrees.
+    """
+
+    kind: ClassVar[str] = "ideal"
+    Jl: float = param(5.0, "kg·m²", "arm (load) inertia", gt=0.0, le=1e6)
+    k: float = param(80.0, "N·m/rad", "spring rate", gt=0.0, le=1e9)
+    damper: ViscousDamperConfig = dc.field(default_factory=ViscousDamperConfig)
+    move: MoveConfig = dc.field(default_factory=MoveConfig)
+    control: ControlConfig = dc.field(default_factory=ControlConfig)
+    simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
+
+    def damper_law(self) -> DamperLaw:
+        return self.damper.law()
+
+    def command_range(self) -> tuple[float, float]:
+        """(released, damping) commands of the switching strategies."""
+        return self.damper_law().command_range
+
+    def check(self) -> None:
+        """Cross-field checks beyond the per-field ranges."""
+        end = self.move.move_start + self.move.move_time
+        if self.simulation.duration <= end:
+            raise ConfigError(
+                f"duration = {self.simulation.duration:g} is out of range: "
+                f"accepted > move_start + move_time = {end:g} s"
+            )
