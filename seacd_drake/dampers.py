@@ -131,3 +131,121 @@ class ViscousDamper(DamperLaw):
 
     def static_limit(self, command: Scalar) -> Scalar:
         return 0.0 * command
+
+
+def _check(name: str, value: float, *, gt: float | None = None, ge: float | None = None) -> None:
+    """Reject a non-finite or out-of-range law parameter with a one-line message."""
+    ok = math.isfinite(value)
+    if gt is not None:
+        ok = ok and value > gt
+        accepted = f"> {gt:g}"
+    if ge is not None:
+        ok = ok and value >= ge
+        accepted = f">= {ge:g}"
+    if not ok:
+        raise ValueError(f"{name} = {value} is out of range: accepted {accepted}")
+
+
+@dataclass(frozen=True)
+class MrDamper(DamperLaw):
+    """Rotary Bingham MR damper of thesis chapter 5; the command is the yield stress.
+
+    ``n`` shear faces between radii ``R1`` and ``R2`` across a fluid gap ``h``.
+    Per face, integrating the Bingham stress ``tau_y + eta*r*edot/h`` times
+    ``r`` over the annulus gives, in slip,
+
+        T = (2/3)*pi*(R2^3 - R1^3)*tau_y + pi*eta*(R2^4 - R1^4)/(2h) * |edot|
+
+    so ``yield_torque = c_yield * tau_y`` and a constant viscous coefficient
+    ``c_visc`` (the fluid's, field-independent). The static (pre-yield)
+    holding limit is the yield term itself, so the torque is continuous at
+    breakaway. Defaults: the thesis' table 5 (LORD MRF-140CG, 0 to 60 kPa).
+    """
+
+    R1: float = 0.020
+    R2: float = 0.080
+    h: float = 0.2e-3
+    n: int = 2
+    eta: float = 0.280
+    yield_stress_max: float = 60e3
+    command_name = "yield_stress"
+    command_unit = "Pa"
+
+    def __post_init__(self) -> None:
+        _check("R1", self.R1, ge=0.0)
+        _check("R2", self.R2, gt=self.R1)
+        _check("h", self.h, gt=0.0)
+        _check("n", self.n, gt=0)
+        _check("eta", self.eta, ge=0.0)
+        _check("yield_stress_max", self.yield_stress_max, ge=0.0)
+
+    @property
+    def c_yield(self) -> float:
+        """Yield torque per unit yield stress, N·m/Pa (m^3)."""
+        return self.n * (2.0 / 3.0) * math.pi * (self.R2**3 - self.R1**3)
+
+    @property
+    def c_visc(self) -> float:
+        """Post-yield viscous coefficient, N·m·s/rad."""
+        return self.n * math.pi * self.eta * (self.R2**4 - self.R1**4) / (2.0 * self.h)
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        return (0.0, self.yield_stress_max)
+
+    @property
+    def can_stick(self) -> bool:
+        return True
+
+    def yield_torque(self, command: Scalar) -> Scalar:
+        return self.c_yield * self.clip_command(command)
+
+    def viscous_coefficient(self, command: Scalar) -> Scalar:
+        return 0.0 * command + self.c_visc
+
+    def static_limit(self, command: Scalar) -> Scalar:
+        return self.yield_torque(command)
+
+
+@dataclass(frozen=True)
+class CaliperDamper(DamperLaw):
+    """Coulomb rotor-caliper (thesis chapters 3-4); the command is the normal force.
+
+    Kinetic torque ``mu_k * Fn * r_eff`` against ``edot``, static breakaway
+    ``mu_s * Fn * r_eff`` with ``mu_s > mu_k``: the torque drops when the
+    rotor breaks away. ``Fn`` in ``[0, Fn_max]``; the map from the servo
+    lever to ``Fn`` belongs to the servo system, not to the damper.
+    ``r_eff`` is the friction torque per newton of clamping force per unit
+    friction coefficient (pad radius on the 160 mm rotor, both pad faces).
+    The defaults are plausible values, not measured ones.
+    """
+
+    mu_k: float = 0.40
+    mu_s: float = 0.50
+    r_eff: float = 0.070
+    Fn_max: float = 400.0
+    command_name = "normal_force"
+    command_unit = "N"
+
+    def __post_init__(self) -> None:
+        _check("mu_k", self.mu_k, gt=0.0)
+        _check("mu_s", self.mu_s, gt=self.mu_k)
+        _check("r_eff", self.r_eff, gt=0.0)
+        _check("Fn_max", self.Fn_max, ge=0.0)
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        return (0.0, self.Fn_max)
+
+    @property
+    def can_stick(self) -> bool:
+        return True
+
+    def yield_torque(self, command: Scalar) -> Scalar:
+        return self.mu_k * self.r_eff * self.clip_command(command)
+
+    def viscous_coefficient(self, command: Scalar) -> Scalar:
+        return 0.0 * command
+
+    def static_limit(self, command: Scalar) -> Scalar:
+        return self.mu_s * self.r_eff * self.clip_command(command)

@@ -1,0 +1,160 @@
+"""Damper laws: formulas against independent quadrature, ranges, clipping,
+scalar genericity (float, AutoDiffXd, Expression)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.symbolic import Expression, Variable
+from scipy.integrate import quad
+
+from seacd_drake.dampers import CaliperDamper, MrDamper, ViscousDamper
+
+# ---- MR damper: the Bingham torque from first principles -------------------
+
+
+def _bingham_face_torque(R1, R2, h, eta, tau_y, omega):
+    """Torque of one shear face: integral of (tau_y + eta*r*omega/h) * r * 2 pi r dr."""
+    value, _ = quad(lambda r: (tau_y + eta * r * omega / h) * r * 2 * math.pi * r, R1, R2)
+    return value
+
+
+def test_mr_table5_coefficients_match_quadrature():
+    law = MrDamper()  # thesis table 5
+    one_face_yield = _bingham_face_torque(0.02, 0.08, 0.2e-3, 0.0, 1.0, 0.0)
+    one_face_visc = _bingham_face_torque(0.02, 0.08, 0.2e-3, 0.280, 0.0, 1.0)
+    assert law.c_yield == pytest.approx(2 * one_face_yield, rel=1e-12)
+    assert law.c_visc == pytest.approx(2 * one_face_visc, rel=1e-12)
+    # the table-5 numbers, written out: 2*(2/3)*pi*(0.08^3 - 0.02^3), etc.
+    assert law.c_yield == pytest.approx(2 * 2 / 3 * math.pi * 5.04e-4, rel=1e-12)
+    assert law.c_visc == pytest.approx(2 * math.pi * 0.28 * 4.08e-5 / 4e-4, rel=1e-12)
+
+
+@pytest.mark.parametrize("tau_y", [0.0, 5e3, 10e3, 60e3])
+@pytest.mark.parametrize("edot", [-3.0, -0.01, 0.5, 20.0])
+def test_mr_slip_torque_is_the_bingham_integral(tau_y, edot):
+    law = MrDamper()
+    direction = math.copysign(1.0, edot)
+    expected = direction * 2 * _bingham_face_torque(0.02, 0.08, 0.2e-3, 0.28, tau_y, abs(edot))
+    assert law.slip_torque(edot, tau_y, direction) == pytest.approx(expected, rel=1e-10)
+    assert law.slip_torque(edot, tau_y, direction) * edot >= 0.0  # dissipative
+
+
+def test_mr_static_limit_is_the_yield_term_so_torque_is_continuous_at_breakaway():
+    law = MrDamper()
+    for tau_y in (0.0, 5e3, 10e3, 60e3):
+        assert law.static_limit(tau_y) == law.yield_torque(tau_y)
+        # slip torque tends to the static limit as edot -> 0+
+        assert law.slip_torque(1e-12, tau_y, 1.0) == pytest.approx(law.static_limit(tau_y))
+
+
+def test_mr_command_is_clipped_to_the_fluid_range():
+    law = MrDamper()
+    assert law.command_range == (0.0, 60e3)
+    assert law.yield_torque(1e6) == law.yield_torque(60e3)
+    assert law.yield_torque(-5.0) == 0.0
+    assert law.static_limit(-5.0) == 0.0
+    assert law.can_stick
+
+
+def test_mr_zero_field_is_the_viscous_damper_with_c_visc():
+    mr = MrDamper()
+    visc = ViscousDamper(mr.c_visc, 0.0)
+    for edot in (-2.0, 0.3, 7.0):
+        direction = math.copysign(1.0, edot)
+        assert mr.slip_torque(edot, 0.0, direction) == pytest.approx(
+            visc.slip_torque(edot, mr.c_visc, 0.0), rel=1e-14
+        )
+    assert mr.static_limit(0.0) == 0.0
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("R1", -0.01), ("R2", 0.01), ("h", 0.0), ("n", 0), ("eta", -1.0),
+     ("yield_stress_max", float("nan")), ("R2", float("inf"))],
+)
+def test_mr_rejects_bad_geometry(field, value):
+    with pytest.raises(ValueError, match=field):
+        MrDamper(**{field: value})
+
+
+def test_mr_torque_bounds():
+    law = MrDamper()
+    low, high = law.torque_bounds(2.0)
+    assert low == pytest.approx(law.c_visc * 2.0)
+    assert high == pytest.approx(law.c_yield * 60e3 + law.c_visc * 2.0)
+
+
+# ---- caliper: Coulomb ------------------------------------------------------
+
+
+def test_caliper_kinetic_and_static_torques():
+    law = CaliperDamper(mu_k=0.3, mu_s=0.45, r_eff=0.06, Fn_max=500.0)
+    assert law.command_range == (0.0, 500.0)
+    assert law.can_stick
+    assert law.yield_torque(200.0) == pytest.approx(0.3 * 200.0 * 0.06)
+    assert law.static_limit(200.0) == pytest.approx(0.45 * 200.0 * 0.06)
+    assert law.viscous_coefficient(200.0) == 0.0
+    # the torque drops at breakaway: static > kinetic for any positive force
+    assert law.static_limit(1.0) > law.yield_torque(1.0)
+    # Coulomb: independent of speed, against edot
+    assert law.slip_torque(5.0, 200.0, 1.0) == law.slip_torque(0.1, 200.0, 1.0)
+    assert law.slip_torque(-5.0, 200.0, -1.0) == -law.yield_torque(200.0)
+    # clipped
+    assert law.yield_torque(900.0) == law.yield_torque(500.0)
+    assert law.static_limit(-3.0) == 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"mu_k": 0.5, "mu_s": 0.5}, "mu_s"), ({"mu_k": 0.5, "mu_s": 0.4}, "mu_s"),
+     ({"mu_k": 0.0}, "mu_k"), ({"r_eff": -0.1}, "r_eff"), ({"Fn_max": -1.0}, "Fn_max")],
+)
+def test_caliper_rejects_bad_parameters(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        CaliperDamper(**kwargs)
+
+
+# ---- scalar genericity -----------------------------------------------------
+
+LAWS = [MrDamper(), CaliperDamper(), ViscousDamper(2.0, 10.0)]
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: type(law).__name__)
+def test_laws_take_autodiff_and_carry_the_derivative(law):
+    low, high = law.command_range
+    command = 0.5 * (low + high)
+    u = AutoDiffXd(command, np.array([1.0, 0.0]))
+    v = AutoDiffXd(0.7, np.array([0.0, 1.0]))
+    torque = law.slip_torque(v, u, 1.0)
+    assert isinstance(torque, AutoDiffXd)
+    assert torque.value() == pytest.approx(law.slip_torque(0.7, command, 1.0))
+    # central differences as the independent truth
+    d = 1e-6 * max(1.0, command)
+    def torque_at(speed, u):
+        return law.slip_torque(speed, u, 1.0)
+
+    du = (torque_at(0.7, command + d) - torque_at(0.7, command - d)) / (2 * d)
+    dv = (torque_at(0.7 + 1e-6, command) - torque_at(0.7 - 1e-6, command)) / 2e-6
+    np.testing.assert_allclose(torque.derivatives(), [du, dv], rtol=1e-6, atol=1e-9)
+    assert isinstance(law.static_limit(u), AutoDiffXd)
+    # a clipped command has zero derivative (Drake may drop it to an empty gradient)
+    clipped = law.yield_torque(AutoDiffXd(high + 1.0, np.array([1.0, 0.0])))
+    assert clipped.value() == pytest.approx(law.yield_torque(high))
+    assert not np.any(clipped.derivatives())
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: type(law).__name__)
+def test_laws_take_symbolic_expressions(law):
+    u, v = Variable("u"), Variable("v")
+    low, high = law.command_range
+    command = 0.5 * (low + high)
+    torque = law.slip_torque(Expression(v), Expression(u), 1.0)
+    assert isinstance(torque, Expression)
+    value = torque.Evaluate({u: command, v: 0.7})
+    assert value == pytest.approx(law.slip_torque(0.7, command, 1.0))
+    limit = law.static_limit(Expression(u)).Evaluate({u: high + 10.0})
+    assert limit == pytest.approx(law.static_limit(high))
