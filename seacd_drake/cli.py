@@ -178,7 +178,9 @@ def _cmd_diagram(args) -> int:
 
 # ---------------------------------------------------------------- main
 
-COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram]
+from seacd_drake.analyze_command import add_analyze_parser  # noqa: E402
+
+COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram, add_analyze_parser]
 
 
 def make_parser() -> argparse.ArgumentParser:

@@ -316,7 +316,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             if self._mode_index is None:
                 stuck, direction = False, 0.0
             else:
-                mode = context.get_discrete_state(self._mode_index).value()
+                mode = context.get_discrete_state(self._mode_index).CopyToVector()
                 if stuck is None:
                     stuck = to_float(mode[0]) == STICK
                 direction = to_float(mode[1])
@@ -421,7 +421,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             """Write a new mode, count fast switching, stop a Zeno run."""
             t = context.get_time()
             last, burst = (
-                to_float(v) for v in context.get_discrete_state(self._zeno_index).value()
+                to_float(v) for v in context.get_discrete_state(self._zeno_index).CopyToVector()
             )
             burst = burst + 1.0 if t - last < ZENO_INTERVAL else 0.0
             state.get_mutable_discrete_state(self._mode_index).SetFromVector(
