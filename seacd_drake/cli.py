@@ -14,12 +14,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
-import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from seacd_drake.drawing import write_diagram  # noqa: F401  (kept importable from here)
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 2, 3
 
@@ -146,22 +146,6 @@ def _add_diagram(sub) -> None:
     p.set_defaults(func=_cmd_diagram)
 
 
-def write_diagram(built, out: Path, depth: int = 2) -> list[Path]:
-    """DOT always; SVG and PNG too when the ``dot`` binary exists."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    dot_path = out.with_suffix(".dot")
-    dot_path.write_text(built.diagram.GetGraphvizString(max_depth=depth))
-    written = [dot_path]
-    if shutil.which("dot"):
-        for fmt in ("svg", "png"):
-            target = out.with_suffix(f".{fmt}")
-            subprocess.run(["dot", f"-T{fmt}", str(dot_path), "-o", str(target)],
-                           check=True)
-            written.append(target)
-    return written
-
-
 def _cmd_diagram(args) -> int:
     from seacd_drake.diagrams import build
 
@@ -179,8 +163,10 @@ def _cmd_diagram(args) -> int:
 # ---------------------------------------------------------------- main
 
 from seacd_drake.analyze_command import add_analyze_parser  # noqa: E402
+from seacd_drake.bench import add_bench_parser  # noqa: E402
 
-COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram, add_analyze_parser]
+COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram, add_analyze_parser,
+                            add_bench_parser]
 
 
 def make_parser() -> argparse.ArgumentParser:

@@ -56,3 +56,36 @@ def to_csv(rows: Sequence[dict], keys: Sequence[str]) -> str:
     for row in rows:
         writer.writerow(["" if row.get(k) is None else row.get(k) for k in keys])
     return out.getvalue()
+
+
+#: metrics for which lower is better (what :func:`mark_best` marks)
+LOWER_IS_BETTER = frozenset({
+    "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
+    "ise_deg2s", "damping_effort_s", "peak_spring_torque_nm", "peak_damper_torque_nm",
+    "damper_switches", "late_peak_to_peak_deg", "peak_contact_torque_nm",
+    "contact_energy_j",
+})
+
+
+def mark_best(rows: Sequence[dict], keys: Sequence[str], group: str | None = None
+              ) -> list[dict]:
+    """Copies of ``rows`` with the lowest value of each key in
+    :data:`LOWER_IS_BETTER` in bold (Markdown), within each ``group`` value
+    (e.g. per scenario); ties are all marked, missing values never."""
+    out = [dict(row) for row in rows]
+    groups: dict[Any, list[dict]] = {}
+    for row in out:
+        groups.setdefault(row.get(group) if group else None, []).append(row)
+    for members in groups.values():
+        for key in keys:
+            if key not in LOWER_IS_BETTER:
+                continue
+            values = [r[key] for r in members if isinstance(r.get(key), int | float)
+                      and not isinstance(r.get(key), bool)]
+            if not values:
+                continue
+            best = min(values)
+            for r in members:
+                if r.get(key) == best:
+                    r[key] = f"**{_fmt(best)}**"
+    return out

@@ -1,0 +1,110 @@
+"""`seacd bench`: files written, rows per (scenario, strategy), skipped and
+failed pairs reported as rows, best values marked. Tiny runs (2 s)."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+from pydrake.systems.framework import BasicVector, LeafSystem
+from seacd_drake.controllers import STRATEGIES
+
+from seacd_drake import bench
+from seacd_drake.cli import main
+from seacd_drake.tables import mark_best
+
+TINY = ["--set", "duration=2", "--set", "metrics_window=0.8"]
+
+
+class _ReadsUnknownSignal(LeafSystem):
+    """A strategy reading a signal no diagram provides: builders reject it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.DeclareVectorInputPort("no_such_signal", BasicVector(1))
+        self.DeclareVectorOutputPort("damper_command", 1,
+                                     lambda context, out: out.SetAtIndex(0, 2.0))
+
+
+def _broken_factory(setup):
+    raise RuntimeError("factory exploded")
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_bench_writes_its_files_with_two_workers(tmp_path, capsys):
+    out = tmp_path / "bench"
+    code = main(["bench", "--out", str(out), "--scenario", "ideal", "--strategy", "passive",
+                 "--strategy", "bang-bang", "--workers", "2", *TINY])
+    assert code == 0
+    rows = _rows(out / "results.csv")
+    assert [(r["scenario"], r["strategy"], r["status"]) for r in rows] == [
+        ("ideal", "passive", "ok"), ("ideal", "bang-bang", "ok")]
+    # ISE and effort side by side in every row; passive uses no damping
+    assert all(r["ise_deg2s"] and r["damping_effort_s"] for r in rows)
+    assert float(rows[0]["damping_effort_s"]) == 0.0
+    assert float(rows[1]["damping_effort_s"]) > 0.0
+    for name in ["results.md", "figures/ideal_response.png", "figures/ideal_bars.png",
+                 "figures/tradeoff.png", "diagrams/ideal_passive.dot",
+                 "diagrams/ideal_bang-bang.dot"]:
+        assert (out / name).stat().st_size > 0, name
+    assert "digraph" in (out / "diagrams/ideal_bang-bang.dot").read_text()
+    table = (out / "results.md").read_text()
+    printed = capsys.readouterr()
+    assert table in printed.out  # the table is printed at the end, progress on stderr
+    assert "bench [" in printed.err
+    # the passive SEA has the lowest effort (0), marked in bold
+    passive_line = next(line for line in table.splitlines() if "| passive |" in line)
+    assert "**0**" in passive_line
+
+
+def test_rejected_and_failing_pairs_are_rows_not_crashes(tmp_path, monkeypatch):
+    monkeypatch.setitem(STRATEGIES, "reads-unknown", lambda setup: _ReadsUnknownSignal())
+    monkeypatch.setitem(STRATEGIES, "broken", _broken_factory)
+    report = bench.run_bench(tmp_path, scenarios=["ideal"],
+                             strategies=["passive", "reads-unknown", "broken"],
+                             overrides=["duration=1.5", "metrics_window=0.4"], workers=1,
+                             progress=False)
+    status = {o.case.strategy: o.status for o in report.outcomes}
+    assert status == {"passive": "ok", "reads-unknown": "skipped", "broken": "error"}
+    skipped = next(o for o in report.outcomes if o.status == "skipped")
+    assert "no_such_signal" in skipped.row["error"]
+    assert "factory exploded" in next(o for o in report.outcomes
+                                      if o.status == "error").row["error"]
+    assert "Skipped" in report.table and "Failed" in report.table
+    assert [r["status"] for r in _rows(tmp_path / "results.csv")] == ["ok", "skipped", "error"]
+
+
+def test_bad_bench_input_exits_2(tmp_path, capsys):
+    assert main(["bench", "--out", str(tmp_path), "--set", "nope=1"]) == 2
+    assert main(["bench", "--out", str(tmp_path), "--set", "b_high=-1"]) == 2
+    assert main(["bench", "--out", str(tmp_path), "--strategy", "nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and "b_high" in err[1] and "nope" in err[2]
+
+
+def test_plan_covers_every_registered_pair():
+    from seacd_drake.scenarios import SCENARIOS
+
+    cases = bench.plan()
+    assert {(c.scenario, c.strategy) for c in cases} == {
+        (kind, name) for kind in SCENARIOS for name in STRATEGIES}
+
+
+def test_mark_best_marks_lowest_per_group_ties_and_skips_missing():
+    rows = [{"g": "a", "ise_deg2s": 3.0, "damper_energy_j": 1.0, "ringing_time_s": None},
+            {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 9.0, "ringing_time_s": 2.0},
+            {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 5.0, "ringing_time_s": 3.0},
+            {"g": "b", "ise_deg2s": 7.0, "damper_energy_j": 5.0, "ringing_time_s": None}]
+    marked = mark_best(rows, ["ise_deg2s", "damper_energy_j", "ringing_time_s"], group="g")
+    assert [r["ise_deg2s"] for r in marked] == [3.0, "**1**", "**1**", "**7**"]
+    assert [r["damper_energy_j"] for r in marked] == [1.0, 9.0, 5.0, 5.0]  # no direction
+    assert [r["ringing_time_s"] for r in marked] == [None, "**2**", 3.0, None]
+    assert rows[1]["ise_deg2s"] == 1.0  # the input is not modified
+
+
+if __name__ == "__main__":
+    raise SystemExit(pytest.main([__file__, "-q"]))
