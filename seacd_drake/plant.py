@@ -43,7 +43,7 @@ import math
 from typing import Any
 
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.symbolic import Expression
+from pydrake.symbolic import Expression, if_then_else
 from pydrake.systems.framework import (
     BasicVector_,
     EventStatus,
@@ -81,6 +81,11 @@ def to_float(value: Any) -> float:
     if isinstance(value, Expression):
         return float(value.Evaluate())
     return float(value)
+
+
+def is_constant(value: Expression) -> bool:
+    """True if a symbolic expression has no variables."""
+    return len(value.GetVariables()) == 0
 
 
 def _sign(value: float) -> float:
@@ -177,11 +182,19 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 BasicVector_[T](ArmMotorError.size),
                 self._calc_arm_motor_error,
             )
+            # These two branch on the stick/slip mode, which Drake's symbolic
+            # feedthrough analysis cannot evaluate: declare what they read.
+            reads_all = {
+                self.all_state_ticket(),
+                self.all_input_ports_ticket(),
+            }
             self._damper_torque_port = self.DeclareVectorOutputPort(
-                "damper_torque", BasicVector_[T](1), self._calc_damper_torque
+                "damper_torque", BasicVector_[T](1), self._calc_damper_torque,
+                prerequisites_of_calc=reads_all,
             )
             self._power_port = self.DeclareVectorOutputPort(
-                "power", BasicVector_[T](PowerFlows.size), self._calc_power
+                "power", BasicVector_[T](PowerFlows.size), self._calc_power,
+                prerequisites_of_calc=reads_all,
             )
             self._stored_energy_port = self.DeclareVectorOutputPort(
                 "stored_energy",
@@ -316,10 +329,16 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             if self._mode_index is None:
                 stuck, direction = False, 0.0
             else:
-                mode = context.get_discrete_state(self._mode_index).CopyToVector()
+                mode = context.get_discrete_state(self._mode_index)
+                flag, direction = mode.GetAtIndex(0), mode.GetAtIndex(1)
+                if stuck is None and isinstance(flag, Expression) and not is_constant(flag):
+                    # A fully symbolic context (Drake's feedthrough analysis,
+                    # ToSymbolic): both modes, selected by the mode variable.
+                    return self._evaluate_symbolic_mode(context, flag)
                 if stuck is None:
-                    stuck = to_float(mode[0]) == STICK
-                direction = to_float(mode[1])
+                    stuck = to_float(flag) == STICK
+                if not isinstance(direction, Expression):
+                    direction = to_float(direction)
             spring = self.k * e
             if stuck:
                 if self.prescribed:
@@ -337,9 +356,32 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 dwm = (tau_m - self.bm * wm + spring + tau_d) / self.Jm
             return x, wm, tau_m, tau_ext, edot, tau_d, dwl, dwm
 
-        def holding_torque(self, context):
-            """Damper torque that would keep ``edot = 0`` right now."""
-            return self._evaluate(context, stuck=True)[5]
+        def _evaluate_symbolic_mode(self, context, flag):
+            """:meth:`_evaluate` with a symbolic mode: ``if_then_else`` per result."""
+            stuck = self._evaluate(context, stuck=True)
+            slipping = self._evaluate(context, stuck=False)
+            is_stuck = flag == STICK
+            blended = list(slipping)
+            for i in (4, 5, 6, 7):  # edot, tau_d, dwl, dwm
+                if slipping[i] is not None:
+                    blended[i] = if_then_else(
+                        is_stuck, Expression(0.0) + stuck[i], Expression(0.0) + slipping[i]
+                    )
+            return tuple(blended)
+
+        def holding_torque(self, context, wm=None):
+            """Damper torque that would keep ``edot = 0`` right now.
+
+            ``wm`` overrides the motor velocity of the two-inertia form (the
+            common velocity after projecting onto ``edot = 0``); the
+            prescribed form's holding torque does not depend on velocities.
+            """
+            if wm is None:
+                return self._evaluate(context, stuck=True)[5]
+            tau_ext = self._external_torque_port.Eval(context)[0]
+            tau_m = self._motor_torque_port.Eval(context)[0]
+            a = (tau_m - self.bm * wm + tau_ext) / (self.Jl + self.Jm)
+            return tau_ext - self.k * self._x(context)[0] - self.Jl * a
 
         # ---- dynamics ----
         def DoCalcTimeDerivatives(self, context, derivatives) -> None:
@@ -411,10 +453,10 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
         def _calc_negative_margin(self, context):
             return self._static_limit(context) + self.holding_torque(context)
 
-        def _can_hold(self, context) -> tuple[bool, float]:
+        def _can_hold(self, context, wm=None) -> tuple[bool, float]:
             """(static limit holds the load, sign of the holding torque)."""
             limit = to_float(self._static_limit(context))
-            hold = to_float(self.holding_torque(context))
+            hold = to_float(self.holding_torque(context, wm))
             return (limit > 0.0 and abs(hold) <= limit), _sign(hold)
 
         def _switch(self, context, state, mode: float, direction: float):
@@ -440,19 +482,44 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             """Slip reached edot = 0: stick if the damper can hold, else reverse."""
             x = self._x(context)
             _, wm, _, _ = self._motor(context)
-            probe = context.Clone()
             xs = x.copy()
             if self.prescribed:
                 xs[1] = wm
+                holds, direction = self._can_hold(context)
             else:
                 common = (self.Jl * x[1] + self.Jm * x[3]) / (self.Jl + self.Jm)
                 xs[1], xs[3] = common, common
-            probe.SetContinuousState(xs)
-            holds, direction = self._can_hold(probe)
+                holds, direction = self._can_hold(context, common)
             if holds:
                 state.get_mutable_continuous_state().SetFromVector(xs)
                 return self._switch(context, state, STICK, 0.0)
+            stuck_slip = self._neither_stick_nor_slip(context, direction)
+            if stuck_slip is not None:
+                return stuck_slip
             return self._switch(context, state, SLIP, direction)
+
+        def _neither_stick_nor_slip(self, context, direction: float):
+            """A termination status if slipping in ``direction`` cannot start.
+
+            Slip accelerates ``edot`` in ``direction`` only if the holding
+            torque exceeds the sliding torque; a law whose static limit lies
+            below its sliding torque leaves a gap where the damper can
+            neither stick nor slip and would chatter forever (MODEL.md
+            section 2): stop the run there with a clear message.
+            """
+            hold = to_float(self.holding_torque(context))
+            sliding = to_float(self.damper.yield_torque(self._command(context)))
+            if direction * hold > sliding or sliding == 0.0:
+                return None
+            limit = to_float(self._static_limit(context))
+            return EventStatus.ReachedTermination(
+                self,
+                f"Zeno: the damper can neither stick nor slip at t = "
+                f"{context.get_time():.9f} s: holding torque {abs(hold):.6g} N·m "
+                f"exceeds the static limit {limit:.6g} N·m but not the sliding "
+                f"torque {sliding:.6g} N·m ({type(self.damper).__name__}'s static "
+                "limit must not be below its sliding torque)",
+            )
 
         def _on_breakaway(self, context, event, state):
             """Holding torque reached the static limit: slip in its direction."""
