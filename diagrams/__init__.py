@@ -15,6 +15,7 @@ from seacd_drake.diagrams.prescribed import build_prescribed
 
 BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {
     "ideal": build_prescribed,
+    "mr": build_prescribed,
 }
 
 __all__ = ["BUILDERS", "BuiltDiagram", "build"]

@@ -15,7 +15,11 @@ from typing import Any
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    FirstOrderLowPassFilter,
+    Multiplexer,
+)
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram
 
@@ -73,7 +77,15 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     builder.Connect(motor.get_motor_motion_output_port(), plant.get_motor_motion_input_port())
     builder.Connect(external.get_output_port(), plant.get_external_torque_input_port())
     command_port = strategy.GetOutputPort("damper_command")
-    builder.Connect(command_port, plant.get_damper_command_input_port())
+    # A damper whose field lags its command (MR coil L/R): a first-order
+    # low-pass, a continuous state, between the strategy and the plant.
+    lag = scenario.damper_lag() if hasattr(scenario, "damper_lag") else 0.0
+    field_port = command_port
+    if lag > 0.0:
+        field = builder.AddNamedSystem("damper_field", FirstOrderLowPassFilter(lag, 1))
+        builder.Connect(command_port, field.get_input_port())
+        field_port = field.get_output_port()
+    builder.Connect(field_port, plant.get_damper_command_input_port())
     signals = {
         "arm_motor_error": plant.get_arm_motor_error_output_port(),
         "joint_state": plant.get_joint_state_output_port(),
@@ -93,6 +105,7 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         (plant.get_state_output_port(), STATE_COLUMNS),
         (motor.get_motor_motion_output_port(), MOTION_COLUMNS),
         (command_port, ["command"]),
+        *([(field_port, ["field"])] if field_port is not command_port else []),
         (plant.get_damper_torque_output_port(), ["damper_torque"]),
     ]
     if plant.get_damper_mode_output_port() is not None:

@@ -5,7 +5,10 @@ Adding a scenario kind is one module here (a ``@register``-ed dataclass) and
 one import line below.
 """
 
-from seacd_drake.scenarios import ideal  # noqa: F401  (registers "ideal")
+from seacd_drake.scenarios import (
+    ideal,  # noqa: F401  (registers "ideal")
+    mr,  # noqa: F401  (registers "mr")
+)
 from seacd_drake.scenarios.config import (
     SCENARIOS,
     ConfigError,
