@@ -9,6 +9,12 @@ the first step that starts with ``|e| >= threshold``. Re-arming needs no
 exact time, so it costs no witness isolation (each isolation re-integrates
 a step a dozen times).
 
+The re-arm is a per-step *unrestricted* update on purpose: Drake's
+Simulator asks the systems for their active witnesses again only after an
+unrestricted update; a discrete update that re-arms would go unseen until
+some other unrestricted event happens (the passive SEA would then record
+only its first crossing).
+
 :class:`ErrorCrossingDetector` adds this to any LeafSystem that has an
 ``arm_motor_error`` input ``[e, edot]``; the owner returns
 :meth:`ErrorCrossingDetector.witnesses` from ``DoGetWitnessFunctions``.
@@ -56,7 +62,7 @@ class ErrorCrossingDetector:
             self._calc_error,
             UnrestrictedUpdateEvent(self._on_crossing),
         )
-        owner.DeclarePerStepDiscreteUpdateEvent(self._on_step_rearm)
+        owner.DeclarePerStepUnrestrictedUpdateEvent(self._on_step_rearm)
 
     @property
     def threshold(self) -> float:
@@ -79,10 +85,10 @@ class ErrorCrossingDetector:
     def _on_initialize(self, context: Context, state: State) -> None:
         self._set_armed(state, abs(self._calc_error(context)) >= self._threshold)
 
-    def _on_step_rearm(self, context: Context, discrete_state) -> EventStatus:
-        armed = discrete_state.get_mutable_vector(self._armed_index)
-        if armed.GetAtIndex(0) < 0.5 and abs(self._calc_error(context)) >= self._threshold:
-            armed.SetAtIndex(0, 1.0)
+    def _on_step_rearm(self, context: Context, state: State) -> EventStatus:
+        if (context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5
+                and abs(self._calc_error(context)) >= self._threshold):
+            self._set_armed(state, True)
             return EventStatus.Succeeded()
         return EventStatus.DidNothing()
 
