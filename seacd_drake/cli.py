@@ -164,9 +164,10 @@ def _cmd_diagram(args) -> int:
 
 from seacd_drake.analyze_command import add_analyze_parser  # noqa: E402
 from seacd_drake.bench import add_bench_parser  # noqa: E402
+from seacd_drake.sweep import add_sweep_parser  # noqa: E402
 
 COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram, add_analyze_parser,
-                            add_bench_parser]
+                            add_bench_parser, add_sweep_parser]
 
 
 def make_parser() -> argparse.ArgumentParser:
