@@ -23,6 +23,7 @@ from pydrake.systems.primitives import (
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram
 
+from seacd_drake.faults import insert_command_faults
 from seacd_drake.metrics import MetricsSpec
 from seacd_drake.motion import PrescribedMotorMotion
 from seacd_drake.plant import SeaPlant
@@ -77,13 +78,18 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     builder.Connect(motor.get_motor_motion_output_port(), plant.get_motor_motion_input_port())
     builder.Connect(external.get_output_port(), plant.get_external_torque_input_port())
     command_port = strategy.GetOutputPort("damper_command")
+    # Faults (if the scenario selects any) act on the command the strategy
+    # sends; the field lag, part of the damper, follows.
+    command_port_to_damper = insert_command_faults(
+        builder, command_port, getattr(scenario, "faults", None), low
+    )
     # A damper whose field lags its command (MR coil L/R): a first-order
     # low-pass, a continuous state, between the strategy and the plant.
     lag = scenario.damper_lag() if hasattr(scenario, "damper_lag") else 0.0
-    field_port = command_port
+    field_port = command_port_to_damper
     if lag > 0.0:
         field = builder.AddNamedSystem("damper_field", FirstOrderLowPassFilter(lag, 1))
-        builder.Connect(command_port, field.get_input_port())
+        builder.Connect(command_port_to_damper, field.get_input_port())
         field_port = field.get_output_port()
     builder.Connect(field_port, plant.get_damper_command_input_port())
     signals = {

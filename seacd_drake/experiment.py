@@ -25,6 +25,9 @@ from pydrake.systems.analysis import (
 from seacd_drake.diagrams import BuiltDiagram, build
 from seacd_drake.metrics import compute_metrics
 from seacd_drake.recording import Trace
+from seacd_drake.scenarios import validate
+from seacd_drake.stiffness import resolve_integrator
+from seacd_drake.watchdog import WallClockWatchdog
 
 
 @dataclass
@@ -56,12 +59,13 @@ class RunResult:
 
 def make_simulator(built: BuiltDiagram, scenario: Any) -> Simulator:
     """A simulator with the scenario's integrator; accuracy set on both the
-    integrator (error control) and the root context (witness isolation)."""
+    integrator (error control) and the root context (witness isolation).
+    ``integrator: auto`` is resolved from the plant's stiffness."""
     sim_cfg = scenario.simulation
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
-            integration_scheme=sim_cfg.integrator,
+            integration_scheme=resolve_integrator(sim_cfg.integrator, built.plant),
             max_step_size=sim_cfg.max_step,
             accuracy=sim_cfg.accuracy,
             use_error_control=True,
@@ -77,13 +81,25 @@ def make_simulator(built: BuiltDiagram, scenario: Any) -> Simulator:
 
 def simulate(scenario: Any, strategy: str) -> RunResult:
     """Build and run ``scenario`` with ``strategy``; never raises for a
-    failure inside the simulation (see :attr:`RunResult.status`)."""
+    failure inside the simulation (see :attr:`RunResult.status`).
+
+    Bad input raises :class:`~seacd_drake.scenarios.ConfigError` (a
+    ``ValueError``) before anything is built. A run longer than the
+    scenario's ``wall_time_limit`` stops with status ``error``."""
+    validate(scenario)
     built = build(scenario, strategy)
     simulator = make_simulator(built, scenario)
+    watchdog = None
+    if scenario.simulation.wall_time_limit > 0:
+        watchdog = WallClockWatchdog(built.diagram, scenario.simulation.wall_time_limit,
+                                     scenario.simulation.duration)
+        simulator.set_monitor(watchdog)
     status, error = "ok", None
     wall = 0.0
     try:
         simulator.Initialize()
+        if watchdog is not None:
+            watchdog.start()
         start = time.perf_counter()
         try:
             result = simulator.AdvanceTo(scenario.simulation.duration)
@@ -96,6 +112,7 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
     trace = built.trace()
     integrator = simulator.get_integrator()
     stats = {
+        "integrator": resolve_integrator(scenario.simulation.integrator, built.plant),
         "sim_wall_s": wall,
         "simulated_s": float(simulator.get_context().get_time()),
         "integrator_steps": int(integrator.get_num_steps_taken()),

@@ -25,6 +25,7 @@ from seacd_drake.scenarios.config import (
     make_scenario,
     param,
     parse_assignment,
+    parse_yaml,
     register,
     scenario_class,
     validate,
@@ -34,6 +35,6 @@ from seacd_drake.scenarios.ideal import IdealScenario
 __all__ = [
     "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
     "SimulationConfig", "ViscousDamperConfig", "apply_overrides", "describe_range",
-    "field_index", "flat_dict", "leaf_fields", "load_yaml", "make_scenario", "param",
+    "field_index", "flat_dict", "leaf_fields", "load_yaml", "make_scenario", "param", "parse_yaml",
     "parse_assignment", "register", "scenario_class", "validate",
 ]

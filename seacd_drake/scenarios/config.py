@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import reprlib
 import typing
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 import yaml
-from pydrake.common.yaml import yaml_load_typed
 
 from seacd_drake.dampers import ViscousDamper
 from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
@@ -33,7 +33,10 @@ class ConfigError(ValueError):
     """A scenario or strategy field, file or name that cannot be accepted."""
 
 
+#: ``auto`` picks an explicit or an implicit method from the plant's
+#: stiffness (:mod:`seacd_drake.stiffness`)
 INTEGRATORS = (
+    "auto",
     "runge_kutta2",
     "runge_kutta3",
     "runge_kutta5",
@@ -83,7 +86,7 @@ def _check_field(name: str, value: Any, meta: dict) -> None:
     if meta.get("choices"):
         if value not in meta["choices"]:
             raise ConfigError(
-                f"{name} = {value!r} is not accepted: {describe_range(meta)}"
+                f"{name} = {shown(value)} is not accepted: {describe_range(meta)}"
             )
         return
     if isinstance(value, bool):
@@ -100,6 +103,20 @@ def _check_field(name: str, value: Any, meta: dict) -> None:
         )
         if bad:
             raise ConfigError(f"{name} = {value:g} is out of range: accepted {accepted}")
+
+
+def _check_type(name: str, value: Any, tp: Any, meta: dict) -> None:
+    """A float field holds a real number, an int field an integer, and so on
+    (a Python user may have built the dataclass by hand)."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    ok = {
+        float: number,
+        int: number and isinstance(value, int),
+        bool: isinstance(value, bool),
+        str: isinstance(value, str),
+    }.get(tp, True)
+    if not ok:
+        raise ConfigError(f"{name} = {shown(value)} is not accepted: {_expected(tp, meta)}")
 
 
 # ---------------------------------------------------------------- parts
@@ -125,7 +142,7 @@ class MoveConfig:
     move_deg: float = param(120.0, "deg", "amplitude of the move", ge=-3600, le=3600)
     move_start: float = param(1.0, "s", "start of the move", ge=0.0)
     move_time: float = param(
-        0.02, "s", "ramp duration (the thesis' stand-in for a step)", ge=0.0, le=10.0
+        0.02, "s", "ramp duration (the thesis' stand-in for a step)", gt=0.0, le=10.0
     )
 
     def motion(self) -> PiecewiseLinearMotion:
@@ -162,7 +179,8 @@ class SimulationConfig:
 
     duration: float = param(20.0, "s", "simulated time from t = 0", gt=0.0, le=1e5)
     integrator: str = param(
-        "runge_kutta5", "", "Drake integration scheme", choices=INTEGRATORS
+        "auto", "", "Drake integration scheme (auto: by the plant's stiffness)",
+        choices=INTEGRATORS,
     )
     accuracy: float = param(
         1e-6, "", "integrator target accuracy and witness isolation", gt=0.0, le=0.1
@@ -174,6 +192,10 @@ class SimulationConfig:
     metrics_window: float = param(
         4.0, "s", "ISE and damping effort span this long after the move starts",
         gt=0.0,
+    )
+    wall_time_limit: float = param(
+        300.0, "s", "stop the run with status error after this much wall time (0: none)",
+        ge=0.0, le=1e6,
     )
 
 
@@ -222,9 +244,11 @@ def _replace_path(obj: Any, path: tuple[str, ...], value: Any) -> Any:
 
 
 def validate(scenario: Any) -> Any:
-    """Check every field's range and the cross-field rules; return it."""
-    for name, path, f, _ in leaf_fields(scenario):
-        _check_field(name, get_value(scenario, path), f.metadata)
+    """Check every field's type and range and the cross-field rules; return it."""
+    for name, path, f, tp in leaf_fields(scenario):
+        value = get_value(scenario, path)
+        _check_type(name, value, tp, f.metadata)
+        _check_field(name, value, f.metadata)
     scenario.check()
     return scenario
 
@@ -242,9 +266,33 @@ def register(cls: type) -> type:
 def scenario_class(kind: str) -> type:
     try:
         return SCENARIOS[kind]
-    except KeyError:
+    except (KeyError, TypeError):
         known = ", ".join(SCENARIOS)
-        raise ConfigError(f"scenario = {kind!r} is unknown: accepted {known}") from None
+        raise ConfigError(f"scenario = {shown(kind)} is unknown: accepted {known}") from None
+
+
+_SHOWN = reprlib.Repr()
+_SHOWN.maxstring = _SHOWN.maxother = 40
+_SHOWN.maxlevel, _SHOWN.maxlist, _SHOWN.maxdict = 2, 4, 4
+
+
+def shown(value: Any) -> str:
+    """A short one-line repr of user input, for error messages (bounded
+    even for huge or deeply nested values)."""
+    return _SHOWN.repr(value)
+
+
+def _expected(tp: Any, meta: dict) -> str:
+    """What a field of type ``tp`` accepts, in words."""
+    if meta.get("choices"):
+        return describe_range(meta)
+    if tp is bool:
+        return "true or false"
+    if tp is int:
+        return f"an integer, {describe_range(meta)}"
+    if tp is float:
+        return f"a number, {describe_range(meta)}"
+    return describe_range(meta)
 
 
 def _coerce(name: str, text: str, tp: Any, meta: dict) -> Any:
@@ -255,22 +303,35 @@ def _coerce(name: str, text: str, tp: Any, meta: dict) -> Any:
             return True
         if lowered in ("false", "0", "no", "off"):
             return False
-        raise ConfigError(f"{name} = {text!r} is not accepted: true or false")
-    if tp is int:
+    elif tp is int:
         try:
             return int(text)
         except ValueError:
-            raise ConfigError(
-                f"{name} = {text!r} is not accepted: an integer, {describe_range(meta)}"
-            ) from None
-    if tp is float:
+            pass
+    elif tp is float:
         try:
             return float(text)
         except ValueError:
-            raise ConfigError(
-                f"{name} = {text!r} is not accepted: a number, {describe_range(meta)}"
-            ) from None
-    return text.strip()
+            pass
+    else:
+        return text.strip()
+    raise ConfigError(f"{name} = {shown(text)} is not accepted: {_expected(tp, meta)}")
+
+
+def _typed_value(name: str, value: Any, tp: Any, meta: dict) -> Any:
+    """A parsed YAML value as the field's type; strings parse like ``--set``."""
+    if isinstance(value, str):
+        return _coerce(name, value, tp, meta)
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if tp is float and number:
+        return float(value)
+    if (tp is int and number and isinstance(value, int)) or (
+        tp is bool and isinstance(value, bool)
+    ):
+        return value
+    if tp not in (float, int, bool, str):  # another type: validate() judges it
+        return value
+    raise ConfigError(f"{name} = {shown(value)} is not accepted: {_expected(tp, meta)}")
 
 
 def parse_assignment(text: str) -> tuple[str, str]:
@@ -278,7 +339,7 @@ def parse_assignment(text: str) -> tuple[str, str]:
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key or not value.strip():
-        raise ConfigError(f"--set {text!r} is malformed: expected KEY=VALUE")
+        raise ConfigError(f"--set {shown(text)} is malformed: expected KEY=VALUE")
     return key, value
 
 
@@ -286,10 +347,17 @@ def apply_overrides(scenario: Any, assignments: Iterable[str]) -> Any:
     """Apply ``KEY=VALUE`` texts by leaf name, then validate."""
     index = field_index(type(scenario))
     for text in assignments:
+        key = text.partition("=")[0].strip()
+        if key in index and not text.partition("=")[2].strip():
+            f = index[key][1]
+            raise ConfigError(
+                f"--set {shown(text.strip())} has no value: expected {key}=VALUE, "
+                f"accepted {describe_range(f.metadata)}"
+            )
         key, value = parse_assignment(text)
         if key not in index:
             raise ConfigError(
-                f"--set {key} is unknown for scenario {type(scenario).kind!r}: "
+                f"--set {shown(key)} is unknown for scenario {type(scenario).kind!r}: "
                 f"accepted {', '.join(sorted(index))}"
             )
         path, f, tp = index[key]
@@ -299,36 +367,97 @@ def apply_overrides(scenario: Any, assignments: Iterable[str]) -> Any:
     return validate(scenario)
 
 
-def load_yaml(kind: str, path: str | Path) -> Any:
-    """A scenario of ``kind`` with the YAML file's fields over the defaults."""
+def _mapping_assignments(
+    cls: type, mapping: dict, prefix: tuple[str, ...], index: dict, source: str
+) -> Iterator[tuple[tuple[str, ...], Any]]:
+    """(path, value) of every entry: nested parts by field name, and at the
+    top level also leaf names (the ``--set`` keys) and ``kind``."""
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dc.fields(cls)]
+    for key, value in mapping.items():
+        if key in names:
+            tp = hints[key]
+            if not _is_dataclass_type(tp):
+                yield prefix + (key,), value
+                continue
+            if not isinstance(value, dict):
+                parts = ", ".join(f.name for f in dc.fields(tp))
+                raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: "
+                                  f"a mapping of {parts}")
+            yield from _mapping_assignments(tp, value, prefix + (key,), index, source)
+        elif not prefix and key == "kind":
+            if value != cls.kind:
+                raise ConfigError(f"{source}: kind = {shown(value)} is not accepted: "
+                                  f"this file is read as scenario {cls.kind!r}")
+        elif not prefix and isinstance(key, str) and key in index:
+            yield index[key][0], value
+        else:
+            where = ".".join(prefix) or f"scenario {cls.kind!r}"
+            accepted = ", ".join(names if prefix else sorted(index))
+            raise ConfigError(f"{source}: {shown(key)} is unknown for {where}: "
+                              f"accepted {accepted}")
+
+
+def parse_yaml(kind: str, text: str, source: str = "config", check: bool = True) -> Any:
+    """A scenario of ``kind`` with the YAML ``text``'s fields over the defaults.
+
+    Fields may be nested as in the dataclasses (``damper: {b_high: 100}``)
+    or given by their leaf names at the top (``b_high: 100``, like
+    ``--set``). Values go through the same checks as ``--set``; strings
+    parse as ``--set`` text (so ``1e6``, which YAML reads as a string, is a
+    number). Every failure is a one-line :class:`ConfigError`. With
+    ``check=False`` the cross-field rules wait (for ``--set`` to come).
+    """
     cls = scenario_class(kind)
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError(f"config file {str(path)!r} cannot be read: {err.strerror}") from None
     try:
         parsed = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        first = str(err).splitlines()[0]
-        raise ConfigError(f"config file {str(path)!r} is not valid YAML: {first}") from None
+    except RecursionError:
+        raise ConfigError(f"{source} is not valid YAML: nested too deeply") from None
+    except Exception as err:  # YAMLError, and ValueError from bad timestamps
+        lines = str(err).strip().splitlines() or [type(err).__name__]
+        raise ConfigError(f"{source} is not valid YAML: {shown(lines[0])[1:-1]}") from None
     if parsed is None:
         return validate(cls())
     if not isinstance(parsed, dict):
-        raise ConfigError(f"config file {str(path)!r} must hold a mapping of fields")
+        raise ConfigError(f"{source} must hold a mapping of fields, not {shown(parsed)}")
+    index = field_index(cls)
+    scenario = cls()
+    for path, value in _mapping_assignments(cls, parsed, (), index, source):
+        _, f, tp = index[path[-1]]
+        try:
+            typed = _typed_value(path[-1], value, tp, f.metadata)
+            _check_field(path[-1], typed, f.metadata)
+        except ConfigError as err:
+            raise ConfigError(f"{source}: {err}") from None
+        scenario = _replace_path(scenario, path, typed)
+    if not check:
+        return scenario
     try:
-        scenario = yaml_load_typed(schema=cls, data=text, defaults=cls())
-    except Exception as err:  # Drake raises RuntimeError with a long message
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ConfigError(f"config file {str(path)!r}: {first}") from None
-    return validate(scenario)
+        return validate(scenario)
+    except ConfigError as err:
+        raise ConfigError(f"{source}: {err}") from None
+
+
+def load_yaml(kind: str, path: str | Path, check: bool = True) -> Any:
+    """A scenario of ``kind`` with the YAML file's fields over the defaults
+    (see :func:`parse_yaml`)."""
+    scenario_class(kind)
+    path = Path(path)
+    source = f"config file {shown(str(path))}"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{source} is not UTF-8 text") from None
+    except OSError as err:
+        raise ConfigError(f"{source} cannot be read: {err.strerror or err}") from None
+    return parse_yaml(kind, text, source, check)
 
 
 def make_scenario(
     kind: str, config: str | Path | None = None, overrides: Iterable[str] = ()
 ) -> Any:
     """Defaults of ``kind``, then the YAML file, then ``--set`` overrides."""
-    scenario = load_yaml(kind, config) if config else validate(scenario_class(kind)())
+    scenario = load_yaml(kind, config, check=False) if config else scenario_class(kind)()
     return apply_overrides(scenario, overrides)
 
 

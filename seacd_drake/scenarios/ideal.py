@@ -15,6 +15,7 @@ from seacd_drake.scenarios.config import (
     param,
     register,
 )
+from seacd_drake.scenarios.faults import CommandFaultsConfig
 
 
 @register
@@ -34,6 +35,7 @@ class IdealScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
+    faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 
     def damper_law(self) -> DamperLaw:
         return self.damper.law()
