@@ -14,6 +14,7 @@ from seacd_drake.scenarios.config import (
     param,
     register,
 )
+from seacd_drake.scenarios.faults import CommandFaultsConfig
 
 #: the fluid's yield-stress range (LORD MRF-140CG, thesis table 5), Pa
 MRF_140CG_MAX_YIELD_STRESS = 60e3
@@ -65,6 +66,7 @@ class MrScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=_chapter5_control)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
+    faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 
     def damper_law(self) -> DamperLaw:
         return self.damper.law()
