@@ -29,17 +29,17 @@ in the parent.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from seacd_drake.progress import ProgressBar
+from seacd_drake.workers import process_pool
 
 if TYPE_CHECKING:
     from seacd_drake.recording import Trace
@@ -228,9 +228,7 @@ def execute(cases: Sequence[BenchCase], workers: int,
             outcomes[i] = run_case(case)
             on_done(outcomes[i])
     else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(cases)),
-                                 mp_context=context) as pool:
+        with process_pool(min(workers, len(cases))) as pool:
             futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
             try:
                 for future in as_completed(futures):

@@ -29,13 +29,11 @@ import hashlib
 import itertools
 import json
 import math
-import multiprocessing
 import os
 import socket
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as futures_completed
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -47,6 +45,7 @@ import yaml
 from seacd_drake.progress import ProgressBar
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value
+from seacd_drake.workers import process_pool
 
 #: columns that say where and how long a run took: they differ between
 #: two executions of the same spec, every other column is reproducible
@@ -511,8 +510,7 @@ def _run_processes(tasks: Sequence[SweepTask], workers: int,
                    on_row: Callable[[dict], None]) -> int:
     """Returns the number of runs lost to a crashed worker (not written)."""
     lost = 0
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with process_pool(workers) as pool:
         futures = [pool.submit(run_task, task) for task in tasks]
         try:
             for future in futures_completed(futures):

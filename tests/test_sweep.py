@@ -186,3 +186,12 @@ def test_cli_sweep_writes_rows_and_box_plots(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(out), "--scheduler", "udp://x"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 3 and "cannot be read" in lines[0] and ".csv or .parquet" in lines[1]
+
+
+def test_shipped_example_specs_are_valid():
+    from pathlib import Path
+
+    specs = sorted((Path(__file__).parents[1] / "examples" / "sweeps").glob("*.yaml"))
+    assert specs
+    for path in specs:
+        assert sweep.expand(sweep.load_spec(path)), path

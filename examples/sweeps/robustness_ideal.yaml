@@ -1,0 +1,15 @@
+# Robustness of every strategy on the ideal scenario to +-20 % model error
+# in arm inertia and spring rate: 120 paired samples (every strategy sees the
+# same 120 plants). Box plots:
+#   seacd sweep examples/sweeps/robustness_ideal.yaml --plot results/robust_ideal.png
+description: +-20 % inertia and stiffness, ideal scenario, every strategy
+scenario: ideal
+strategies: all
+set:
+  duration: 8.0          # s: the 4 s metrics window and the ringing of the damped cases
+random:
+  count: 120
+  seed: 2026
+  fields:
+    Jl: {scale: [0.8, 1.2]}     # kg·m², around the default 5
+    k: {scale: [0.8, 1.2]}      # N·m/rad, around the default 80
