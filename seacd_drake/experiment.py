@@ -12,6 +12,7 @@ solver error) still returns what was recorded, with ``status`` and
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,6 +24,7 @@ from pydrake.systems.analysis import (
 )
 
 from seacd_drake.diagrams import BuiltDiagram, build
+from seacd_drake.isolation import Monitor, WitnessStepLimiter, chain_monitors
 from seacd_drake.metrics import compute_metrics
 from seacd_drake.recording import Trace
 from seacd_drake.scenarios import validate
@@ -57,10 +59,13 @@ class RunResult:
         return out
 
 
-def make_simulator(built: BuiltDiagram, scenario: Any) -> Simulator:
+def make_simulator(built: BuiltDiagram, scenario: Any,
+                   monitors: Sequence[Monitor] = ()) -> Simulator:
     """A simulator with the scenario's integrator; accuracy set on both the
     integrator (error control) and the root context (witness isolation).
-    ``integrator: auto`` is resolved from the plant's stiffness."""
+    ``integrator: auto`` is resolved from the plant's stiffness. Its monitor
+    runs a :class:`~seacd_drake.isolation.WitnessStepLimiter` (cheap witness
+    isolation), then ``monitors``."""
     sim_cfg = scenario.simulation
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(
@@ -76,6 +81,7 @@ def make_simulator(built: BuiltDiagram, scenario: Any) -> Simulator:
     context.SetAccuracy(sim_cfg.accuracy)
     simulator.get_mutable_integrator().set_target_accuracy(sim_cfg.accuracy)
     built.set_initial_state(context)
+    simulator.set_monitor(chain_monitors([WitnessStepLimiter(simulator), *monitors]))
     return simulator
 
 
@@ -88,12 +94,11 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
     scenario's ``wall_time_limit`` stops with status ``error``."""
     validate(scenario)
     built = build(scenario, strategy)
-    simulator = make_simulator(built, scenario)
     watchdog = None
     if scenario.simulation.wall_time_limit > 0:
         watchdog = WallClockWatchdog(built.diagram, scenario.simulation.wall_time_limit,
                                      scenario.simulation.duration)
-        simulator.set_monitor(watchdog)
+    simulator = make_simulator(built, scenario, [watchdog] if watchdog else [])
     status, error = "ok", None
     wall = 0.0
     try:
