@@ -11,11 +11,13 @@ from collections.abc import Callable
 from typing import Any
 
 from seacd_drake.diagrams.built import BuiltDiagram
+from seacd_drake.diagrams.impact import build_impact
 from seacd_drake.diagrams.prescribed import build_prescribed
 
 BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {
     "ideal": build_prescribed,
     "mr": build_prescribed,
+    "impact": build_impact,
 }
 
 __all__ = ["BUILDERS", "BuiltDiagram", "build"]

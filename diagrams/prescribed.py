@@ -10,11 +10,13 @@ The motor follows the commanded move exactly; only the arm is integrated.
 
 from __future__ import annotations
 
+import dataclasses as dc
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
     ConstantVectorSource,
     FirstOrderLowPassFilter,
@@ -53,8 +55,29 @@ def _set_initial_state(root_context, plant, motor) -> None:
     motor.set_initial_state(root_context)
 
 
-def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
-    """Wire ``scenario`` (ideal or mr) with the strategy ``strategy_name``."""
+@dc.dataclass
+class LoadWiring:
+    """What a load on the arm (an obstacle, a torque pulse) adds to the diagram."""
+
+    #: drives the plant's ``external_torque`` input
+    external_torque: OutputPort
+    #: the damper command after the load's own logic (e.g. a collision reflex)
+    damper_command: OutputPort
+    #: extra recorded ``(port, column names)``
+    groups: list = dc.field(default_factory=list)
+    systems: dict = dc.field(default_factory=dict)
+
+
+#: ``load(builder, plant, motor, scenario, damper_command) -> LoadWiring``
+LoadFactory = Callable[[DiagramBuilder, Any, Any, Any, OutputPort], LoadWiring]
+
+
+def build_prescribed(scenario: Any, strategy_name: str,
+                     load: LoadFactory | None = None) -> BuiltDiagram:
+    """Wire ``scenario`` (ideal or mr) with the strategy ``strategy_name``.
+
+    ``load`` replaces the zero external torque (see :class:`LoadWiring`).
+    """
     builder = DiagramBuilder()
     damper = scenario.damper_law()
     plant = builder.AddNamedSystem(
@@ -62,7 +85,6 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     )
     motion = scenario.move.motion()
     motor = builder.AddNamedSystem("motor_motion", PrescribedMotorMotion(motion))
-    external = builder.AddNamedSystem("external_torque", ConstantVectorSource([0.0]))
     low, high = scenario.command_range()
     setup = StrategySetup(
         damper=damper,
@@ -76,12 +98,17 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
 
     builder.Connect(motor.get_motor_motion_output_port(), plant.get_motor_motion_input_port())
-    builder.Connect(external.get_output_port(), plant.get_external_torque_input_port())
     command_port = strategy.GetOutputPort("damper_command")
+    if load is None:
+        external = builder.AddNamedSystem("external_torque", ConstantVectorSource([0.0]))
+        wiring = LoadWiring(external.get_output_port(), command_port)
+    else:
+        wiring = load(builder, plant, motor, scenario, command_port)
+    builder.Connect(wiring.external_torque, plant.get_external_torque_input_port())
     # Faults (if the scenario selects any) act on the command the strategy
-    # sends; the field lag, part of the damper, follows.
+    # (and a load's reflex) sends; the field lag, part of the damper, follows.
     command_port_to_damper = insert_command_faults(
-        builder, command_port, getattr(scenario, "faults", None), low
+        builder, wiring.damper_command, getattr(scenario, "faults", None), low
     )
     # A damper whose field lags its command (MR coil L/R): a first-order
     # low-pass, a continuous state, between the strategy and the plant.
@@ -113,6 +140,7 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         (command_port, ["command"]),
         *([(field_port, ["field"])] if field_port is not command_port else []),
         (plant.get_damper_torque_output_port(), ["damper_torque"]),
+        *wiring.groups,
     ]
     if plant.get_damper_mode_output_port() is not None:
         groups.append((plant.get_damper_mode_output_port(), ["slipping", "direction"]))
@@ -145,5 +173,5 @@ def build_prescribed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         diagram, plant, strategy, recorder, spec,
         derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k),
         set_initial_state=lambda root: _set_initial_state(root, plant, motor),
-        systems={"motor_motion": motor},
+        systems={"motor_motion": motor, **wiring.systems},
     )

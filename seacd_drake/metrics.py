@@ -24,7 +24,8 @@ import numpy as np
 from seacd_drake.recording import STEP_END, STEP_START, Trace
 
 #: derivative column of each Hermite-interpolated column
-RATES = {"e": "edot", "thl": "wl", "thm": "wm", "reference": "reference_rate"}
+RATES = {"e": "edot", "thl": "wl", "thm": "wm", "reference": "reference_rate",
+         "contact_torque": "contact_torque_rate"}
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
 
@@ -254,6 +255,10 @@ def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | 
         metrics["stick_time_s"] = dense.held_integral((~slipping).astype(float),
                                                       t_move, math.inf)
         metrics["mode_switches"] = int(np.count_nonzero(slipping[1:] != slipping[:-1]))
+    if "contact_torque" in cols:
+        from seacd_drake.impact_metrics import contact_metrics
+
+        metrics.update(contact_metrics(dense, t_move, spec.spring_rate))
     return metrics
 
 

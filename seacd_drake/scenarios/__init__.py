@@ -7,6 +7,7 @@ one import line below.
 
 from seacd_drake.scenarios import (
     ideal,  # noqa: F401  (registers "ideal")
+    impact,  # noqa: F401  (registers "impact")
     mr,  # noqa: F401  (registers "mr")
 )
 from seacd_drake.scenarios.config import (
