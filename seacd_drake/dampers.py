@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import pydrake.math as drake_math
@@ -171,6 +171,11 @@ class MrDamper(DamperLaw):
     command_name = "yield_stress"
     command_unit = "Pa"
 
+    #: yield torque per unit yield stress, N·m/Pa (m^3); set from the geometry
+    c_yield: float = field(init=False, repr=False, compare=False)
+    #: post-yield viscous coefficient, N·m·s/rad; set from geometry and fluid
+    c_visc: float = field(init=False, repr=False, compare=False)
+
     def __post_init__(self) -> None:
         _check("R1", self.R1, ge=0.0)
         _check("R2", self.R2, gt=self.R1)
@@ -178,16 +183,14 @@ class MrDamper(DamperLaw):
         _check("n", self.n, gt=0)
         _check("eta", self.eta, ge=0.0)
         _check("yield_stress_max", self.yield_stress_max, ge=0.0)
-
-    @property
-    def c_yield(self) -> float:
-        """Yield torque per unit yield stress, N·m/Pa (m^3)."""
-        return self.n * (2.0 / 3.0) * math.pi * (self.R2**3 - self.R1**3)
-
-    @property
-    def c_visc(self) -> float:
-        """Post-yield viscous coefficient, N·m·s/rad."""
-        return self.n * math.pi * self.eta * (self.R2**4 - self.R1**4) / (2.0 * self.h)
+        # cached: the plant calls the law in every derivative evaluation
+        object.__setattr__(
+            self, "c_yield", self.n * (2.0 / 3.0) * math.pi * (self.R2**3 - self.R1**3)
+        )
+        object.__setattr__(
+            self, "c_visc",
+            self.n * math.pi * self.eta * (self.R2**4 - self.R1**4) / (2.0 * self.h),
+        )
 
     @property
     def command_range(self) -> tuple[float, float]:

@@ -64,6 +64,9 @@ from seacd_drake.signals import (
 SLIP, STICK = 1.0, 0.0
 #: relative speed below which a stuck damper counts as still stuck, rad/s
 STICK_SPEED_TOLERANCE = 1e-9
+#: a stop witness that fires with a relative speed above this, rad/s, was not
+#: a stop (only a stale direction); a true stop is isolated to ~accel * 1e-8 s
+STOP_SPEED_TOLERANCE = 1e-4
 #: mode switches closer than this count towards the Zeno guard, s
 ZENO_INTERVAL = 1e-9
 #: this many consecutive fast switches stop the run
@@ -76,6 +79,8 @@ class DamperCommandError(ValueError):
 
 def to_float(value: Any) -> float:
     """The double value of a float, AutoDiffXd or constant Expression."""
+    if type(value) is float:
+        return value
     if isinstance(value, AutoDiffXd):
         return float(value.value())
     if isinstance(value, Expression):
@@ -435,11 +440,23 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
         def DoGetWitnessFunctions(self, context):
             if self._mode_index is None:
                 return []
+            # Drake re-determines the active witnesses only after unrestricted
+            # updates, so this list may depend on the mode but not on inputs.
             if self.is_stuck(context):
                 return [self._break_positive_witness, self._break_negative_witness]
             return [self._stop_witness]
 
         def _calc_slip_speed(self, context):
+            """``edot * direction``; a positive constant while the damper has
+            neither a yield nor a static torque (field off, caliper open):
+            then a stop changes nothing, and locating it would cost a dozen
+            re-integrations. The per-step check keeps the direction current
+            meanwhile, and a command that rises again from exactly zero does
+            so at an event or from a step's start, where that check has run."""
+            command = self._command(context)
+            if (to_float(self.damper.yield_torque(command)) == 0.0
+                    and to_float(self.damper.static_limit(command)) == 0.0):
+                return 1.0
             x = self._x(context)
             _, wm, _, _ = self._motor(context)
             return (x[1] - wm) * self._direction(context)
@@ -482,6 +499,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             """Slip reached edot = 0: stick if the damper can hold, else reverse."""
             x = self._x(context)
             _, wm, _, _ = self._motor(context)
+            edot = to_float(x[1] - wm)
+            if abs(edot) > STOP_SPEED_TOLERANCE:
+                # Not a stop: the yield torque rose from zero inside a step in
+                # which edot had changed sign (see _calc_slip_speed). Only
+                # the direction was stale.
+                return self._switch(context, state, SLIP, _sign(edot))
             xs = x.copy()
             if self.prescribed:
                 xs[1] = wm
@@ -507,11 +530,11 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             neither stick nor slip and would chatter forever (MODEL.md
             section 2): stop the run there with a clear message.
             """
-            hold = to_float(self.holding_torque(context))
             sliding = to_float(self.damper.yield_torque(self._command(context)))
-            if direction * hold > sliding or sliding == 0.0:
-                return None
             limit = to_float(self._static_limit(context))
+            hold = to_float(self.holding_torque(context))
+            if limit >= sliding or direction * hold > sliding:
+                return None
             return EventStatus.ReachedTermination(
                 self,
                 f"Zeno: the damper can neither stick nor slip at t = "
@@ -526,6 +549,9 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             holds, direction = self._can_hold(context)
             if holds:  # isolated just before the limit; the margin is ~0
                 direction = _sign(to_float(self.holding_torque(context)))
+            stuck_slip = self._neither_stick_nor_slip(context, direction)
+            if stuck_slip is not None:
+                return stuck_slip
             return self._switch(context, state, SLIP, direction)
 
         def _on_step_reconcile_mode(self, context, discrete_state):
@@ -552,6 +578,10 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 return EventStatus.DidNothing()
             if new == (STICK if stuck else SLIP, direction):
                 return EventStatus.DidNothing()
+            if new[0] == SLIP and abs(edot) <= STICK_SPEED_TOLERANCE:
+                stuck_slip = self._neither_stick_nor_slip(context, new[1])
+                if stuck_slip is not None:
+                    return stuck_slip
             discrete_state.get_mutable_vector(self._mode_index).SetFromVector(list(new))
             return EventStatus.Succeeded()
 
