@@ -16,6 +16,7 @@ from seacd_drake.scenarios.config import (
     register,
 )
 from seacd_drake.scenarios.faults import CommandFaultsConfig
+from seacd_drake.scenarios.lqr_config import LqrConfig
 
 
 @register
@@ -34,6 +35,7 @@ class IdealScenario:
     damper: ViscousDamperConfig = dc.field(default_factory=ViscousDamperConfig)
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
+    lqr: LqrConfig = dc.field(default_factory=LqrConfig)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 

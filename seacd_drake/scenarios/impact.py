@@ -46,6 +46,7 @@ from seacd_drake.scenarios.config import (
     param,
     register,
 )
+from seacd_drake.scenarios.lqr_config import LqrConfig
 
 
 @dc.dataclass
@@ -92,6 +93,7 @@ class ImpactScenario:
     impact: ObstacleConfig = dc.field(default_factory=ObstacleConfig)
     reflex: ReflexConfig = dc.field(default_factory=ReflexConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
+    lqr: LqrConfig = dc.field(default_factory=LqrConfig)
     simulation: SimulationConfig = dc.field(default_factory=_impact_simulation)
 
     def damper_law(self) -> DamperLaw:

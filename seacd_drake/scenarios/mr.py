@@ -15,6 +15,7 @@ from seacd_drake.scenarios.config import (
     register,
 )
 from seacd_drake.scenarios.faults import CommandFaultsConfig
+from seacd_drake.scenarios.lqr_config import LqrConfig
 
 #: the fluid's yield-stress range (LORD MRF-140CG, thesis table 5), Pa
 MRF_140CG_MAX_YIELD_STRESS = 60e3
@@ -65,6 +66,7 @@ class MrScenario:
     damper: MrDamperConfig = dc.field(default_factory=MrDamperConfig)
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=_chapter5_control)
+    lqr: LqrConfig = dc.field(default_factory=LqrConfig)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 

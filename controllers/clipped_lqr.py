@@ -1,0 +1,99 @@
+"""Clipped-optimal control: an LQR for a fully active damper, clipped to the
+semi-active set (the classic semi-active baseline, e.g. Dyke et al. 1996).
+
+1. Drake ``Linearize`` gives the plant in slip at the released command
+   (:mod:`seacd_drake.analysis`), in the error coordinates ``z = [e, edot]``
+   that the strategy reads (the same ``A`` for a motor at rest); a fully
+   active damper torque ``u`` acts on the arm as ``-u``, so ``B = -B_torque``.
+2. Drake ``LinearQuadraticRegulator(A, B, Q, R)`` gives ``u* = -K z``.
+3. A semi-active damper can only make a torque against ``edot``, between its
+   lowest and highest setting at this ``edot``; the strategy asks for the
+   command whose torque is nearest ``u*`` (every damper law here is affine in
+   its command, so this is a clip of a linear interpolation). With the
+   default weights ``u*`` carries a spring-like ``e`` term, so near
+   ``edot = 0`` the clip gives "high while ``e*edot > 0`` (diverging), low
+   while converging": the thesis' bang-bang intuition falls out of the LQR.
+
+A sampled controller (period ``lqr_period``): the command changes with
+periodic unrestricted updates, as every strategy's must.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.controllers import LinearQuadraticRegulator
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from seacd_drake.controllers.strategy_setup import StrategySetup
+
+from seacd_drake.analysis import bare_plant, damping_levels, linearize, operating_point
+from seacd_drake.dampers import DamperLaw
+from seacd_drake.scenarios.lqr_config import LqrConfig
+from seacd_drake.signals import ArmMotorError
+
+
+def semi_active_command(law: DamperLaw, desired: float, edot: float) -> float:
+    """The command whose damper torque is nearest ``desired`` at ``edot``.
+
+    Torques are signed like ``tau_d`` (positive opposes positive ``edot``).
+    """
+    low, high = law.command_range
+    if edot == 0.0:
+        return low  # nothing to dissipate; stay compliant
+    t_low, t_high = (law.yield_torque(c) + law.viscous_coefficient(c) * abs(edot)
+                     for c in (low, high))
+    wanted = desired * np.sign(edot)  # magnitude wanted against edot
+    if t_high == t_low:
+        return low
+    level = float(np.clip((wanted - t_low) / (t_high - t_low), 0.0, 1.0))
+    return low + level * (high - low)
+
+
+def lqr_gain(scenario, cfg: LqrConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(K, A, B) of the active-damper LQR on ``scenario``'s linearized plant."""
+    plant = bare_plant(scenario)
+    context = operating_point(plant, damping_levels(scenario)[0])
+    motion = linearize(plant, context, plant.get_motor_motion_input_port(),
+                       plant.get_arm_motor_error_output_port())
+    torque = linearize(plant, context, plant.get_external_torque_input_port(),
+                       plant.get_arm_motor_error_output_port())
+    A, B = motion.A, -torque.B
+    Q = np.diag([cfg.lqr_error_weight, cfg.lqr_rate_weight])
+    K, _ = LinearQuadraticRegulator(A, B, Q, np.array([[cfg.lqr_torque_weight]]))
+    return K, A, B
+
+
+class ClippedLqrDamperController(LeafSystem):
+    """Input ``arm_motor_error`` ``[e, edot]``; output ``damper_command``."""
+
+    def __init__(self, law: DamperLaw, K: np.ndarray, period: float) -> None:
+        super().__init__()
+        self._law, self._K = law, np.asarray(K, dtype=float).reshape(1, 2)
+        self._error_port = self.DeclareVectorInputPort(
+            "arm_motor_error", BasicVector(ArmMotorError.size))
+        self._command_index = self.DeclareDiscreteState([law.command_range[0]])
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._on_tick)
+        self._damper_command_port = self.DeclareStateOutputPort(
+            "damper_command", self._command_index)
+
+    @property
+    def gain(self) -> np.ndarray:
+        return self._K.copy()
+
+    def get_arm_motor_error_input_port(self):
+        return self._error_port
+
+    def get_damper_command_output_port(self):
+        return self._damper_command_port
+
+    def _on_tick(self, context: Context, state: State) -> None:
+        z = self._error_port.Eval(context)
+        desired = float(-(self._K @ z)[0])
+        command = semi_active_command(self._law, desired, float(z[1]))
+        state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, command)
+
+
+def make_clipped_lqr(setup: StrategySetup) -> ClippedLqrDamperController:
+    """The clipped-LQR baseline (fields from the scenario's ``lqr`` part)."""
+    cfg = getattr(setup.scenario, "lqr", None) or LqrConfig()
+    K, _, _ = lqr_gain(setup.scenario, cfg)
+    return ClippedLqrDamperController(setup.damper, K, cfg.lqr_period)
