@@ -228,6 +228,8 @@ def execute(cases: Sequence[BenchCase], workers: int,
             outcomes[i] = run_case(case)
             on_done(outcomes[i])
     else:
+        import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
+
         with process_pool(min(workers, len(cases))) as pool:
             futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
             try:

@@ -509,6 +509,8 @@ def _run_local(tasks: Sequence[SweepTask], on_row: Callable[[dict], None]) -> No
 def _run_processes(tasks: Sequence[SweepTask], workers: int,
                    on_row: Callable[[dict], None]) -> int:
     """Returns the number of runs lost to a crashed worker (not written)."""
+    import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
+
     lost = 0
     with process_pool(workers) as pool:
         futures = [pool.submit(run_task, task) for task in tasks]
