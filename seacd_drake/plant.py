@@ -293,11 +293,13 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             return to_float(context.get_discrete_state(self._mode_index).GetAtIndex(1))
 
         def _x(self, context):
+            # Not the state output port's Eval: its cache entry was seen stale
+            # at event times inside DoCalcTimeDerivatives (Drake 1.51.1).
             return context.get_continuous_state_vector().CopyToVector()
 
         def _command(self, context):
             """The raw damper command; every law clips it to its range."""
-            command = self._damper_command_port.Eval(context)[0]
+            command = self._damper_command_port.Eval(context).item(0)
             if isinstance(command, float) and command != command:  # NaN
                 raise DamperCommandError(
                     f"damper_command is NaN at t = {context.get_time():.6f} s: "
@@ -321,15 +323,17 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             given mode (default: the context's); ``dwm`` is None when prescribed.
             This is the hot path of every simulation: keep it lean.
             """
-            x = context.get_continuous_state_vector().CopyToVector()
+            # Python scalars (tolist / item), not numpy ones: arithmetic on
+            # numpy scalars is ~10x slower, and this runs per derivative.
+            x = self._x(context).tolist()
             e, wl = x[0], x[1]
             if self.prescribed:
-                _, wm, am = self._motor_motion_port.Eval(context)
+                _, wm, am = self._motor_motion_port.Eval(context).tolist()
                 tau_m = None
             else:
                 wm, am = x[3], None
-                tau_m = self._motor_torque_port.Eval(context)[0]
-            tau_ext = self._external_torque_port.Eval(context)[0]
+                tau_m = self._motor_torque_port.Eval(context).item(0)
+            tau_ext = self._external_torque_port.Eval(context).item(0)
             command = self._command(context)
             if self._mode_index is None:
                 stuck, direction = False, 0.0
@@ -394,7 +398,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             xdot = [edot, dwl] if self.prescribed else [edot, dwl, wm, dwm]
             if self.energy_accounting:
                 xdot.extend(self._power_flows(x, wm, tau_m, tau_ext, edot, tau_d))
-            derivatives.get_mutable_vector().SetFromVector(xdot)
+            derivatives.SetFromVector(xdot)
 
         def _power_flows(self, x, wm, tau_m, tau_ext, edot, tau_d):
             """(motor, damper, external, friction) power, W."""
