@@ -46,7 +46,7 @@ from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from pydrake.systems.primitives import Linearize
 
 from seacd_drake.dampers import DamperLaw, ViscousDamper
-from seacd_drake.plant import SLIP, SeaPlant
+from seacd_drake.plant import SeaPlant
 
 #: the thesis' strong-damper cases (chapter 2), drawn in the Bode figure
 THESIS_B_HIGH = (10.0, 20.0, 50.0, 100.0, 200.0)
@@ -211,9 +211,8 @@ def operating_point(plant, damping: float):
         context, [_viscous_command(plant.damper, damping)])
     plant.get_external_torque_input_port().FixValue(context, [0.0])
     plant.get_motor_motion_input_port().FixValue(context, [0.0, 0.0, 0.0])
-    if plant.get_damper_mode_output_port() is not None:
-        # slip, positive direction: the yield torque is a constant there
-        context.SetDiscreteState(0, [SLIP, 1.0])
+    # slip, positive direction: the yield torque is a constant there
+    plant.set_slip_mode(context, 1.0)
     return context
 
 

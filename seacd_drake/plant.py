@@ -281,6 +281,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 context.SetDiscreteState(self._mode_index, [STICK, 0.0])
                 context.SetDiscreteState(self._zeno_index, [-math.inf, 0.0])
 
+        def set_slip_mode(self, context, direction: float = 1.0) -> None:
+            """Put a stick/slip plant in slip in ``direction`` (+1 / -1), e.g. to
+            linearize it there; nothing for a damper that cannot stick."""
+            if self._mode_index is not None:
+                context.SetDiscreteState(self._mode_index, [SLIP, direction])
+
         def is_stuck(self, context) -> bool:
             if self._mode_index is None:
                 return False
