@@ -29,6 +29,7 @@ in the parent.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -219,10 +220,18 @@ def _one_line(err: BaseException) -> str:
 
 
 def execute(cases: Sequence[BenchCase], workers: int,
-            on_done: Callable[[CaseOutcome], None] = lambda o: None) -> list[CaseOutcome]:
+            on_done: Callable[[CaseOutcome], None] = lambda o: None,
+            expected_s: dict[BenchCase, float] | None = None) -> list[CaseOutcome]:
     """Run ``cases`` on ``workers`` processes (1: in this process); outcomes
-    come back in plan order whatever order they finish in."""
+    come back in plan order whatever order they finish in.
+
+    ``expected_s`` (wall times of an earlier run) orders the submissions
+    longest first, so a long run does not start last on an idle pool;
+    cases without a time go first.
+    """
     outcomes: dict[int, CaseOutcome] = {}
+    expected = expected_s or {}
+    order = sorted(range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))
     if workers <= 1 or len(cases) <= 1:
         for i, case in enumerate(cases):
             outcomes[i] = run_case(case)
@@ -231,7 +240,7 @@ def execute(cases: Sequence[BenchCase], workers: int,
         import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
 
         with process_pool(min(workers, len(cases))) as pool:
-            futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
+            futures = {pool.submit(run_case, cases[i]): i for i in order}
             try:
                 for future in as_completed(futures):
                     i = futures[future]
@@ -365,6 +374,25 @@ def _optimum_solver() -> Callable[[Any, float], dict] | None:
 # ---------------------------------------------------------------- main
 
 
+def previous_wall_times(path: Path) -> dict[tuple[str, str, str], float]:
+    """Wall time of each case in an earlier ``results.csv`` (empty if none)."""
+    import csv
+
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError:
+        return {}
+    times: dict[tuple[str, str, str], float] = {}
+    for row in rows:
+        try:
+            times[(row["scenario"], row["strategy"], row.get("variant") or "")] = \
+                float(row["wall_s"])
+        except (KeyError, ValueError):
+            continue
+    return times
+
+
 def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
               strategies: Sequence[str] | None = None, overrides: Sequence[str] = (),
               full: bool = False, workers: int | None = None,
@@ -380,8 +408,11 @@ def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
         tail = "" if outcome.status == "ok" else f" ({outcome.status})"
         bar.advance(f"{outcome.case.name}{tail}")
 
+    before = previous_wall_times(out / "results.csv")
+    expected = {c: before[(c.scenario, c.strategy, c.variant)] for c in cases
+                if (c.scenario, c.strategy, c.variant) in before}
     try:
-        outcomes = execute(cases, workers, on_done)
+        outcomes = execute(cases, workers, on_done, expected)
     finally:
         bar.close()
     out.mkdir(parents=True, exist_ok=True)
