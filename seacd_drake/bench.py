@@ -20,6 +20,9 @@ Outputs in the folder ``DIR``:
   strategy (``SCENARIO_bars.png``); ``tradeoff.png``, each strategy as a
   point in the ISE-versus-damping-effort plane, one panel per scenario,
   with the offline optimum's curve on ``ideal`` under ``--full``;
+- ``optimum.csv`` (``--full``, when the offline optimal-control module
+  exists): the optimum's ISE and effort at each budget of
+  :data:`OPTIMUM_BUDGETS`;
 - ``diagrams/``: each Diagram's Graphviz DOT (and SVG when ``dot`` exists).
 
 Runs go to a pool of worker processes (one per core by default); each
@@ -219,6 +222,40 @@ def _one_line(err: BaseException) -> str:
     return text.splitlines()[0] if text else type(err).__name__
 
 
+def parallel_map(func: Callable, items: Sequence, workers: int,
+                 on_done: Callable[[Any], None] = lambda r: None,
+                 order: Sequence[int] | None = None) -> list:
+    """``[func(item) for item in items]`` on ``workers`` processes (1: in
+    this process), submitted in ``order``; results in the items' order,
+    ``on_done`` called as each finishes."""
+    results: dict[int, Any] = {}
+    order = list(order) if order is not None else list(range(len(items)))
+    if workers <= 1 or len(items) <= 1:
+        for i in order:
+            results[i] = func(items[i])
+            on_done(results[i])
+    else:
+        import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
+
+        with process_pool(min(workers, len(items))) as pool:
+            futures = {pool.submit(func, items[i]): i for i in order}
+            try:
+                for future in as_completed(futures):
+                    i = futures[future]
+                    results[i] = future.result()
+                    on_done(results[i])
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+    return [results[i] for i in range(len(items))]
+
+
+def _run_item(item):
+    """A benchmark case, or an offline-optimum task ``(overrides, budget)``."""
+    return run_case(item) if isinstance(item, BenchCase) else optimum_point(item)
+
+
 def execute(cases: Sequence[BenchCase], workers: int,
             on_done: Callable[[CaseOutcome], None] = lambda o: None,
             expected_s: dict[BenchCase, float] | None = None) -> list[CaseOutcome]:
@@ -229,28 +266,48 @@ def execute(cases: Sequence[BenchCase], workers: int,
     longest first, so a long run does not start last on an idle pool;
     cases without a time go first.
     """
-    outcomes: dict[int, CaseOutcome] = {}
     expected = expected_s or {}
     order = sorted(range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))
-    if workers <= 1 or len(cases) <= 1:
-        for i, case in enumerate(cases):
-            outcomes[i] = run_case(case)
-            on_done(outcomes[i])
-    else:
-        import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
+    return parallel_map(run_case, cases, workers, on_done, order)
 
-        with process_pool(min(workers, len(cases))) as pool:
-            futures = {pool.submit(run_case, cases[i]): i for i in order}
-            try:
-                for future in as_completed(futures):
-                    i = futures[future]
-                    outcomes[i] = future.result()
-                    on_done(outcomes[i])
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
-    return [outcomes[i] for i in range(len(cases))]
+
+# ---------------------------------------------------------------- offline optimum
+
+
+def optimum_available() -> bool:
+    """Whether the offline optimal-control module (``seacd optimal``) exists."""
+    try:
+        from seacd_drake import optimal
+    except ImportError:
+        return False
+    return callable(getattr(optimal, "optimal_schedule", None))
+
+
+def optimum_point(task: tuple[tuple[str, ...], float]) -> dict[str, Any]:
+    """The offline optimum on ``ideal`` at one effort budget, as a row
+    (``budget_s``, ``status``, ``damping_effort_s``, ``ise_deg2s``, ...)."""
+    from seacd_drake import optimal
+    from seacd_drake.scenarios import make_scenario
+
+    overrides, budget = task
+    start = time.perf_counter()
+    row: dict[str, Any] = {"scenario": "ideal", "strategy": "optimal", "budget_s": budget}
+    try:
+        scenario = make_scenario("ideal", overrides=(*overrides, f"effort_budget={budget!r}"))
+        summary = optimal.optimal_schedule(scenario).summary()
+        row.update(status="ok", error=None)
+        row.update({k: v for k, v in summary.items() if k not in row})
+    except Exception as err:  # noqa: BLE001 (the curve is optional: a row says why)
+        row.update(status="error", error=f"{type(err).__name__}: {_one_line(err)}")
+    row["wall_s"] = time.perf_counter() - start
+    return row
+
+
+def optimum_curve(rows: Sequence[dict]) -> list[tuple[float, float]]:
+    """(effort, ISE) points of the finished optimum rows."""
+    return sorted((float(r["damping_effort_s"]), float(r["ise_deg2s"])) for r in rows
+                  if r.get("status") == "ok" and r.get("damping_effort_s") is not None
+                  and r.get("ise_deg2s") is not None)
 
 
 # ---------------------------------------------------------------- outputs
@@ -307,7 +364,8 @@ def _write_diagrams(out: Path, outcomes: Sequence[CaseOutcome]) -> list[Path]:
     return written
 
 
-def _write_figures(out: Path, outcomes: Sequence[CaseOutcome], full: bool) -> list[Path]:
+def _write_figures(out: Path, outcomes: Sequence[CaseOutcome],
+                   optimum: dict[str, list[tuple[float, float]]]) -> list[Path]:
     from seacd_drake.bench_plots import plot_metric_bars, plot_tradeoff
     from seacd_drake.plots import plot_response
     from seacd_drake.scenarios import make_scenario
@@ -330,45 +388,10 @@ def _write_figures(out: Path, outcomes: Sequence[CaseOutcome], full: bool) -> li
             print(f"bench: no response plot for {kind}: {err}", file=sys.stderr)
         written.append(plot_metric_bars([o.row | {"strategy": o.label} for o in runs],
                                         out / f"{kind}_bars.png", kind, order=order))
-    optimum = _optimum_curves(outcomes) if full else {}
     written.append(plot_tradeoff(
         {k: [o.row | {"strategy": o.label} for o in v] for k, v in by_kind.items()},
         out / "tradeoff.png", optimum, order=order))
     return written
-
-
-def _optimum_curves(outcomes: Sequence[CaseOutcome]) -> dict[str, list[tuple[float, float]]]:
-    """(effort, ISE) of the offline optimum at several budgets, on ideal,
-    when the optimal-control module exists (``seacd optimal``)."""
-    solve = _optimum_solver()
-    if solve is None or not any(o.case.scenario == "ideal" for o in outcomes):
-        return {}
-    from seacd_drake.scenarios import make_scenario
-
-    first = next(o.case for o in outcomes if o.case.scenario == "ideal")
-    curve = []
-    for budget in OPTIMUM_BUDGETS:
-        try:
-            result = solve(make_scenario("ideal", overrides=first.overrides), budget)
-        except Exception as err:  # noqa: BLE001 (the curve is optional)
-            print(f"bench: offline optimum at budget {budget:g} s failed: {err}",
-                  file=sys.stderr)
-            continue
-        effort, ise = result.get("damping_effort_s"), result.get("ise_deg2s")
-        if effort is not None and ise is not None:
-            curve.append((float(effort), float(ise)))
-    return {"ideal": curve} if curve else {}
-
-
-def _optimum_solver() -> Callable[[Any, float], dict] | None:
-    """``(scenario, budget) -> metrics dict`` from the optimal-control
-    module, or None while it does not exist."""
-    try:
-        from seacd_drake import optimal  # noqa: PLC0415
-    except ImportError:
-        return None
-    solve = getattr(optimal, "optimal_metrics", None)
-    return solve if callable(solve) else None
 
 
 # ---------------------------------------------------------------- main
@@ -402,7 +425,6 @@ def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
     out = Path(out)
     cases = plan(scenarios, strategies, overrides, full)
     workers = workers or os.cpu_count() or 1
-    bar = ProgressBar(len(cases), "bench", stream=sys.stderr if progress else _Null())
 
     def on_done(outcome: CaseOutcome) -> None:
         tail = "" if outcome.status == "ok" else f" ({outcome.status})"
@@ -411,16 +433,42 @@ def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
     before = previous_wall_times(out / "results.csv")
     expected = {c: before[(c.scenario, c.strategy, c.variant)] for c in cases
                 if (c.scenario, c.strategy, c.variant) in before}
+    optimum_tasks: list[tuple[tuple[str, ...], float]] = []
+    if full and "ideal" in {c.scenario for c in cases} and optimum_available():
+        ideal = next(c for c in cases if c.scenario == "ideal")
+        optimum_tasks = [(ideal.overrides, b) for b in OPTIMUM_BUDGETS]
+    items: list = [*optimum_tasks, *cases]
+    bar = ProgressBar(len(items), "bench", stream=sys.stderr if progress else _Null())
+    n_opt = len(optimum_tasks)
+    order = list(range(n_opt)) + [n_opt + i for i in sorted(
+        range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))]
+
+    def on_item(result) -> None:
+        if isinstance(result, CaseOutcome):
+            on_done(result)
+        else:
+            bar.advance(f"ideal / offline optimum, budget {result['budget_s']:g} s"
+                        + ("" if result["status"] == "ok" else " (error)"))
+
     try:
-        outcomes = execute(cases, workers, on_done, expected)
+        results = parallel_map(_run_item, items, workers, on_item, order)
     finally:
         bar.close()
+    optimum_rows, outcomes = results[:n_opt], results[n_opt:]
     out.mkdir(parents=True, exist_ok=True)
     table = results_markdown(outcomes)
     (out / "results.md").write_text(table)
     (out / "results.csv").write_text(results_csv(outcomes))
     files = [out / "results.csv", out / "results.md"]
-    files += _write_figures(out / "figures", outcomes, full)
+    optimum: dict[str, list[tuple[float, float]]] = {}
+    if optimum_rows:
+        from seacd_drake.tables import to_csv
+
+        keys = list(dict.fromkeys(k for r in optimum_rows for k in r))
+        (out / "optimum.csv").write_text(to_csv(optimum_rows, keys))
+        files.append(out / "optimum.csv")
+        optimum = {"ideal": optimum_curve(optimum_rows)}
+    files += _write_figures(out / "figures", outcomes, optimum)
     files += _write_diagrams(out / "diagrams", outcomes)
     return BenchReport(outcomes, table, files, time.perf_counter() - start)
 
@@ -437,7 +485,8 @@ def add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="every strategy on every scenario: table, plots, diagrams")
     p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     p.add_argument("--full", action="store_true",
-                   help="also the slow parts: every seed, the offline optimum's curve")
+                   help="also the slow parts: five seeds where a scenario has a seed, "
+                        "the offline optimum's curve on ideal")
     p.add_argument("--scenario", dest="scenarios", action="append", metavar="KIND",
                    help="only this scenario (repeatable; default all)")
     p.add_argument("--strategy", dest="strategies", action="append", metavar="NAME",

@@ -4,6 +4,7 @@ failed pairs reported as rows, best values marked. Tiny runs (2 s)."""
 from __future__ import annotations
 
 import csv
+import sys
 
 import pytest
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -108,3 +109,41 @@ def test_mark_best_marks_lowest_per_group_ties_and_skips_missing():
 
 if __name__ == "__main__":
     raise SystemExit(pytest.main([__file__, "-q"]))
+
+
+def test_full_adds_the_offline_optimum_curve_when_its_module_exists(tmp_path, monkeypatch):
+    """A stand-in optimal module (the real one is slow): bench --full asks it
+    for one point per budget and writes optimum.csv; every budget is a row,
+    a failing one says why."""
+    import types
+
+    from seacd_drake.scenarios import field_index, scenario_class
+
+    calls = []
+
+    class _Result:
+        def __init__(self, budget):
+            self.budget = budget
+
+        def summary(self):
+            return {"damping_effort_s": self.budget, "ise_deg2s": 1000.0 / (1 + self.budget)}
+
+    def optimal_schedule(scenario):
+        calls.append(scenario.effort_budget if hasattr(scenario, "effort_budget") else None)
+        return _Result(calls[-1])
+
+    fake = types.ModuleType("seacd_drake.optimal")
+    fake.optimal_schedule = optimal_schedule
+    monkeypatch.setitem(sys.modules, "seacd_drake.optimal", fake)
+    assert bench.optimum_available()
+    bench.run_bench(tmp_path, scenarios=["ideal"], strategies=["passive"],
+                    overrides=["duration=1.5", "metrics_window=0.4"], full=True, workers=1,
+                    progress=False)
+    rows = _rows(tmp_path / "optimum.csv")
+    assert [float(r["budget_s"]) for r in rows] == list(bench.OPTIMUM_BUDGETS)
+    if "effort_budget" in field_index(scenario_class("ideal")):
+        assert all(r["status"] == "ok" for r in rows)
+        assert [float(r["damping_effort_s"]) for r in rows] == list(bench.OPTIMUM_BUDGETS)
+    else:  # the field arrives with the MPC: until then each budget is an error row
+        assert all(r["status"] == "error" and "effort_budget" in r["error"] for r in rows)
+    assert (tmp_path / "figures" / "tradeoff.png").stat().st_size > 0
