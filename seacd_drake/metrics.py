@@ -254,12 +254,37 @@ def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | 
         slipping = dense.held("slipping") > 0.5
         metrics["stick_time_s"] = dense.held_integral((~slipping).astype(float),
                                                       t_move, math.inf)
-        metrics["mode_switches"] = int(np.count_nonzero(slipping[1:] != slipping[:-1]))
+        # transitions from the move start on, like every other metric: a
+        # change between two steps happens where the later one starts
+        changed = (slipping[1:] != slipping[:-1]) & (dense.t0[1:] >= t_move)
+        metrics["mode_switches"] = int(np.count_nonzero(changed))
     if "contact_torque" in cols:
         from seacd_drake.impact_metrics import contact_metrics
 
         metrics.update(contact_metrics(dense, t_move, spec.spring_rate))
     return metrics
+
+
+def stick_intervals(trace: Trace) -> list[tuple[float, float]]:
+    """``(start, end)`` of each interval in which the damper sticks, s.
+
+    Exact to the event times: the mode is constant within an integration
+    step, so each step's end sample gives its mode. Empty for a damper
+    without a stick mode.
+    """
+    if "slipping" not in trace.columns or trace.time.size < 2:
+        return []
+    dense = DenseTrace(trace)
+    stuck = dense.held("slipping") < 0.5
+    intervals: list[tuple[float, float]] = []
+    for t0, t1, s in zip(dense.t0, dense.t1, stuck, strict=True):
+        if not s:
+            continue
+        if intervals and intervals[-1][1] == t0:
+            intervals[-1] = (intervals[-1][0], float(t1))
+        else:
+            intervals.append((float(t0), float(t1)))
+    return intervals
 
 
 def resample(trace: Trace, names, period: float) -> dict[str, np.ndarray]:

@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from seacd_drake.metrics import resample  # noqa: E402
+from seacd_drake.metrics import resample, stick_intervals  # noqa: E402
 
 
 def _curves(run, period: float = 1e-3) -> dict[str, np.ndarray]:
@@ -25,20 +25,13 @@ def _curves(run, period: float = 1e-3) -> dict[str, np.ndarray]:
     return resample(run.trace, names, period)
 
 
-def _shade_stick(ax, curves) -> None:
-    """Shade the intervals where the damper sticks."""
-    if "slipping" not in curves:
-        return
-    stuck = curves["slipping"] < 0.5
-    t = curves["t"]
-    edges = np.flatnonzero(np.diff(stuck.astype(int)))
-    starts = list(t[edges[stuck[edges + 1]] + 1]) if edges.size else []
-    ends = list(t[edges[~stuck[edges + 1]] + 1]) if edges.size else []
-    if stuck[0]:
-        starts.insert(0, t[0])
-    if stuck[-1]:
-        ends.append(t[-1])
-    for i, (a, b) in enumerate(zip(starts, ends, strict=False)):
+def _shade_stick(ax, trace, t_max: float | None = None) -> None:
+    """Shade the intervals where the damper sticks (exact, from the per-step mode)."""
+    for i, (a, b) in enumerate(stick_intervals(trace)):
+        if t_max is not None:
+            if a >= t_max:
+                break
+            b = min(b, t_max)
         ax.axvspan(a, b, color="tab:green", alpha=0.15, lw=0,
                    label="damper stuck" if i == 0 else None)
 
@@ -60,7 +53,7 @@ def plot_response(runs: Sequence, path: str | Path, title: str = "",
             ax1.plot(t, np.degrees(c["thm"][keep]), "k--", lw=1.2, label="motor")
             motor_drawn = True
             if len(runs) == 1:
-                _shade_stick(ax1, {k: v[keep] for k, v in c.items()})
+                _shade_stick(ax1, run.trace, t[-1])
         ax1.plot(t, np.degrees(c["thl"][keep]), lw=1.3, label=f"arm, {_label(run)}")
         ax2.plot(t, np.degrees(c["e"][keep]), lw=1.3, label=_label(run))
     ax1.set_ylabel("position (deg)")

@@ -72,6 +72,13 @@ def reproduce_ideal(out: Path, overrides: list[str]) -> str:
     return _write_tables(out, rows, [("case", "case")])
 
 
+def _reproduce_mr(out: Path, overrides: list[str]) -> str:
+    from seacd_drake.reproduce_mr import reproduce_mr  # its own module
+
+    return reproduce_mr(out, overrides)
+
+
 STUDIES: dict[str, Callable[[Path, list[str]], str]] = {
     "ideal": reproduce_ideal,
+    "mr": _reproduce_mr,
 }

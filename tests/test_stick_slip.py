@@ -532,7 +532,7 @@ def test_mr_scenario_stick_intervals_match_the_exact_reference(strategy, yield_s
     stick = sum(max(0.0, b - max(a, t_move))
                 for a, b, m in zip(edges[:-1], edges[1:], modes, strict=True) if m == STICK)
     assert run.metrics["stick_time_s"] == pytest.approx(stick, abs=1e-6)
-    assert run.metrics["mode_switches"] == len(expected)
+    assert run.metrics["mode_switches"] == sum(1 for s in expected if s[0] >= t_move)
 
 
 def test_mr_locked_keeps_the_arm_where_it_stops():
