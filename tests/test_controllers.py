@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, Multiplexer
 from seacd_drake.controllers.switching import BangBangDamperController
@@ -57,11 +57,11 @@ def run_oscillator(omega: float, hold_window: float, arm_time: float, t_end: flo
     builder.Connect(osc.get_output_port(), rec.get_arm_motor_error_input_port())
     diagram = builder.Build()
     sim = Simulator(diagram)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05,
+                                         accuracy=ACCURACY, use_error_control=True), sim)
     context = sim.get_mutable_context()
     context.SetAccuracy(ACCURACY)
-    integrator = sim.get_mutable_integrator()
-    integrator.set_target_accuracy(ACCURACY)
-    integrator.set_maximum_step_size(0.05)
+    sim.get_mutable_integrator().set_target_accuracy(ACCURACY)
     osc.GetMyMutableContextFromRoot(context).SetContinuousState([0.0, amplitude * omega])
     sim.set_monitor(WitnessStepLimiter(sim))
     sim.Initialize()

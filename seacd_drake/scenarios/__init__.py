@@ -2,7 +2,9 @@
 defaults, ranges and units (see :mod:`seacd_drake.scenarios.config`).
 
 Adding a scenario kind is one module here (a ``@register``-ed dataclass) and
-one import line below.
+one import line below. Scenario modules do not use ``from __future__ import
+annotations``: Drake's ``yaml_load_typed`` reads the field types at run time,
+and string annotations make it fail on nested parts.
 """
 
 from seacd_drake.scenarios import (

@@ -13,7 +13,6 @@ value raises :class:`ConfigError` (a ``ValueError``) whose one-line message
 names the field, the value and the range.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import math

@@ -13,7 +13,6 @@ so a scenario without a selected fault wires exactly the healthy diagram.
   setting (MR field off, caliper open, viscous ``b0``).
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 

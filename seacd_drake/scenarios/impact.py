@@ -30,7 +30,6 @@ Defaults and why:
   few samples of filtering).
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import math

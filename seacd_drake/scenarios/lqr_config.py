@@ -5,7 +5,6 @@ field ``lqr``; a scenario without one gets these defaults. The leaf names
 are ``--set`` keys, unique within every scenario that includes this part.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 

@@ -1,6 +1,5 @@
 """The mr scenario (thesis chapter 5): prescribed motor, rotary MR damper."""
 
-from __future__ import annotations
 
 import dataclasses as dc
 from typing import ClassVar
