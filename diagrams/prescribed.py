@@ -134,8 +134,10 @@ def build_prescribed(scenario: Any, strategy_name: str,
             )
         builder.Connect(signals[port.get_name()], port)
 
+    # a damper law with its own state (hysteresis) records it after the energies
+    state_columns = STATE_COLUMNS + list(getattr(damper, "state_names", ()))
     groups = [
-        (plant.get_state_output_port(), STATE_COLUMNS),
+        (plant.get_state_output_port(), state_columns),
         (motor.get_motor_motion_output_port(), MOTION_COLUMNS),
         (command_port, ["command"]),
         *([(field_port, ["field"])] if field_port is not command_port else []),
@@ -144,7 +146,7 @@ def build_prescribed(scenario: Any, strategy_name: str,
     ]
     if plant.get_damper_mode_output_port() is not None:
         groups.append((plant.get_damper_mode_output_port(), ["slipping", "direction"]))
-    assert len(STATE_COLUMNS) == plant.num_continuous_states()
+    assert len(state_columns) == plant.num_continuous_states()
     assert len(MOTION_COLUMNS) == MotorMotion.size
     mux = builder.AddNamedSystem("signals", Multiplexer([len(c) for _, c in groups]))
     for i, (port, _) in enumerate(groups):

@@ -252,3 +252,80 @@ class CaliperDamper(DamperLaw):
 
     def static_limit(self, command: Scalar) -> Scalar:
         return self.mu_s * self.r_eff * self.clip_command(command)
+
+
+@dataclass(frozen=True)
+class BoucWenMrDamper(DamperLaw):
+    """Hysteretic MR damper: the Bouc-Wen model (Spencer et al. 1997), rotary.
+
+    Beyond the thesis (its future work). A smooth model with its own state
+    ``z`` (rad), the hysteretic deflection, instead of a stick mode:
+
+        T  = alpha(u) * z + c_visc * edot
+        z' = A*edot - gamma*|edot|*z*|z|^(n-1) - beta*edot*|z|^n
+
+    ``z`` saturates at ``yield_angle = (A/(gamma+beta))^(1/n)`` when the
+    damper slides (|edot| large), so with ``alpha(u) = c_yield*u /
+    yield_angle`` the sliding torque is the Bingham law's; below yield the
+    damper is an elastic element of stiffness ``alpha*A`` (pre-yield) with
+    hysteresis. As ``yield_angle`` shrinks it tends to the Bingham stick/slip
+    damper (:class:`MrDamper`). ``A = 1``; ``gamma_share = gamma/(gamma+beta)``
+    shapes the loops (0.5: symmetric). Unlike a Bingham damper it stores a
+    little energy in ``z``: ``T*edot`` may be briefly negative.
+    """
+
+    bingham: MrDamper = field(default_factory=MrDamper)
+    yield_angle: float = 0.01
+    n: float = 2.0
+    gamma_share: float = 0.5
+    command_name = "yield_stress"
+    command_unit = "Pa"
+    #: continuous states the plant integrates for this law
+    num_states = 1
+    state_names = ("hysteresis_z",)
+
+    def __post_init__(self) -> None:
+        _check("yield_angle", self.yield_angle, gt=0.0)
+        _check("n", self.n, ge=1.0)
+        _check("gamma_share", self.gamma_share, ge=0.0)
+        if self.gamma_share > 1.0:
+            raise ValueError(f"gamma_share = {self.gamma_share} is out of range: accepted <= 1")
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        return self.bingham.command_range
+
+    @property
+    def can_stick(self) -> bool:
+        return False
+
+    def yield_torque(self, command: Scalar) -> Scalar:
+        """Sliding torque once ``z`` has saturated (the Bingham yield term)."""
+        return self.bingham.yield_torque(command)
+
+    def viscous_coefficient(self, command: Scalar) -> Scalar:
+        return self.bingham.viscous_coefficient(command)
+
+    def static_limit(self, command: Scalar) -> Scalar:
+        return 0.0 * command
+
+    def initial_state(self) -> list[float]:
+        return [0.0]
+
+    def hysteretic_torque(self, edot: Scalar, command: Scalar, state) -> Scalar:
+        """Torque against ``edot`` for the hysteretic state ``[z]``."""
+        alpha = self.bingham.yield_torque(command) / self.yield_angle
+        return alpha * state[0] + self.bingham.viscous_coefficient(command) * edot
+
+    def state_derivatives(self, edot: Scalar, command: Scalar, state) -> list:
+        """``[z']`` of the Bouc-Wen evolution law."""
+        z = state[0]
+        total = 1.0 / self.yield_angle**self.n  # gamma + beta, with A = 1
+        gamma, beta = self.gamma_share * total, (1.0 - self.gamma_share) * total
+        z_abs = abs(z)
+        z_pow = z_abs ** (self.n - 1.0)
+        return [edot - gamma * abs(edot) * z * z_pow - beta * edot * z_abs * z_pow]
+
+    def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
+        """The saturated (fully yielded) torque: the Bingham slip torque."""
+        return self.bingham.slip_torque(edot, command, direction)

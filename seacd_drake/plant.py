@@ -128,6 +128,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             num_states = self.num_physical_states + (
                 PowerFlows.size if energy_accounting else 0
             )
+            # A law with its own state (hysteresis) adds it last.
+            self.num_damper_states = int(getattr(damper, "num_states", 0))
+            if self.num_damper_states and damper.can_stick:
+                raise ValueError("a damper law with its own state cannot also stick")
+            self._damper_state_offset = num_states
+            num_states += self.num_damper_states
             self._state_index = self.DeclareContinuousState(num_states)
 
             # Inputs.
@@ -276,6 +282,8 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             x = [e, wl] if self.prescribed else [e, wl, thm, wm]
             if self.energy_accounting:
                 x = x + [0.0] * PowerFlows.size
+            if self.num_damper_states:
+                x = x + list(self.damper.initial_state())
             context.SetContinuousState(x)
             if self._mode_index is not None:
                 context.SetDiscreteState(self._mode_index, [STICK, 0.0])
@@ -364,7 +372,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 dwm = None if self.prescribed else a
                 return x, wm, tau_m, tau_ext, 0.0 * e, tau_d, a, dwm
             edot = wl - wm
-            tau_d = self.damper.slip_torque(edot, command, direction)
+            if self.num_damper_states:
+                tau_d = self.damper.hysteretic_torque(
+                    edot, command, x[self._damper_state_offset:]
+                )
+            else:
+                tau_d = self.damper.slip_torque(edot, command, direction)
             dwl = (tau_ext - spring - tau_d) / self.Jl
             dwm = None
             if not self.prescribed:
@@ -404,6 +417,10 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             xdot = [edot, dwl] if self.prescribed else [edot, dwl, wm, dwm]
             if self.energy_accounting:
                 xdot.extend(self._power_flows(x, wm, tau_m, tau_ext, edot, tau_d))
+            if self.num_damper_states:
+                xdot.extend(self.damper.state_derivatives(
+                    edot, self._command(context), x[self._damper_state_offset:]
+                ))
             derivatives.SetFromVector(xdot)
 
         def _power_flows(self, x, wm, tau_m, tau_ext, edot, tau_d):
@@ -444,7 +461,8 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             )
 
         def _calc_energy(self, context, output) -> None:
-            output.SetFromVector(self._x(context)[self.num_physical_states :])
+            n = self.num_physical_states
+            output.SetFromVector(self._x(context)[n : n + PowerFlows.size])
 
         # ---- stick/slip ----
         def DoGetWitnessFunctions(self, context):

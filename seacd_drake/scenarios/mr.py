@@ -2,9 +2,10 @@
 
 
 import dataclasses as dc
+import math
 from typing import ClassVar
 
-from seacd_drake.dampers import DamperLaw, MrDamper
+from seacd_drake.dampers import BoucWenMrDamper, DamperLaw, MrDamper
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -33,14 +34,25 @@ class MrDamperConfig:
     gap: float = param(0.2e-3, "m", "fluid gap h of each face", gt=0.0, le=0.1)
     faces: int = param(2, "", "number of shear faces n", gt=0, le=1000)
     eta: float = param(0.280, "Pa·s", "post-yield (plastic) viscosity", ge=0.0, le=1e3)
+    mr_model: str = param(
+        "bingham", "", "bingham: stick/slip mode; bouc-wen: hysteretic state (Spencer 1997)",
+        choices=("bingham", "bouc-wen"),
+    )
+    bouc_wen_yield_deg: float = param(
+        0.05, "deg", "bouc-wen: deflection at which the hysteresis saturates (yield)",
+        gt=0.0, le=10.0,
+    )
     field_lag: float = param(
         0.0, "s", "first-order lag of the yield stress behind the command (0: off)",
         ge=0.0, le=1.0,
     )
 
-    def law(self) -> MrDamper:
-        return MrDamper(R1=self.R1, R2=self.R2, h=self.gap, n=self.faces, eta=self.eta,
-                        yield_stress_max=MRF_140CG_MAX_YIELD_STRESS)
+    def law(self) -> DamperLaw:
+        bingham = MrDamper(R1=self.R1, R2=self.R2, h=self.gap, n=self.faces, eta=self.eta,
+                           yield_stress_max=MRF_140CG_MAX_YIELD_STRESS)
+        if self.mr_model == "bouc-wen":
+            return BoucWenMrDamper(bingham, yield_angle=math.radians(self.bouc_wen_yield_deg))
+        return bingham
 
 
 def _chapter5_control() -> ControlConfig:
