@@ -4,7 +4,9 @@ The diagram builder fills one :class:`StrategySetup` per run and hands it to
 the strategy's factory, so a strategy never reaches into a scenario or a
 diagram. ``params`` carries the strategy fields of the scenario
 (``hold_window``, ``arm_delay``, ...), ``scenario`` the whole scenario for
-model-based strategies.
+model-based strategies. ``sample_period`` is set by builders of digital
+test beds: the strategy then acts every ``sample_period`` on the sampled
+``measured_error`` (quantized encoders) instead of the exact error.
 """
 
 from __future__ import annotations
@@ -34,3 +36,6 @@ class StrategySetup:
     params: Any
     #: the whole scenario (for model-based strategies)
     scenario: Any = None
+    #: controller period, s, when the strategy sees only sampled measurements
+    #: (input ``measured_error``); None: continuous signals, exact events
+    sample_period: float | None = None

@@ -28,6 +28,7 @@ from pydrake.systems.framework import (
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+from seacd_drake.controllers.sampled_switching import SampledBangBangController
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
 from seacd_drake.crossings import ErrorCrossingDetector
@@ -125,9 +126,25 @@ def _crossing_threshold(setup: StrategySetup) -> float:
     return math.radians(setup.params.crossing_hysteresis_deg)
 
 
-def make_bang_bang(setup: StrategySetup) -> BangBangDamperController:
+def _sampled(setup: StrategySetup, scheduled=()) -> SampledBangBangController:
+    """The same law on sampled measurements (digital test bed)."""
+    p = setup.params
+    return SampledBangBangController(
+        setup.command_low,
+        setup.command_high,
+        hold_window=p.hold_window,
+        arm_time=setup.move_start + p.arm_delay,
+        threshold=_crossing_threshold(setup),
+        period=setup.sample_period,
+        scheduled_windows=scheduled,
+    )
+
+
+def make_bang_bang(setup: StrategySetup) -> BangBangDamperController | SampledBangBangController:
     """Thesis control 1."""
     p = setup.params
+    if setup.sample_period is not None:
+        return _sampled(setup)
     return BangBangDamperController(
         setup.command_low,
         setup.command_high,
@@ -137,10 +154,14 @@ def make_bang_bang(setup: StrategySetup) -> BangBangDamperController:
     )
 
 
-def make_trajectory_aware(setup: StrategySetup) -> BangBangDamperController:
+def make_trajectory_aware(
+    setup: StrategySetup,
+) -> BangBangDamperController | SampledBangBangController:
     """Thesis control 2: control 1 plus a high window around the planned move."""
     p = setup.params
     window = (setup.move_start - p.pre_step_lead, setup.move_start + p.post_step_window)
+    if setup.sample_period is not None:
+        return _sampled(setup, [window])
     return BangBangDamperController(
         setup.command_low,
         setup.command_high,

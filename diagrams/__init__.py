@@ -13,11 +13,13 @@ from typing import Any
 from seacd_drake.diagrams.built import BuiltDiagram
 from seacd_drake.diagrams.impact import build_impact
 from seacd_drake.diagrams.prescribed import build_prescribed
+from seacd_drake.diagrams.testbed import build_testbed
 
 BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {
     "ideal": build_prescribed,
     "mr": build_prescribed,
     "impact": build_impact,
+    "testbed": build_testbed,
 }
 
 __all__ = ["BUILDERS", "BuiltDiagram", "build"]

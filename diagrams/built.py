@@ -8,8 +8,8 @@ from typing import Any
 
 from pydrake.systems.framework import Diagram, LeafSystem
 
-from seacd_drake.metrics import MetricsSpec
-from seacd_drake.recording import Trace, TraceRecorder
+from seacd_drake.metrics import MetricsSpec, compute_metrics
+from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
 
 
 @dataclass
@@ -28,10 +28,22 @@ class BuiltDiagram:
     set_initial_state: Callable[[Any], None] = lambda root_context: None
     #: extra systems by name (motor motion source, ...)
     systems: dict[str, Any] = field(default_factory=dict)
+    #: fixed-period logger of sampled signals (digital test beds), or None
+    sample_recorder: SampleRecorder | None = None
+    #: metrics of a finished trace; None: :func:`~seacd_drake.metrics.compute_metrics`
+    measure: Callable[[Trace], dict] | None = None
 
     def trace(self) -> Trace:
-        """The recorder's trace with the derived columns added."""
+        """The recorder's trace with the derived columns (and samples) added."""
         trace = self.recorder.trace()
         if trace.time.size:
             self.derive_columns(trace.columns)
+        if self.sample_recorder is not None:
+            trace.samples = self.sample_recorder.samples()
         return trace
+
+    def metrics(self, trace: Trace) -> dict:
+        """The run's metrics: the builder's ``measure`` or the default ones."""
+        if self.measure is not None:
+            return self.measure(trace)
+        return compute_metrics(trace, self.metrics_spec)

@@ -25,7 +25,6 @@ from pydrake.systems.analysis import (
 
 from seacd_drake.diagrams import BuiltDiagram, build
 from seacd_drake.isolation import Monitor, WitnessStepLimiter, chain_monitors
-from seacd_drake.metrics import compute_metrics
 from seacd_drake.recording import Trace
 from seacd_drake.scenarios import validate
 from seacd_drake.stiffness import resolve_integrator
@@ -124,5 +123,5 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
         "derivative_evaluations": int(integrator.get_num_derivative_evaluations()),
         "unrestricted_updates": int(simulator.get_num_unrestricted_updates()),
     }
-    metrics = compute_metrics(trace, built.metrics_spec) if trace.time.size > 2 else {}
+    metrics = built.metrics(trace) if trace.time.size > 2 else {}
     return RunResult(scenario, strategy, built, trace, metrics, status, error, stats)

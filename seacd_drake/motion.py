@@ -166,3 +166,27 @@ class PrescribedMotorMotion(Diagram):
         self._angle.set_integral_value(
             self._angle.GetMyMutableContextFromRoot(context), [self._initial_angle]
         )
+
+
+class MotionReference(LeafSystem):
+    """Outputs ``reference = [angle]`` of a move as a plain function of time.
+
+    For *sampled* consumers only (a digital controller reads it at its
+    ticks): a step's angle jumps, which a continuous consumer must not see
+    inside an integration step (use :class:`PrescribedMotorMotion` there).
+    Right-continuous: at a step's time the new angle is read.
+    """
+
+    def __init__(self, motion: PiecewiseLinearMotion) -> None:
+        super().__init__()
+        self._motion = motion
+        self._reference_port = self.DeclareVectorOutputPort(
+            "reference", 1, self._calc_reference,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    def get_reference_output_port(self):
+        return self._reference_port
+
+    def _calc_reference(self, context: Context, output) -> None:
+        output.SetAtIndex(0, self._motion.evaluate(context.get_time())[0])

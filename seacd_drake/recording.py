@@ -17,7 +17,7 @@ boundary at ``marker_times`` (the end of the metrics window).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
@@ -40,6 +40,9 @@ class Trace:
     columns: dict[str, np.ndarray]
     crossing_times: np.ndarray
     crossing_rising: np.ndarray
+    #: fixed-period samples (``"t"`` plus named signals), e.g. what a
+    #: digital controller saw; empty unless the diagram has a SampleRecorder
+    samples: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -127,3 +130,47 @@ class TraceRecorder(LeafSystem):
             crossing_times=crossings[:, 0],
             crossing_rising=crossings[:, 1].astype(bool),
         )
+
+
+class SampleRecorder(LeafSystem):
+    """Records ``signals`` every ``period`` from t = 0: a digital logger.
+
+    A periodic publish, so at each tick it sees the values *after* that
+    tick's updates (the controller's new output, the encoders' reading at
+    that instant). Use it for what sampled instruments saw; the physics
+    trace stays with :class:`TraceRecorder`.
+    """
+
+    def __init__(self, column_names: Sequence[str], period: float) -> None:
+        super().__init__()
+        if not period > 0:
+            raise ValueError(f"period = {period} is out of range: accepted > 0 s")
+        self._names = tuple(column_names)
+        self._signals_port = self.DeclareVectorInputPort(
+            "signals", BasicVector(len(self._names))
+        )
+        self.DeclareInitializationPublishEvent(self._on_initialize)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
+                                         publish=self._on_tick)
+        self._times: list[float] = []
+        self._rows: list[np.ndarray] = []
+
+    def get_signals_input_port(self):
+        return self._signals_port
+
+    def _on_initialize(self, context: Context) -> None:
+        self._times, self._rows = [], []
+
+    def _on_tick(self, context: Context) -> None:
+        t = context.get_time()
+        if self._times and t <= self._times[-1]:
+            return  # the tick at t = 0 may be published twice (initialization)
+        self._times.append(t)
+        self._rows.append(self._signals_port.Eval(context).copy())
+
+    def samples(self) -> dict[str, np.ndarray]:
+        """``{"t": times, name: values, ...}`` since the last initialization."""
+        rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
+        out = {"t": np.array(self._times)}
+        out.update({name: rows[:, i].copy() for i, name in enumerate(self._names)})
+        return out

@@ -11,6 +11,7 @@ from seacd_drake.scenarios import (
     ideal,  # noqa: F401  (registers "ideal")
     impact,  # noqa: F401  (registers "impact")
     mr,  # noqa: F401  (registers "mr")
+    testbed,  # noqa: F401  (registers "testbed")
 )
 from seacd_drake.scenarios.config import (
     SCENARIOS,
@@ -34,10 +35,12 @@ from seacd_drake.scenarios.config import (
     validate,
 )
 from seacd_drake.scenarios.ideal import IdealScenario
+from seacd_drake.scenarios.testbed import TestbedScenario
 
 __all__ = [
     "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
-    "SimulationConfig", "ViscousDamperConfig", "apply_overrides", "describe_range",
-    "field_index", "flat_dict", "leaf_fields", "load_yaml", "make_scenario", "param", "parse_yaml",
+    "SimulationConfig", "TestbedScenario", "ViscousDamperConfig", "apply_overrides",
+    "describe_range", "field_index", "flat_dict", "leaf_fields", "load_yaml",
+    "make_scenario", "param", "parse_yaml",
     "parse_assignment", "register", "scenario_class", "validate",
 ]

@@ -1,0 +1,246 @@
+"""The test-bed diagram (thesis chapters 3-4): everything the bench had.
+
+::
+
+    MotionReference --reference--> DiscretePid --duty--> DcGearmotor
+          arm encoder --measured-->     |                    | output_state
+                                        |                    v
+       SeaPlant <--motor_torque-- SlackCoupling <--------+   (load_torque back
+       (shaft = "motor",            ^ driven_state          |    to the gearmotor)
+        arm = load,                 +--- [thm, wm] of SeaPlant
+        caliper = damper) <--normal_force-- CaliperServo <--lever_command-- strategy
+            |                                                         ^
+            +--> arm encoder, motor encoder (gearbox output) --measured_error
+
+The plant is :class:`~seacd_drake.plant.SeaPlant` unchanged, in its
+two-inertia form: its "motor" is the shaft that carries the springs and
+the rotor, its damper the caliper between shaft and arm. Every controller
+(PID, damper logic) acts every ``control_period`` on quantized encoder
+readings; the strategy's command is the servo's lever angle. Systems that
+feed back (gearmotor, plant, servo, PID, strategy) output only state, so
+there is no algebraic loop.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
+from seacd_drake.controllers import StrategySetup, make_strategy
+from seacd_drake.controllers.pid import DiscretePid
+from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
+from seacd_drake.diagrams.built import BuiltDiagram
+
+from seacd_drake.encoders import QuantizedEncoder
+from seacd_drake.gearmotor import DcGearmotor
+from seacd_drake.metrics import MetricsSpec, compute_metrics
+from seacd_drake.motion import MotionReference
+from seacd_drake.plant import SeaPlant
+from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
+from seacd_drake.sampled_metrics import sampled_metrics
+from seacd_drake.slack import SlackCoupling
+
+#: recorded columns of the plant's state port (two-inertia, energy accounting)
+STATE_COLUMNS = ["e", "wl", "thm", "wm", "motor_work", "damper_energy", "external_work",
+                 "friction_energy"]
+#: what the 5 ms logger records (what the bench's PC saw and sent)
+SAMPLE_COLUMNS = ["reference", "arm_reading", "motor_reading", "measured_error", "duty",
+                  "command"]
+
+
+def derive_columns(columns: dict, scenario: Any) -> None:
+    """Angles, rates and stored energy from the recorded plant state."""
+    columns["thl"] = columns["thm"] + columns["e"]
+    columns["edot"] = columns["wl"] - columns["wm"]
+    columns["arm_kinetic"] = 0.5 * scenario.Jl * columns["wl"] ** 2
+    columns["motor_kinetic"] = 0.5 * scenario.shaft_inertia * columns["wm"] ** 2
+    columns["spring"] = 0.5 * scenario.k * columns["e"] ** 2
+    columns["reference_rate"] = np.zeros_like(columns["e"])  # a step: flat between events
+
+
+def _measure(trace: Trace, spec: MetricsSpec, late_span: float) -> dict:
+    """Physics metrics from the trace, the thesis' figures from the samples."""
+    metrics = compute_metrics(trace, spec)
+    s = trace.samples
+    metrics.update(sampled_metrics(
+        s["t"], s["measured_error"], s["arm_reading"] - s["reference"],
+        spec.move_start, spec.move, spec.window, late_span=late_span,
+    ))
+    return metrics
+
+
+def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
+    """Wire the test bed of ``scenario`` with the strategy ``strategy_name``."""
+    builder = DiagramBuilder()
+    chance = scenario.variation()
+    period = scenario.pid.control_period
+    damper = scenario.damper_law()
+
+    plant = builder.AddNamedSystem("sea_plant", SeaPlant(
+        damper, scenario.Jl, scenario.k, Jm=scenario.shaft_inertia,
+        bm=scenario.shaft_friction, energy_accounting=True,
+    ))
+    gearmotor = builder.AddNamedSystem(
+        "gearmotor", DcGearmotor(scenario.gearmotor.parameters()))
+    slack = builder.AddNamedSystem("slack", SlackCoupling(
+        math.radians(scenario.slack.slack_deg), scenario.slack.contact_stiffness,
+        scenario.slack.contact_dissipation,
+    ))
+    servo_cfg = scenario.servo
+    servo = builder.AddNamedSystem("servo", CaliperServo(
+        servo_cfg.rate,
+        LeverForceMap(math.radians(servo_cfg.lever_full_deg), scenario.caliper.Fn_max,
+                      servo_cfg.lever_exponent),
+        frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
+        frame_offset=chance.servo_frame_offset,
+    ))
+    pid_cfg = scenario.pid
+    pid = builder.AddNamedSystem("pid", DiscretePid(
+        pid_cfg.kp, pid_cfg.ki, pid_cfg.kd, period,
+        slew_rate=pid_cfg.duty_slew_rate if pid_cfg.duty_slew_rate > 0 else None,
+    ))
+    motion = scenario.move.motion()
+    reference = builder.AddNamedSystem("commanded_arm_angle", MotionReference(motion))
+    enc = scenario.encoders
+    noise = math.radians(enc.encoder_noise_deg)
+    arm_encoder = builder.AddNamedSystem("arm_encoder", QuantizedEncoder(
+        math.radians(enc.arm_encoder_deg), period, chance.arm_encoder_phase, noise,
+        chance.arm_noise_seed))
+    motor_encoder = builder.AddNamedSystem("motor_encoder", QuantizedEncoder(
+        math.radians(enc.motor_encoder_deg), period, chance.motor_encoder_phase, noise,
+        chance.motor_noise_seed))
+
+    # Plant state [e, wl, thm, wm, energies...] -> pieces, all C++.
+    n = plant.num_continuous_states()
+    pieces = builder.AddNamedSystem("plant_state_split", Demultiplexer([2, 2, n - 4]))
+    builder.Connect(plant.get_state_output_port(), pieces.get_input_port())
+    arm_angle = np.zeros((1, n))
+    arm_angle[0, 0] = arm_angle[0, 2] = 1.0  # thl = e + thm
+    arm_angle_gain = builder.AddNamedSystem("arm_angle", MatrixGain(arm_angle))
+    builder.Connect(plant.get_state_output_port(), arm_angle_gain.get_input_port())
+    arm_drag = builder.AddNamedSystem(
+        "arm_bearing", MatrixGain(np.array([[0.0, -scenario.arm_friction]])))
+    builder.Connect(pieces.get_output_port(0), arm_drag.get_input_port())
+    builder.Connect(arm_drag.get_output_port(), plant.get_external_torque_input_port())
+    gear_angle = builder.AddNamedSystem("gear_angle", MatrixGain(np.array([[1.0, 0.0]])))
+    builder.Connect(gearmotor.get_output_state_output_port(), gear_angle.get_input_port())
+
+    # Drive train: duty -> gearmotor -> slack -> shaft, reaction back.
+    builder.Connect(pid.get_duty_output_port(), gearmotor.get_duty_input_port())
+    builder.Connect(gearmotor.get_output_state_output_port(),
+                    slack.get_drive_state_input_port())
+    builder.Connect(pieces.get_output_port(1), slack.get_driven_state_input_port())
+    builder.Connect(slack.get_torque_output_port(), plant.get_motor_torque_input_port())
+    builder.Connect(slack.get_torque_output_port(), gearmotor.get_load_torque_input_port())
+
+    # Sensors and the PID.
+    builder.Connect(arm_angle_gain.get_output_port(), arm_encoder.get_angle_input_port())
+    builder.Connect(gear_angle.get_output_port(), motor_encoder.get_angle_input_port())
+    builder.Connect(reference.get_reference_output_port(), pid.get_reference_input_port())
+    builder.Connect(arm_encoder.get_reading_output_port(), pid.get_measured_input_port())
+    readings = builder.AddNamedSystem("readings", Multiplexer([1, 1]))
+    builder.Connect(arm_encoder.get_reading_output_port(), readings.get_input_port(0))
+    builder.Connect(motor_encoder.get_reading_output_port(), readings.get_input_port(1))
+    measured_error = builder.AddNamedSystem(
+        "measured_error", MatrixGain(np.array([[1.0, -1.0]])))
+    builder.Connect(readings.get_output_port(), measured_error.get_input_port())
+
+    # Damper logic -> servo -> caliper normal force.
+    low, high = scenario.command_range()
+    setup = StrategySetup(
+        damper=damper, command_low=low, command_high=high, motion=motion,
+        move_start=scenario.move.move_start, params=scenario.control, scenario=scenario,
+        sample_period=period,
+    )
+    strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
+    command_port = strategy.GetOutputPort("damper_command")
+    builder.Connect(command_port, servo.get_lever_command_input_port())
+    builder.Connect(servo.get_normal_force_output_port(),
+                    plant.get_damper_command_input_port())
+    signals = {
+        "measured_error": measured_error.get_output_port(),
+        "arm_motor_error": plant.get_arm_motor_error_output_port(),
+        "joint_state": plant.get_joint_state_output_port(),
+        "plant_state": plant.get_state_output_port(),
+    }
+    for i in range(strategy.num_input_ports()):
+        port = strategy.get_input_port(i)
+        if port.get_name() not in signals:
+            raise ValueError(
+                f"strategy {strategy_name!r} reads {port.get_name()!r}, which the "
+                f"testbed diagram does not provide ({', '.join(signals)})"
+            )
+        builder.Connect(signals[port.get_name()], port)
+
+    # Recorders: the physics per integration step, the bench's view every tick.
+    groups = [
+        (plant.get_state_output_port(), STATE_COLUMNS),
+        (gearmotor.get_output_state_output_port(), ["gear_angle", "gear_velocity"]),
+        (slack.get_torque_output_port(), ["coupling_torque"]),
+        (servo.get_lever_angle_output_port(), ["lever_angle"]),
+        (servo.get_normal_force_output_port(), ["normal_force"]),
+        (pid.get_duty_output_port(), ["duty"]),
+        (gearmotor.get_current_output_port(), ["current"]),
+        (command_port, ["command"]),
+        (plant.get_damper_torque_output_port(), ["damper_torque"]),
+        (plant.get_damper_mode_output_port(), ["slipping", "direction"]),
+        (reference.get_reference_output_port(), ["reference"]),
+    ]
+    assert len(STATE_COLUMNS) == n
+    mux = builder.AddNamedSystem("signals", Multiplexer([len(c) for _, c in groups]))
+    for i, (port, _) in enumerate(groups):
+        builder.Connect(port, mux.get_input_port(i))
+    columns = [name for _, cols in groups for name in cols]
+    window_end = scenario.move.move_start + scenario.simulation.metrics_window
+    threshold = math.radians(scenario.control.crossing_hysteresis_deg)
+    recorder = builder.AddNamedSystem(
+        "recorder", TraceRecorder(columns, threshold, marker_times=[window_end]))
+    builder.Connect(mux.get_output_port(), recorder.get_signals_input_port())
+    builder.Connect(plant.get_arm_motor_error_output_port(),
+                    recorder.get_arm_motor_error_input_port())
+
+    sample_groups = [
+        reference.get_reference_output_port(), arm_encoder.get_reading_output_port(),
+        motor_encoder.get_reading_output_port(), measured_error.get_output_port(),
+        pid.get_duty_output_port(), command_port,
+    ]
+    sample_mux = builder.AddNamedSystem("samples", Multiplexer([1] * len(sample_groups)))
+    for i, port in enumerate(sample_groups):
+        builder.Connect(port, sample_mux.get_input_port(i))
+    sampler = builder.AddNamedSystem(
+        "sample_recorder", SampleRecorder(SAMPLE_COLUMNS, scenario.simulation.sample_period))
+    builder.Connect(sample_mux.get_output_port(), sampler.get_signals_input_port())
+
+    diagram = builder.Build()
+    diagram.set_name(f"{scenario.kind}_{strategy_name}")
+    spec = MetricsSpec(
+        move_start=scenario.move.move_start,
+        move=math.radians(scenario.move.move_deg),
+        command_low=low,
+        command_high=high,
+        spring_rate=scenario.k,
+        window=scenario.simulation.metrics_window,
+        sample_period=scenario.simulation.sample_period,
+    )
+
+    def set_initial_state(root) -> None:
+        """At rest; gearbox output somewhere in the slack; servo at its command."""
+        plant.set_initial_state(plant.GetMyMutableContextFromRoot(root))
+        gearmotor.set_initial_state(gearmotor.GetMyMutableContextFromRoot(root),
+                                    angle=chance.slack_offset)
+        lever = command_port.Eval(strategy.GetMyContextFromRoot(root))[0]
+        servo.set_initial_state(servo.GetMyMutableContextFromRoot(root), lever)
+
+    return BuiltDiagram(
+        diagram, plant, strategy, recorder, spec,
+        derive_columns=lambda columns: derive_columns(columns, scenario),
+        set_initial_state=set_initial_state,
+        systems={"gearmotor": gearmotor, "slack": slack, "servo": servo, "pid": pid,
+                 "arm_encoder": arm_encoder, "motor_encoder": motor_encoder,
+                 "commanded_arm_angle": reference},
+        sample_recorder=sampler,
+        measure=lambda trace: _measure(trace, spec, late_span=2.0),
+    )

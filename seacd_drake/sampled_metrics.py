@@ -1,0 +1,80 @@
+"""The thesis' metrics from sampled encoder readings (the test bed's view).
+
+On the real bench the thesis measured everything from the two encoders,
+logged every 5 ms: the arm-motor error is ``arm reading - motor reading``
+(the motor encoder sits at the gearbox output, so the error includes the
+slack), the tracking error ``arm reading - commanded angle``. These
+functions compute MODEL.md section 5's figures from such samples, so the
+model is judged the way the thesis judged the bench:
+
+* crossing: first sample after the move starts where the error goes from
+  negative to non-negative (``sign(move) * e``);
+* max overshoot: the largest error sample after that crossing;
+* ringing / settling: the last sample outside 5 % (error) / 2 % (tracking)
+  of the move; ``None`` when the last sample is still outside;
+* ISE: the sum of squared error samples times the period over the window;
+* ``late_peak_to_peak_deg``: max - min of the error over the last
+  ``late_span`` seconds (a sustained oscillation shows here).
+
+Pure numpy; all times from the start of the move.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def sampled_metrics(
+    t: np.ndarray,
+    error: np.ndarray,
+    tracking: np.ndarray,
+    move_start: float,
+    move: float,
+    window: float,
+    late_span: float = 2.0,
+    ringing_fraction: float = 0.05,
+    settling_fraction: float = 0.02,
+) -> dict[str, float | None]:
+    """Metrics of error and tracking samples at times ``t`` (rad; module doc)."""
+    t = np.asarray(t, dtype=float)
+    sign = 1.0 if move >= 0 else -1.0
+    err = sign * np.asarray(error, dtype=float)
+    after = t >= move_start
+    ta, ea = t[after], err[after]
+
+    crossing_index = None
+    rising = np.flatnonzero((ea[:-1] < 0.0) & (ea[1:] >= 0.0))
+    if rising.size:
+        crossing_index = int(rising[0]) + 1
+    crossing = None if crossing_index is None else float(ta[crossing_index] - move_start)
+    overshoot = None
+    if crossing_index is not None:
+        overshoot = math.degrees(float(np.max(ea[crossing_index:])))
+
+    def last_outside(values: np.ndarray, threshold: float) -> float | None:
+        outside = np.flatnonzero(np.abs(values) > threshold)
+        if outside.size == 0:
+            return 0.0
+        if outside[-1] == values.size - 1:
+            return None
+        return float(ta[outside[-1]] - move_start)
+
+    amplitude = abs(move)
+    ringing = last_outside(ea, ringing_fraction * amplitude)
+    settling = last_outside(np.asarray(tracking, dtype=float)[after],
+                            settling_fraction * amplitude)
+    period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    in_window = ta < move_start + window
+    ise = float(np.sum(np.degrees(ea[in_window]) ** 2) * period)
+    late = t >= t[-1] - late_span + 0.5 * period if t.size else np.zeros(0, bool)
+    late_p2p = math.degrees(float(np.ptp(err[late]))) if np.any(late) else None
+    return {
+        "crossing_time_s": crossing,
+        "max_overshoot_deg": overshoot,
+        "ringing_time_s": ringing,
+        "settling_time_s": settling,
+        "ise_deg2s": ise,
+        "late_peak_to_peak_deg": late_p2p,
+    }

@@ -1,0 +1,263 @@
+"""The testbed scenario (thesis chapters 3-4): the physical prototype.
+
+A 12 V gearmotor under a 5 ms PID on the arm angle drives, through 2° of
+slack, a shaft carrying the antagonistic torsion springs and a 160 mm disc
+rotor; the arm rides on the springs; a cable-pulled caliper, its lever
+moved by a hobby servo, brakes the rotor against the arm. Encoders on the
+gearbox output and the arm, read every 5 ms, are all the controllers see.
+The arm swings in a horizontal plane (no gravity).
+
+Every constant says where it comes from: *thesis* (given in the thesis, via
+MODEL.md), *plausible* (a documented value for a part of this kind, not
+measured), or *calibrated* (fitted by ``examples/calibrate_testbed.py`` to
+the thesis' measured chapter 4 behaviour; the fit's residuals are printed
+by that script). The thesis gives no gear ratio (its data sheet was wrong),
+no motor constants, no spring rate and no arm inertia.
+
+Run-to-run variation (``seed``): where the gearbox output starts inside the
+free play, the encoders' line phases and the phase of the servo's PWM frame
+against the controller's clock: what a restart of the real bench leaves to
+chance.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from seacd_drake.dampers import CaliperDamper, DamperLaw
+from seacd_drake.gearmotor import GearmotorParameters
+from seacd_drake.scenarios.config import (
+    ConfigError,
+    ControlConfig,
+    MoveConfig,
+    SimulationConfig,
+    param,
+    register,
+)
+
+
+@dc.dataclass
+class GearmotorConfig:
+    """12 V brushed DC gearmotor (Globe Motors 415A832 on the thesis' bench)."""
+
+    supply_voltage: float = param(
+        12.0, "V", "motor board supply (thesis: 12 V gearmotor)", gt=0.0, le=100.0)
+    armature_resistance: float = param(
+        8.0, "ohm", "armature resistance (calibrated; plausible 1-10 ohm for a "
+        "12 V motor of this size)", gt=0.0, le=100.0)
+    torque_constant: float = param(
+        0.0425, "N·m/A", "torque = back-EMF constant (calibrated; plausible "
+        "0.01-0.1 for a 12 V motor)", gt=0.0, le=1.0)
+    rotor_inertia: float = param(
+        1.0e-6, "kg·m²", "rotor inertia, motor side (plausible: a 28 mm can motor)",
+        ge=0.0, le=1e-2)
+    rotor_friction: float = param(
+        1.0e-6, "N·m·s/rad", "rotor viscous friction, motor side (plausible)",
+        ge=0.0, le=1e-2)
+    gear_ratio: float = param(
+        28.0, "", "motor turns per output turn (calibrated; the thesis' data "
+        "sheet was wrong)", gt=0.0, le=1e4)
+    gear_output_inertia: float = param(
+        1.0e-4, "kg·m²", "gearbox output and gears, output side (plausible)",
+        ge=0.0, le=1.0)
+    gear_coulomb_friction: float = param(
+        0.0, "N·m", "gearbox Coulomb friction at the output (plausible: small, "
+        "the thesis' gearmotor was easily back-driven)", ge=0.0, le=100.0)
+    coulomb_speed: float = param(
+        0.05, "rad/s", "speed over which the Coulomb friction is smoothed",
+        gt=0.0, le=10.0)
+
+    def parameters(self) -> GearmotorParameters:
+        return GearmotorParameters(
+            supply_voltage=self.supply_voltage,
+            resistance=self.armature_resistance,
+            torque_constant=self.torque_constant,
+            rotor_inertia=self.rotor_inertia,
+            rotor_viscous=self.rotor_friction,
+            gear_ratio=self.gear_ratio,
+            output_inertia=self.gear_output_inertia,
+            coulomb_friction=self.gear_coulomb_friction,
+            coulomb_speed=self.coulomb_speed,
+        )
+
+
+@dc.dataclass
+class SlackConfig:
+    """Free play between gearbox output and spring shaft (a worn plastic part)."""
+
+    slack_deg: float = param(
+        2.0, "deg", "total free play (thesis: about 2°)", ge=0.0, le=30.0)
+    contact_stiffness: float = param(
+        50.0, "N·m/rad", "stiffness of the plastic flank in contact (plausible)",
+        gt=0.0, le=1e6)
+    contact_dissipation: float = param(
+        0.05, "s/rad", "Hunt-Crossley dissipation of the contact (plausible: "
+        "restitution about 0.9 at 1 rad/s)", ge=0.0, le=100.0)
+
+
+@dc.dataclass
+class CaliperConfig:
+    """The 160 mm rotor and cable-pulled mechanical caliper (Coulomb)."""
+
+    mu_k: float = param(
+        0.40, "", "kinetic pad friction (plausible: organic pads on steel)",
+        gt=0.0, le=2.0)
+    mu_s: float = param(
+        0.50, "", "static pad friction (plausible; > mu_k)", gt=0.0, le=2.0)
+    r_eff: float = param(
+        0.070, "m", "friction torque per newton per unit mu: pad radius on the "
+        "160 mm rotor, both faces (plausible)", gt=0.0, le=1.0)
+    Fn_max: float = param(
+        400.0, "N", "normal force, fully clamped (plausible: a cable caliper)",
+        ge=0.0, le=1e5)
+
+    def law(self) -> CaliperDamper:
+        return CaliperDamper(self.mu_k, self.mu_s, self.r_eff, self.Fn_max)
+
+
+@dc.dataclass
+class ServoConfig:
+    """Hitec HS-485HB pulling the caliper lever through a steel cable."""
+
+    servo_travel_deg: float = param(
+        60.0, "deg", "travel of the rated slew (thesis: 60° in 0.2 s)", gt=0.0, le=360.0)
+    servo_travel_time: float = param(
+        0.2, "s", "time of the rated travel (thesis: 0.2 s)", gt=0.0, le=10.0)
+    servo_frame_period: float = param(
+        0.02, "s", "PWM frame: the servo takes a new position once per frame "
+        "(standard 50 Hz hobby-servo frame)", gt=0.0, le=1.0)
+    servo_dead_time: float = param(
+        0.0, "s", "extra command delay, rounded to whole frames", ge=0.0, le=1.0)
+    lever_full_deg: float = param(
+        60.0, "deg", "servo travel from just-open to fully clamped (thesis: about 60°)",
+        gt=0.0, le=360.0)
+    lever_exponent: float = param(
+        2.0, "", "progressiveness of the lever-to-force map (calibrated)", gt=0.0, le=10.0)
+
+    @property
+    def rate(self) -> float:
+        """Slew rate, rad/s."""
+        return math.radians(self.servo_travel_deg) / self.servo_travel_time
+
+
+@dc.dataclass
+class EncoderConfig:
+    """Incremental encoders read by the controller."""
+
+    motor_encoder_deg: float = param(
+        0.18, "deg", "resolution at the gearbox output (thesis)", gt=0.0, le=10.0)
+    arm_encoder_deg: float = param(
+        0.25, "deg", "resolution on the arm (thesis)", gt=0.0, le=10.0)
+    encoder_noise_deg: float = param(
+        0.0, "deg", "std of seeded Gaussian noise per sample (0: ideal encoders)",
+        ge=0.0, le=10.0)
+
+
+@dc.dataclass
+class PidConfig:
+    """The test bed's discrete PID on the arm angle (thesis chapter 3)."""
+
+    kp: float = param(2.5, "%/deg", "proportional gain (thesis)", ge=0.0, le=1e4)
+    ki: float = param(0.01, "%/(deg·s)", "integral gain (thesis)", ge=0.0, le=1e4)
+    kd: float = param(2.0, "%/(deg/s)", "derivative gain (thesis)", ge=0.0, le=1e4)
+    control_period: float = param(
+        0.005, "s", "PID, damper logic and encoder sampling period (thesis)",
+        gt=0.0, le=1.0)
+    duty_slew_rate: float = param(
+        0.0, "%/s", "motor board duty acceleration limit (thesis: set, value not "
+        "given); 0 = none", ge=0.0, le=1e7)
+
+
+@dataclass(frozen=True)
+class RunVariation:
+    """What a restart of the bench leaves to chance (drawn from ``seed``)."""
+
+    #: gearbox output angle inside the free play at the start, rad
+    slack_offset: float
+    #: encoder line phases, fractions of a line
+    motor_encoder_phase: float
+    arm_encoder_phase: float
+    #: delay of the servo's first PWM frame after t = 0, s
+    servo_frame_offset: float
+    #: seeds of the encoder noise streams
+    motor_noise_seed: int
+    arm_noise_seed: int
+
+
+def _testbed_move() -> MoveConfig:
+    return MoveConfig(move_deg=120.0, move_start=1.0, move_time=0.0)
+
+
+def _testbed_simulation() -> SimulationConfig:
+    return SimulationConfig(duration=8.0, integrator="runge_kutta3", accuracy=1e-5,
+                            max_step=0.005, sample_period=0.005, metrics_window=4.0)
+
+
+@register
+@dc.dataclass
+class TestbedScenario:
+    """Thesis chapters 3-4: the physical test bed (see module doc)."""
+
+    kind: ClassVar[str] = "testbed"
+    Jl: float = param(
+        0.0716, "kg·m²", "arm inertia about the joint (calibrated; plausible for a "
+        "plastic arm with its encoder)", gt=0.0, le=100.0)
+    k: float = param(
+        0.772, "N·m/rad", "net rate of the antagonistic spring pair (calibrated)",
+        gt=0.0, le=1e4)
+    shaft_inertia: float = param(
+        1.0e-3, "kg·m²", "shaft, spring hubs and 160 mm rotor (plausible: a 120 g "
+        "rotor, mass near its 70 mm rim)", gt=0.0, le=10.0)
+    shaft_friction: float = param(
+        0.0, "N·m·s/rad", "viscous friction of the shaft bearings", ge=0.0, le=100.0)
+    arm_friction: float = param(
+        0.0, "N·m·s/rad", "viscous friction of the arm bearing", ge=0.0, le=100.0)
+    seed: int = param(0, "", "seed of the run-to-run variation (see RunVariation)",
+                      ge=0)
+    gearmotor: GearmotorConfig = dc.field(default_factory=GearmotorConfig)
+    slack: SlackConfig = dc.field(default_factory=SlackConfig)
+    caliper: CaliperConfig = dc.field(default_factory=CaliperConfig)
+    servo: ServoConfig = dc.field(default_factory=ServoConfig)
+    encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
+    pid: PidConfig = dc.field(default_factory=PidConfig)
+    move: MoveConfig = dc.field(default_factory=_testbed_move)
+    control: ControlConfig = dc.field(default_factory=ControlConfig)
+    simulation: SimulationConfig = dc.field(default_factory=_testbed_simulation)
+
+    def damper_law(self) -> DamperLaw:
+        return self.caliper.law()
+
+    def command_range(self) -> tuple[float, float]:
+        """(released, damping) commands: the servo's lever angle, rad."""
+        return (0.0, math.radians(self.servo.lever_full_deg))
+
+    def variation(self) -> RunVariation:
+        """The seeded draw of this run (see :class:`RunVariation`)."""
+        rng = np.random.default_rng(self.seed)
+        half_gap = 0.5 * math.radians(self.slack.slack_deg)
+        return RunVariation(
+            slack_offset=float(rng.uniform(-half_gap, half_gap)),
+            motor_encoder_phase=float(rng.uniform(0.0, 1.0)),
+            arm_encoder_phase=float(rng.uniform(0.0, 1.0)),
+            servo_frame_offset=float(rng.uniform(0.0, self.servo.servo_frame_period)),
+            motor_noise_seed=int(rng.integers(2**31)),
+            arm_noise_seed=int(rng.integers(2**31)),
+        )
+
+    def check(self) -> None:
+        """Cross-field checks beyond the per-field ranges."""
+        if self.caliper.mu_s <= self.caliper.mu_k:
+            raise ConfigError(
+                f"mu_s = {self.caliper.mu_s:g} is out of range: accepted > mu_k = "
+                f"{self.caliper.mu_k:g}"
+            )
+        if self.simulation.duration <= self.move.move_start:
+            raise ConfigError(
+                f"duration = {self.simulation.duration:g} is out of range: accepted > "
+                f"move_start = {self.move.move_start:g} s"
+            )
