@@ -72,13 +72,14 @@ def make_simulator(built: BuiltDiagram, scenario: Any,
             integration_scheme=resolve_integrator(sim_cfg.integrator, built.plant),
             max_step_size=sim_cfg.max_step,
             accuracy=sim_cfg.accuracy,
-            use_error_control=True,
+            use_error_control=sim_cfg.error_control,
         ),
         simulator,
     )
     context = simulator.get_mutable_context()
     context.SetAccuracy(sim_cfg.accuracy)
-    simulator.get_mutable_integrator().set_target_accuracy(sim_cfg.accuracy)
+    if sim_cfg.error_control:
+        simulator.get_mutable_integrator().set_target_accuracy(sim_cfg.accuracy)
     built.set_initial_state(context)
     simulator.set_monitor(chain_monitors([WitnessStepLimiter(simulator), *monitors]))
     return simulator

@@ -135,10 +135,13 @@ class TraceRecorder(LeafSystem):
 class SampleRecorder(LeafSystem):
     """Records ``signals`` every ``period`` from t = 0: a digital logger.
 
-    A periodic publish, so at each tick it sees the values *after* that
-    tick's updates (the controller's new output, the encoders' reading at
-    that instant). Use it for what sampled instruments saw; the physics
-    trace stays with :class:`TraceRecorder`.
+    A periodic publish. Drake publishes a tick at the end of the step that
+    reaches it, *before* the updates of that instant, so a sample at ``t``
+    holds stateless and time-dependent outputs at ``t`` (encoder readings,
+    the commanded angle: what a controller reads at that tick) and
+    state-held outputs as they were just before it (a controller's duty:
+    the one applied over the preceding period). Use it for what sampled
+    instruments saw; the physics trace stays with :class:`TraceRecorder`.
     """
 
     def __init__(self, column_names: Sequence[str], period: float) -> None:

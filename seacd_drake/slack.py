@@ -21,10 +21,15 @@ velocities, which needs an impact map that writes *both* systems' states
 (an event may only change its own system's state) and a holding force that
 is an algebraic function of both systems' dynamics (an algebraic loop).
 The compliant contact keeps each side's state its own; its cost is a stiff
-mode (``sqrt(k_c / J_shaft)``, tens of hertz) that the error-controlled
-integrator resolves. Witnesses at ``delta = +-h`` make the integrator stop
-exactly at touch-down and lift-off, where the torque's slope jumps, instead
-of stepping over the kink.
+mode (``sqrt(k_c / J)``, tens of hertz) that the integrator must resolve.
+
+Touch-down and lift-off are not located by default: the torque is
+continuous there, only its slope jumps, so a step across the kink loses one
+order of local accuracy for that step, nothing more. With the PID's duty
+jitter the gearbox output touches a flank tens of times per second, and
+isolating each touch (a bisection of the step) costs more than the rest of
+the run. ``locate_contacts=True`` adds witnesses at ``delta = +-h`` that end
+a step exactly at each kink, for studies of the contact itself.
 
 Inputs ``drive_state`` ``[theta_g, omega_g]`` and ``driven_state``
 ``[theta_s, omega_s]``; output ``torque`` (N·m, on the shaft; the gearbox
@@ -49,7 +54,7 @@ class SlackCoupling(LeafSystem):
     """Dead-zone coupling with a compliant Hunt-Crossley contact (module doc)."""
 
     def __init__(self, slack: float, contact_stiffness: float,
-                 contact_dissipation: float) -> None:
+                 contact_dissipation: float, locate_contacts: bool = False) -> None:
         super().__init__()
         if not (math.isfinite(slack) and slack >= 0):
             raise ValueError(f"slack = {slack} is out of range: accepted >= 0 rad")
@@ -71,7 +76,7 @@ class SlackCoupling(LeafSystem):
             "torque", BasicVector(1), self._calc_torque
         )
         self._witnesses = []
-        if self.half_gap > 0:
+        if locate_contacts and self.half_gap > 0:
             self._witnesses = [
                 self.MakeWitnessFunction(
                     "slack: positive flank", WitnessFunctionDirection.kCrossesZero,

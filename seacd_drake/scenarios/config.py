@@ -185,6 +185,10 @@ class SimulationConfig:
         1e-6, "", "integrator target accuracy and witness isolation", gt=0.0, le=0.1
     )
     max_step: float = param(0.05, "s", "largest integration step", gt=0.0, le=10.0)
+    error_control: bool = param(
+        True, "", "error-controlled steps; false: fixed steps of max_step (witnesses "
+        "are still isolated to accuracy)",
+    )
     sample_period: float = param(
         1e-3, "s", "period of the resampled traces (plots, metrics)", gt=0.0, le=1.0
     )

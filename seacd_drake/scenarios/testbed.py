@@ -31,10 +31,10 @@ import numpy as np
 
 from seacd_drake.dampers import CaliperDamper, DamperLaw
 from seacd_drake.gearmotor import GearmotorParameters
+from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
-    MoveConfig,
     SimulationConfig,
     param,
     register,
@@ -189,12 +189,24 @@ class RunVariation:
     arm_noise_seed: int
 
 
-def _testbed_move() -> MoveConfig:
-    return MoveConfig(move_deg=120.0, move_start=1.0, move_time=0.0)
+@dc.dataclass
+class StepCommandConfig:
+    """The test: a step of the commanded arm angle (the PID's reference)."""
+
+    move_deg: float = param(120.0, "deg", "step of the commanded arm angle (thesis)",
+                            ge=-3600, le=3600)
+    move_start: float = param(1.0, "s", "time of the step", ge=0.0)
+
+    def motion(self) -> PiecewiseLinearMotion:
+        return ramp_move(math.radians(self.move_deg), self.move_start, 0.0)
 
 
 def _testbed_simulation() -> SimulationConfig:
-    return SimulationConfig(duration=8.0, integrator="runge_kutta3", accuracy=1e-5,
+    """8 s, 5 ms logging. Accuracy 1e-3 rad (0.06°) is a third of the finest
+    encoder line (0.18°): tighter buys nothing the bench could see, and the
+    PID's duty jitter keeps exciting the fast shaft/contact mode, so every
+    decade of accuracy costs about twice the steps."""
+    return SimulationConfig(duration=8.0, integrator="runge_kutta3", accuracy=1e-3,
                             max_step=0.005, sample_period=0.005, metrics_window=4.0)
 
 
@@ -225,7 +237,7 @@ class TestbedScenario:
     servo: ServoConfig = dc.field(default_factory=ServoConfig)
     encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
     pid: PidConfig = dc.field(default_factory=PidConfig)
-    move: MoveConfig = dc.field(default_factory=_testbed_move)
+    move: StepCommandConfig = dc.field(default_factory=StepCommandConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     simulation: SimulationConfig = dc.field(default_factory=_testbed_simulation)
 

@@ -1,0 +1,319 @@
+"""The test bed's systems against hand computations and closed forms.
+
+PID ticks against a sequence written out by hand; the servo's rate limit
+against its exact arrival time; encoder quantization; the slack's dead
+zone; a locked caliper making the joint one inertia (closed form); the
+sampled bang-bang window; the sampled metrics; and one short run of the
+whole diagram. All simulations are short.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+from seacd_drake.controllers.pid import DiscretePid
+from seacd_drake.controllers.sampled_switching import SampledBangBangController
+from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
+
+from seacd_drake.encoders import QuantizedEncoder, quantize
+from seacd_drake.motion import MotionReference, PiecewiseLinearMotion
+from seacd_drake.plant import SeaPlant
+from seacd_drake.sampled_metrics import sampled_metrics
+from seacd_drake.scenarios import ConfigError, make_scenario
+from seacd_drake.slack import SlackCoupling
+
+T = 0.005
+D = math.radians
+
+
+def _pid_duties(pid: DiscretePid, reference: PiecewiseLinearMotion, measured: float,
+                ticks: int) -> list[float]:
+    """The PID's duty right after each of its first ``ticks`` ticks."""
+    builder = DiagramBuilder()
+    builder.AddSystem(pid)
+    ref = builder.AddSystem(MotionReference(reference))
+    meas = builder.AddSystem(ConstantVectorSource([measured]))
+    builder.Connect(ref.get_reference_output_port(), pid.get_reference_input_port())
+    builder.Connect(meas.get_output_port(), pid.get_measured_input_port())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = pid.GetMyContextFromRoot(simulator.get_context())
+    duties = []
+    for k in range(ticks):
+        # Just after tick k (the tick itself is handled when time reaches it).
+        simulator.AdvanceTo(k * T + 1e-9)
+        duties.append(pid.get_duty_output_port().Eval(context)[0])
+    return duties
+
+
+def test_pid_matches_hand_computed_sequence():
+    # Reference ramps at 20 deg/s from t = 0: error_k = 0.1 k deg at tick k.
+    ramp = PiecewiseLinearMotion(times=(0.0, 1.0), angles=(0.0, D(20.0)))
+    kp, ki, kd = 2.5, 10.0, 2.0
+    duties = _pid_duties(DiscretePid(kp, ki, kd, T), ramp, 0.0, 5)
+    # By hand: e_k = 0.1k; I_k = sum_{j<=k} 0.1 j * 0.005; D_k = 0.1/0.005 = 20
+    # (0 at k = 0: the memory starts at the first error).
+    expected = [
+        0.0,
+        2.5 * 0.1 + 10.0 * 0.0005 + 2.0 * 20.0,  # 40.255
+        2.5 * 0.2 + 10.0 * 0.0015 + 2.0 * 20.0,  # 40.515
+        2.5 * 0.3 + 10.0 * 0.0030 + 2.0 * 20.0,  # 40.78
+        2.5 * 0.4 + 10.0 * 0.0050 + 2.0 * 20.0,  # 41.05
+    ]
+    assert duties == pytest.approx(expected, rel=1e-9, abs=1e-9)
+
+
+def test_pid_saturates_and_slew_limits():
+    step = PiecewiseLinearMotion(times=(0.0, 0.0), angles=(0.0, D(-30.0)))
+    # Error -30 deg from the first tick: -75 % proportional alone, then the
+    # derivative is 0 (memory = first error); saturation at -100 % needs ki.
+    duties = _pid_duties(DiscretePid(2.5, 1000.0, 2.0, T), step, 0.0, 4)
+    assert all(d == -100.0 for d in duties)
+    # Unclipped, the first tick would be -75 - 1000 * 30 * 0.005 = -225 %.
+    wide = DiscretePid(2.5, 1000.0, 2.0, T, output_limit=1e6)
+    assert wide.step(-30.0, 0.0, -30.0, 0.0)[1] == pytest.approx(-225.0)
+    # With the board's duty acceleration limit, 2000 %/s = 10 % per tick.
+    duties = _pid_duties(DiscretePid(2.5, 0.0, 2.0, T, slew_rate=2000.0), step, 0.0, 9)
+    assert duties == pytest.approx([-10.0, -20.0, -30.0, -40.0, -50.0, -60.0, -70.0,
+                                    -75.0, -75.0])
+
+
+def test_pid_one_encoder_line_is_full_duty():
+    # The thesis' kd over one 5 ms tick: one 0.25 deg line = 2.0 * 0.25 / 0.005 = 100 %.
+    pid = DiscretePid(2.5, 0.01, 2.0, T)
+    _, duty = pid.step(error=0.25, integral=0.0, previous=0.0, duty=0.0)
+    assert duty == 100.0
+
+
+def _servo_run(dead_time: float, times: list[float]) -> list[float]:
+    force_map = LeverForceMap(D(60.0), 400.0, 2.0)
+    servo = CaliperServo(D(60.0) / 0.2, force_map, frame_period=0.02, dead_time=dead_time)
+    builder = DiagramBuilder()
+    builder.AddSystem(servo)
+    command = builder.AddSystem(MotionReference(
+        PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0)))))
+    builder.Connect(command.get_reference_output_port(), servo.get_lever_command_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.get_mutable_context().SetAccuracy(1e-8)
+    servo.set_initial_state(servo.GetMyMutableContextFromRoot(simulator.get_mutable_context()),
+                            0.0)
+    simulator.Initialize()
+    context = servo.GetMyContextFromRoot(simulator.get_context())
+    angles = []
+    for t in times:
+        simulator.AdvanceTo(t)
+        angles.append(math.degrees(servo.get_lever_angle_output_port().Eval(context)[0]))
+    return angles
+
+
+def test_servo_rate_limit_timing():
+    # Command at 0.013 s; the servo takes it at its next frame (0.02 s) and
+    # slews 60 deg in 0.2 s: 30 deg at 0.12 s, arrival at exactly 0.22 s.
+    angles = _servo_run(0.0, [0.019, 0.07, 0.12, 0.2199, 0.2201, 0.5])
+    assert angles[0] == 0.0
+    assert angles[1] == pytest.approx(15.0, abs=1e-6)
+    assert angles[2] == pytest.approx(30.0, abs=1e-6)
+    assert angles[3] == pytest.approx(60.0 - 300.0 * 1e-4, abs=1e-5)
+    assert angles[4] == pytest.approx(60.0, abs=1e-9)
+    assert angles[5] == pytest.approx(60.0, abs=1e-9)
+    # Two frames of dead time: the slew starts at 0.06 s.
+    delayed = _servo_run(0.04, [0.059, 0.16, 0.26])
+    assert delayed[0] == 0.0
+    assert delayed[1] == pytest.approx(30.0, abs=1e-6)
+    assert delayed[2] == pytest.approx(60.0, abs=1e-6)
+
+
+def test_lever_force_map():
+    force_map = LeverForceMap(D(60.0), 400.0, 2.0)
+    assert force_map(D(-5.0)) == 0.0
+    assert force_map(0.0) == 0.0
+    assert force_map(D(30.0)) == pytest.approx(100.0)
+    assert force_map(D(60.0)) == pytest.approx(400.0)
+    assert force_map(D(90.0)) == pytest.approx(400.0)
+
+
+def test_quantization():
+    res = D(0.25)
+    rng = np.random.default_rng(3)
+    for phase in (0.0, 0.5, 0.93):
+        x = rng.uniform(-2.0, 2.0, 500)
+        q = np.array([quantize(v, res, phase) for v in x])
+        counts = q / res
+        assert np.allclose(counts, np.round(counts), atol=1e-9)  # whole lines
+        assert quantize(0.0, res, phase) == 0.0  # the count starts at zero
+        # A reading lags the angle by less than one line (floor after the phase shift).
+        offset = x - q
+        assert np.all(offset > (math.floor(phase) - phase) * res - 1e-12)
+        assert np.all(offset < (1.0 + math.floor(phase) - phase) * res + 1e-12)
+    # Phase 0.5 rounds to the nearest line.
+    assert quantize(D(0.12), res, 0.5) == 0.0
+    assert quantize(D(0.13), res, 0.5) == pytest.approx(res)
+    assert quantize(D(-0.13), res, 0.5) == pytest.approx(-res)
+    # Noise is seeded per sample index: the same seed gives the same readings.
+    a = QuantizedEncoder(res, T, 0.5, D(0.3), seed=7)
+    b = QuantizedEncoder(res, T, 0.5, D(0.3), seed=7)
+    c = QuantizedEncoder(res, T, 0.5, D(0.3), seed=8)
+    ta = [a.read(0.1, k * T) for k in range(200)]
+    assert ta == [b.read(0.1, k * T) for k in range(200)]
+    assert ta != [c.read(0.1, k * T) for k in range(200)]
+    assert len(set(ta)) > 1
+
+
+def test_slack_dead_zone():
+    slack = SlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.05)
+    h = D(1.0)
+    for delta in np.linspace(-h * 0.999, h * 0.999, 21):
+        assert slack.torque(delta, 3.0) == 0.0
+    # In contact, at rest: a spring on the penetration, either side.
+    assert slack.torque(h + 0.01, 0.0) == pytest.approx(0.5)
+    assert slack.torque(-h - 0.01, 0.0) == pytest.approx(-0.5)
+    # Continuous at touch-down even when closing fast (Hunt-Crossley).
+    assert abs(slack.torque(h + 1e-9, 5.0)) < 1e-6
+    # Closing adds, opening removes force, and it never pulls.
+    assert slack.torque(h + 0.01, 2.0) == pytest.approx(0.5 * (1 + 0.05 * 2.0))
+    assert slack.torque(h + 0.01, -1000.0) == 0.0
+    assert slack.torque(-h - 0.01, 1000.0) == 0.0
+
+
+def test_slack_dead_zone_in_a_diagram():
+    # A gearbox output turning at 1 rad/s pushes a free shaft only after
+    # crossing the remaining free play: from the centre, h / 1 rad/s.
+    slack = SlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.0)
+    builder = DiagramBuilder()
+    builder.AddSystem(slack)
+    context = slack.CreateDefaultContext()
+    torques = []
+    for t in (0.5 * D(1.0), 0.999 * D(1.0), 1.001 * D(1.0)):
+        slack.get_drive_state_input_port().FixValue(context, [t * 1.0, 1.0])
+        slack.get_driven_state_input_port().FixValue(context, [0.0, 0.0])
+        torques.append(slack.get_torque_output_port().Eval(context)[0])
+    assert torques[0] == 0.0 and torques[1] == 0.0
+    assert torques[2] == pytest.approx(50.0 * 0.001 * D(1.0))
+
+
+def test_locked_caliper_makes_the_joint_one_inertia():
+    scenario = make_scenario("testbed")
+    Jl, Jm, k = scenario.Jl, scenario.shaft_inertia, scenario.k
+    plant = SeaPlant(scenario.damper_law(), Jl, k, Jm=Jm)
+    builder = DiagramBuilder()
+    builder.AddSystem(plant)
+    tau = 1.0  # N·m on the shaft, far inside the clamped static limit (14 N·m)
+    for port, value in ((plant.get_motor_torque_input_port(), tau),
+                        (plant.get_external_torque_input_port(), 0.0),
+                        (plant.get_damper_command_input_port(), scenario.caliper.Fn_max)):
+        source = builder.AddSystem(ConstantVectorSource([value]))
+        builder.Connect(source.get_output_port(), port)
+    simulator = Simulator(builder.Build())
+    root = simulator.get_mutable_context()
+    root.SetAccuracy(1e-8)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-8)
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(root))
+    simulator.AdvanceTo(0.5)
+    e, wl, thm, wm = plant.GetMyContextFromRoot(simulator.get_context()) \
+        .get_continuous_state_vector().CopyToVector()
+    t = 0.5
+    assert plant.is_stuck(plant.GetMyContextFromRoot(simulator.get_context()))
+    assert e == 0.0 and wl == wm
+    # One body of inertia Jl + Jm under tau: closed form.
+    assert thm == pytest.approx(tau * t**2 / (2 * (Jl + Jm)), rel=1e-9)
+    assert wm == pytest.approx(tau * t / (Jl + Jm), rel=1e-9)
+
+
+def _bang_bang_commands(error: PiecewiseLinearMotion, until: float) -> list[tuple]:
+    controller = SampledBangBangController(0.0, 1.0, hold_window=0.4, arm_time=0.1,
+                                           threshold=D(0.01), period=T)
+    builder = DiagramBuilder()
+    builder.AddSystem(controller)
+    source = builder.AddSystem(MotionReference(error))
+    builder.Connect(source.get_reference_output_port(),
+                    controller.get_measured_error_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    context = controller.GetMyContextFromRoot(simulator.get_context())
+    out = []
+    for k in range(int(round(until / T)) + 1):
+        simulator.AdvanceTo(k * T + 1e-9)
+        out.append((round(k * T, 6),
+                    controller.get_damper_command_output_port().Eval(context)[0]))
+    return out
+
+
+def test_sampled_bang_bang_clamps_for_the_window_from_the_detecting_tick():
+    # Error from -1 deg at 0.2 s to +1 deg at 0.3 s: zero at 0.25 s, the first
+    # sample >= 0 is at 0.25 s exactly (e = 0 is not counted: below threshold),
+    # the first positive one at 0.255 s: high from 0.255 to 0.655 s.
+    error = PiecewiseLinearMotion(times=(0.0, 0.2, 0.3), angles=(D(-1.0), D(-1.0), D(1.0)))
+    commands = dict(_bang_bang_commands(error, 0.8))
+    assert commands[0.25] == 0.0
+    assert commands[0.255] == 1.0
+    assert commands[0.65] == 1.0
+    assert commands[0.655] == 0.0
+    assert all(v == 0.0 for t, v in commands.items() if t < 0.255 or t >= 0.655)
+    # Crossings before the arm time are ignored.
+    early = PiecewiseLinearMotion(times=(0.0, 0.05), angles=(D(-1.0), D(1.0)))
+    assert all(v == 0.0 for _, v in _bang_bang_commands(early, 0.3))
+
+
+def test_sampled_metrics_on_a_synthetic_record():
+    t = np.arange(0.0, 6.0 + 1e-9, T)
+    move = D(120.0)
+    tau = t - 1.0
+    error = np.where(tau < 0, 0.0, D(-50.0) * np.exp(-tau) * np.cos(2 * math.pi * tau))
+    m = sampled_metrics(t, error, error, move_start=1.0, move=move, window=4.0)
+    first_up = np.flatnonzero((error[:-1] < 0) & (error[1:] >= 0) & (t[1:] >= 1.0))[0] + 1
+    assert m["crossing_time_s"] == pytest.approx(t[first_up] - 1.0)
+    assert m["max_overshoot_deg"] == pytest.approx(math.degrees(error[first_up:].max()))
+    outside = np.flatnonzero(np.abs(error) > 0.05 * move)
+    assert m["ringing_time_s"] == pytest.approx(t[outside[-1]] - 1.0)
+    late = t > 4.0 + 0.5 * T
+    assert m["late_peak_to_peak_deg"] == pytest.approx(math.degrees(np.ptp(error[late])))
+    assert m["ise_deg2s"] == pytest.approx(
+        np.sum(np.degrees(error[(t >= 1.0) & (t < 5.0)]) ** 2) * T)
+
+
+def test_scenario_fields_and_seeded_variation():
+    scenario = make_scenario("testbed", overrides=["ki=0.5", "seed=3"])
+    assert scenario.pid.ki == 0.5 and scenario.seed == 3
+    assert scenario.variation() == make_scenario("testbed", overrides=["seed=3"]).variation()
+    assert scenario.variation() != make_scenario("testbed").variation()
+    half_gap = D(1.0)
+    assert abs(scenario.variation().slack_offset) <= half_gap
+    with pytest.raises(ConfigError, match="mu_s"):
+        make_scenario("testbed", overrides=["mu_s=0.3"])
+
+
+def test_whole_testbed_diagram_locked_short_run():
+    from seacd_drake.experiment import simulate
+
+    scenario = make_scenario("testbed", overrides=["duration=1.3"])
+    run = simulate(scenario, "locked")
+    assert run.status == "ok", run.error
+    trace = run.trace
+    # Clamped from the start and never slipping: arm and shaft are one body.
+    assert np.all(trace["slipping"] == 0.0)
+    assert np.all(trace["e"] == 0.0)
+    assert np.all(trace["lever_angle"] == pytest.approx(D(60.0)))
+    # The bench's view: one sample per 5 ms tick, quantized, error = arm - motor.
+    s = trace.samples
+    assert np.allclose(np.diff(s["t"]), T)
+    assert np.allclose(s["measured_error"], s["arm_reading"] - s["motor_reading"])
+    lines = s["arm_reading"] / D(0.25)
+    assert np.allclose(lines, np.round(lines), atol=1e-9)
+    after = s["t"] >= 1.0
+    assert s["reference"][after] == pytest.approx(D(120.0))
+    # A sample holds the duty applied over the preceding tick: the step's tick
+    # at 1.0 s saturates the PID, seen from the 1.005 s sample on.
+    first = int(np.argmax(after))
+    assert s["duty"][first] == 0.0 and s["duty"][first + 1] == 100.0
+    summary = run.summary()
+    for key in ("crossing_time_s", "max_overshoot_deg", "ringing_time_s",
+                "settling_time_s", "ise_deg2s", "damping_effort_s", "damper_energy_j",
+                "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches",
+                "energy_balance_error_j", "late_peak_to_peak_deg"):
+        assert key in summary
