@@ -18,6 +18,7 @@ import pytest
 from seacd_drake.controllers import STRATEGIES
 from seacd_drake.diagrams import build
 
+from seacd_drake.analysis import NotLinearizableError
 from seacd_drake.experiment import simulate
 from seacd_drake.scenarios import (
     SCENARIOS,
@@ -304,7 +305,13 @@ def test_every_bound_and_non_finite_value_is_rejected_with_one_line(kind, name, 
 @pytest.mark.parametrize("kind", sorted(SCENARIOS))
 @pytest.mark.parametrize("strategy", sorted(STRATEGIES))
 def test_every_registered_pair_builds_from_its_defaults(kind, strategy):
-    built = build(SCENARIOS[kind](), strategy)
+    try:
+        built = build(SCENARIOS[kind](), strategy)
+    except NotLinearizableError as err:
+        # A model-based strategy may refuse a plant it cannot linearize (the
+        # test bed's free play), but only with a one-line reason (exit 2).
+        assert "\n" not in str(err) and repr(kind) in str(err)
+        return
     assert built.diagram.num_input_ports() == 0
 
 
