@@ -20,7 +20,6 @@ against the controller's clock: what a restart of the real bench leaves to
 chance.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import math
