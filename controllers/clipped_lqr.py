@@ -21,7 +21,6 @@ periodic unrestricted updates, as every strategy's must.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.controllers import LinearQuadraticRegulator
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
@@ -58,6 +57,10 @@ def lqr_gain(scenario, cfg: LqrConfig) -> tuple[np.ndarray, np.ndarray, np.ndarr
                        plant.get_arm_motor_error_output_port())
     A, B = motion.A, -torque.B
     Q = np.diag([cfg.lqr_error_weight, cfg.lqr_rate_weight])
+    # Imported here: pydrake.systems.controllers loads multibody (~0.2 s on
+    # every `seacd run`, needed only by this strategy).
+    from pydrake.systems.controllers import LinearQuadraticRegulator
+
     K, _ = LinearQuadraticRegulator(A, B, Q, np.array([[cfg.lqr_torque_weight]]))
     return K, A, B
 

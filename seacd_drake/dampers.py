@@ -127,6 +127,8 @@ class ViscousDamper(DamperLaw):
         return self.clip_command(command)
 
     def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
+        if type(command) is float:  # the simulation's hot path: plain floats
+            return min(max(command, self.b0), self.b0 + self.b_high) * edot
         return self.clip_command(command) * edot
 
     def static_limit(self, command: Scalar) -> Scalar:

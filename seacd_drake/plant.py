@@ -40,6 +40,7 @@ so the energy balance closes to integrator accuracy. Leave it off to
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 from pydrake.autodiffutils import AutoDiffXd
@@ -97,7 +98,32 @@ def _sign(value: float) -> float:
     return 1.0 if value > 0 else (-1.0 if value < 0 else 0.0)
 
 
-@TemplateSystem.define("SeaPlant_")
+def _fast_template_scope():
+    """Make pydrake's templates find their module from the frame's globals.
+
+    pydrake finds the module that defines a template with ``inspect.stack()``,
+    which walks every frame and every loaded module: ~0.3 s of importing this
+    module on the ``seacd run`` path. Returns the function that restores it.
+    """
+    import pydrake.common.cpp_template as cpp_template
+
+    original = cpp_template._get_module_from_stack
+
+    def from_frame(frame=2):
+        return sys.modules[sys._getframe(frame).f_globals["__name__"]]
+
+    cpp_template._get_module_from_stack = from_frame
+
+    def restore():
+        cpp_template._get_module_from_stack = original
+
+    return restore
+
+
+_restore_template_scope = _fast_template_scope()
+
+
+@TemplateSystem.define("SeaPlant_", scope=sys.modules[__name__])
 def SeaPlant_(T):  # noqa: N802 (Drake template naming)
     class Impl(LeafSystem_[T]):
         """Series elastic actuator with a semi-active damper (see module doc)."""
@@ -617,3 +643,4 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
 
 
 SeaPlant = SeaPlant_[None]
+_restore_template_scope()
