@@ -138,18 +138,18 @@ def main(argv=None) -> int:
     valid_until = exact.ambiguous_rearm_time(threshold, scenario.simulation.max_step,
                                              scenario.move.move_start)
 
-    drake_walls, scipy_walls = [], []
-    drake_run = scipy_out = None
+    settings = [(args.rtol, args.atol), (10 * args.rtol, 10 * args.atol)]
+    drake_walls, scipy_walls = [], {tol: [] for tol in settings}
+    drake_run, scipy_out = None, {}
     for _ in range(args.repeats):  # interleaved, so load drifts hit both
         drake_run = simulate(scenario, "bang-bang")
         drake_walls.append(drake_run.stats["sim_wall_s"])
-        scipy_out = scipy_bang_bang(scenario, args.rtol, args.atol)
-        scipy_walls.append(scipy_out[3])
+        for tol in settings:
+            scipy_out[tol] = scipy_bang_bang(scenario, *tol)
+            scipy_walls[tol].append(scipy_out[tol][3])
     tr = drake_run.trace
     d_acc = accuracy(exact, tr.time, tr["e"], tr.crossing_times, valid_until)
-    t, e, crossings, _, nfev = scipy_out
-    s_acc = accuracy(exact, t, e, crossings, valid_until)
-    d_med, s_med = statistics.median(drake_walls), statistics.median(scipy_walls)
+    d_med = statistics.median(drake_walls)
     sim = scenario.simulation
 
     print(f"ideal bang-bang, {sim.duration:g} s simulated, median of {args.repeats}; "
@@ -162,10 +162,16 @@ def main(argv=None) -> int:
     print(f"| Drake | {scheme}, accuracy {sim.accuracy:g}, max step {sim.max_step:g} "
           f"| {d_med:.4f} | {drake_run.stats['derivative_evaluations']} | {d_acc[0]:.2e} "
           f"| {d_acc[1]:.2e} |")
-    print(f"| scipy solve_ivp | RK45, rtol {args.rtol:g}, atol {args.atol:g} | {s_med:.4f} "
-          f"| {nfev} | {s_acc[0]:.2e} | {s_acc[1]:.2e} |")
+    for rtol, atol in settings:
+        t, e, crossings, _, nfev = scipy_out[(rtol, atol)]
+        s_acc = accuracy(exact, t, e, crossings, valid_until)
+        s_med = statistics.median(scipy_walls[(rtol, atol)])
+        print(f"| scipy solve_ivp | RK45, rtol {rtol:g}, atol {atol:g} | {s_med:.4f} "
+              f"| {nfev} | {s_acc[0]:.2e} | {s_acc[1]:.2e} |")
     print()
-    print(f"Drake / scipy wall ratio: {d_med / s_med:.2f} (target <= 1.5)")
+    s_med = statistics.median(scipy_walls[settings[0]])
+    print(f"Drake / scipy (rtol {settings[0][0]:g}: max e error no larger than Drake's) "
+          f"wall ratio: {d_med / s_med:.2f} (target <= 1.5)")
     wall = seacd_run_wall(max(3, args.repeats // 2), args.overrides)
     print(f"`seacd run --strategy bang-bang --json` wall, import included: {wall:.3f} s "
           "(median, target well under 2 s)")

@@ -18,6 +18,14 @@ from seacd_drake.scenarios.faults import CommandFaultsConfig
 from seacd_drake.scenarios.lqr_config import LqrConfig
 
 
+def _ideal_simulation() -> SimulationConfig:
+    """20 s with steps up to 0.2 s. The ramp knots are timed events and every
+    switch a witness or a timed event, so a long step skips nothing; error
+    control sets the step while the arm rings, and at rest the cap alone
+    does (at 0.05 s, a third of a bang-bang run's steps were the cap's)."""
+    return SimulationConfig(max_step=0.2)
+
+
 @register
 @dc.dataclass
 class IdealScenario:
@@ -35,7 +43,7 @@ class IdealScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     lqr: LqrConfig = dc.field(default_factory=LqrConfig)
-    simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
+    simulation: SimulationConfig = dc.field(default_factory=_ideal_simulation)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 
     def damper_law(self) -> DamperLaw:
