@@ -498,6 +498,53 @@ def read_rows(path: str | Path) -> list[dict]:
     return list(open_rows(path).rows)
 
 
+# ---------------------------------------------------------------- summary
+
+#: (key, header) of the summary table
+SUMMARY_METRICS = [
+    ("ise_deg2s", "ISE (deg²·s)"),
+    ("damping_effort_s", "effort (s)"),
+    ("max_overshoot_deg", "overshoot (deg)"),
+    ("ringing_time_s", "ringing (s)"),
+]
+
+
+def _spread(values: Sequence[float], missing: int) -> str | float | None:
+    if not values:
+        return None
+    if len(values) == 1 and not missing:
+        return values[0]
+    p5, p50, p95 = np.percentile(values, [5, 50, 95])
+    text = f"{p50:.4g} [{p5:.4g}, {p95:.4g}]"
+    return text + (f" ({missing} n/a)" if missing else "")
+
+
+def summarize(rows: Sequence[dict], spec: SweepSpec) -> str:
+    """A Markdown table: per grid point and strategy, each metric's median
+    and 5-95 % range over the random samples (the value itself for a single
+    run); ``n/a`` counts runs where the metric does not exist (no crossing,
+    still ringing at the end)."""
+    from seacd_drake.tables import markdown
+
+    grid_fields = [name for name, _ in spec.grid]
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row.get("grid_point"), row["strategy"]), []).append(row)
+    table = []
+    for (_, strategy), members in groups.items():
+        ok = [m for m in members if m.get("status") == "ok"]
+        line: dict[str, Any] = {"strategy": strategy, "runs": len(members),
+                                "failed": len(members) - len(ok)}
+        line.update({f: members[0].get(f) for f in grid_fields})
+        for key, _ in SUMMARY_METRICS:
+            values = [float(m[key]) for m in ok if m.get(key) is not None]
+            line[key] = _spread(values, len(ok) - len(values))
+        table.append(line)
+    columns = [(f, f) for f in grid_fields] + [("strategy", "strategy"), ("runs", "runs"),
+                                                ("failed", "failed"), *SUMMARY_METRICS]
+    return markdown(table, columns)
+
+
 # ---------------------------------------------------------------- backends
 
 
@@ -697,7 +744,10 @@ def _cmd_sweep(args) -> int:
         path = plot_distributions(report.rows, args.plot,
                                   title=f"{spec.scenario}: {len(report.rows)} runs")
         print(f"wrote {path}", file=sys.stderr)
-    print(report.path)
+    if spec.has_random:
+        print("median [5 %, 95 %] over the samples:", file=sys.stderr)
+    print(summarize(report.rows, spec), end="")
+    print(f"wrote {report.path}", file=sys.stderr)
     if report.lost:
         print(f"seacd: {report.lost} runs lost to a crashed worker: rerun to retry",
               file=sys.stderr)

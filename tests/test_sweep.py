@@ -178,8 +178,11 @@ def test_cli_sweep_writes_rows_and_box_plots(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1",
                  "--plot", str(tmp_path / "box.png")]) == 0
     captured = capsys.readouterr()
-    assert captured.out.strip() == str(out)
-    assert "runs/s" in captured.err
+    assert f"wrote {out}" in captured.err and "runs/s" in captured.err
+    # the summary table: one line per strategy, median [5 %, 95 %] of 2 runs
+    table = captured.out.strip().splitlines()
+    assert len(table) == 3 and table[0].startswith("| strategy | runs | failed | ISE")
+    assert table[2].startswith("| passive | 2 | 0 | ") and " [" in table[2]
     assert len(sweep.read_rows(out)) == 2 and (tmp_path / "box.png").stat().st_size > 0
     assert main(["sweep", str(tmp_path / "missing.yaml")]) == 2
     assert main(["sweep", str(spec), "--out", str(tmp_path / "rows.txt")]) == 2
@@ -195,3 +198,17 @@ def test_shipped_example_specs_are_valid():
     assert specs
     for path in specs:
         assert sweep.expand(sweep.load_spec(path)), path
+
+
+def test_an_existing_dask_cluster_by_address_gives_the_same_rows(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = _spec(grid={"b_high": [20, 100]})
+    local = sweep.run_sweep(spec, tmp_path / "local.csv", workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        remote = sweep.run_sweep(spec, tmp_path / "remote.csv", scheduler=address,
+                                 progress=False)
+    assert remote.complete
+    assert _reproducible(sweep.read_rows(tmp_path / "remote.csv")) == _reproducible(local.rows)
