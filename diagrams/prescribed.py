@@ -36,10 +36,22 @@ from seacd_drake.signals import MotorMotion
 STATE_COLUMNS = ["e", "wl", "motor_work", "damper_energy", "external_work",
                  "friction_energy"]
 MOTION_COLUMNS = ["thm", "wm", "am"]
+#: energy counters among STATE_COLUMNS, recorded in units of the plant's energy_unit
+ENERGY_COLUMNS = STATE_COLUMNS[2:]
 
 
-def derive_columns(columns: dict, Jl: float, k: float) -> None:
-    """Angles, rates and stored energy from the recorded state and motion."""
+def energy_unit(scenario: Any) -> float:
+    """The plant's energy counter unit, J: the spring energy at the full move
+    (at least 1 J), so the counters' absolute error target is relative to the
+    energies of the run (see ``SeaPlant``'s ``energy_unit``)."""
+    return max(1.0, 0.5 * scenario.k * math.radians(scenario.move.move_deg) ** 2)
+
+
+def derive_columns(columns: dict, Jl: float, k: float, unit: float = 1.0) -> None:
+    """Angles, rates and stored energy from the recorded state and motion;
+    the energy counters rescaled to J."""
+    for name in ENERGY_COLUMNS:
+        columns[name] = columns[name] * unit
     columns["thl"] = columns["thm"] + columns["e"]
     columns["edot"] = columns["wl"] - columns["wm"]
     columns["reference"] = columns["thm"]
@@ -81,7 +93,8 @@ def build_prescribed(scenario: Any, strategy_name: str,
     builder = DiagramBuilder()
     damper = scenario.damper_law()
     plant = builder.AddNamedSystem(
-        "sea_plant", SeaPlant(damper, scenario.Jl, scenario.k, energy_accounting=True)
+        "sea_plant", SeaPlant(damper, scenario.Jl, scenario.k, energy_accounting=True,
+                              energy_unit=energy_unit(scenario))
     )
     motion = scenario.move.motion()
     motor = builder.AddNamedSystem("motor_motion", PrescribedMotorMotion(motion))
@@ -173,7 +186,8 @@ def build_prescribed(scenario: Any, strategy_name: str,
     )
     return BuiltDiagram(
         diagram, plant, strategy, recorder, spec,
-        derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k),
+        derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k,
+                                                      plant.energy_unit),
         set_initial_state=lambda root: _set_initial_state(root, plant, motor),
         systems={"motor_motion": motor, **wiring.systems},
     )

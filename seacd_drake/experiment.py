@@ -111,7 +111,7 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
         finally:
             wall = time.perf_counter() - start
         if result.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
-            status, error = "error", result.FormatMessage()
+            status, error = "error", result.message()
     except (ValueError, RuntimeError) as err:
         status, error = "error", str(err).strip().splitlines()[0]
     trace = built.trace()

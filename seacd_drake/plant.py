@@ -136,9 +136,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             Jm: float | None = None,
             bm: float = 0.0,
             energy_accounting: bool = False,
+            energy_unit: float = 1.0,
             converter=None,
         ) -> None:
             LeafSystem_[T].__init__(self, converter=converter)
+            if not (math.isfinite(energy_unit) and energy_unit > 0):
+                raise ValueError(f"energy_unit = {energy_unit} is out of range: accepted > 0 J")
             for name, value in (("Jl", Jl), ("k", k)):
                 if not (math.isfinite(value) and value > 0):
                     raise ValueError(f"{name} = {value} is out of range: accepted > 0")
@@ -150,6 +153,8 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             self.Jl, self.k, self.Jm, self.bm = float(Jl), float(k), Jm, float(bm)
             self.prescribed = Jm is None
             self.energy_accounting = energy_accounting
+            #: J per unit of the energy counter states (see _power_flows)
+            self.energy_unit = float(energy_unit)
             self.num_physical_states = 2 if self.prescribed else 4
             num_states = self.num_physical_states + (
                 PowerFlows.size if energy_accounting else 0
@@ -258,6 +263,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 other.Jm,
                 other.bm,
                 other.energy_accounting,
+                other.energy_unit,
                 converter=converter,
             )
 
@@ -442,7 +448,13 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             x, wm, tau_m, tau_ext, edot, tau_d, dwl, dwm = self._evaluate(context)
             xdot = [edot, dwl] if self.prescribed else [edot, dwl, wm, dwm]
             if self.energy_accounting:
-                xdot.extend(self._power_flows(x, wm, tau_m, tau_ext, edot, tau_d))
+                # The counters are in units of energy_unit: Drake's error
+                # control is absolute per state, and counters in J that gain
+                # kJ within microseconds (a stiff damper meeting a jump of the
+                # motor velocity) would force micro-steps for a 1e-6 J target.
+                unit = self.energy_unit
+                xdot.extend(p / unit for p in
+                            self._power_flows(x, wm, tau_m, tau_ext, edot, tau_d))
             if self.num_damper_states:
                 xdot.extend(self.damper.state_derivatives(
                     edot, self._command(context), x[self._damper_state_offset:]
@@ -487,8 +499,10 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             )
 
         def _calc_energy(self, context, output) -> None:
+            """The energy counters in J."""
             n = self.num_physical_states
-            output.SetFromVector(self._x(context)[n : n + PowerFlows.size])
+            counters = self._x(context)[n : n + PowerFlows.size]
+            output.SetFromVector([c * self.energy_unit for c in counters])
 
         # ---- stick/slip ----
         def DoGetWitnessFunctions(self, context):

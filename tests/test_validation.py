@@ -10,11 +10,9 @@ from __future__ import annotations
 import dataclasses as dc
 import math
 import re
-import shutil
-import subprocess
-import sys
 
 import pytest
+from seacd_cli import run_cli
 from seacd_drake.controllers import STRATEGIES
 from seacd_drake.diagrams import build
 
@@ -32,16 +30,6 @@ from seacd_drake.scenarios import (
     scenario_class,
     validate,
 )
-
-
-def _seacd() -> list[str]:
-    exe = shutil.which("seacd", path=str(__import__("pathlib").Path(sys.executable).parent))
-    return [exe] if exe else [sys.executable, "-m", "seacd_drake.cli"]
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([*_seacd(), *args], capture_output=True, text=True, timeout=120)
-
 
 # (extra args, the field or name the message must name, the value it must show)
 ISSUE_CASES = [
