@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from pydrake.systems.framework import (
     BasicVector,
     Context,
+    EventStatus,
     LeafSystem,
     State,
     UnrestrictedUpdateEvent,
@@ -35,6 +36,9 @@ from seacd_drake.crossings import ErrorCrossingDetector
 from seacd_drake.signals import ArmMotorError
 
 _NEVER = 1e12
+#: the window-end witness fires this long after the end, s: only when no
+#: step landed on the end itself (then the per-step check closes it exactly)
+WINDOW_END_SLACK = 1e-9
 
 
 class BangBangDamperController(LeafSystem):
@@ -78,6 +82,11 @@ class BangBangDamperController(LeafSystem):
             self._calc_window_remaining,
             UnrestrictedUpdateEvent(self._on_window_end),
         )
+        # A window end is a known time: a simulator that lands a step on
+        # next_stop_time() (WitnessStepLimiter) has it closed here, exactly
+        # and without witness isolation; the witness, WINDOW_END_SLACK later,
+        # is the fallback for a plain Simulator.
+        self.DeclarePerStepUnrestrictedUpdateEvent(self._on_step_close_window)
         for index, (start, _) in enumerate(self._scheduled):
             self.DeclarePeriodicUnrestrictedUpdateEvent(
                 period_sec=_NEVER,
@@ -101,7 +110,20 @@ class BangBangDamperController(LeafSystem):
         return context.get_discrete_state(self._window_end_index).GetAtIndex(0)
 
     def _calc_window_remaining(self, context: Context) -> float:
-        return self._window_end(context) - context.get_time()
+        return self._window_end(context) + WINDOW_END_SLACK - context.get_time()
+
+    def next_stop_time(self, context: Context) -> float:
+        """The end of the open window (``inf`` if none): the simulator should
+        end a step exactly there (see :mod:`seacd_drake.isolation`)."""
+        end = self._window_end(context)
+        return end if math.isfinite(end) else math.inf
+
+    def _on_step_close_window(self, context: Context, state: State) -> EventStatus:
+        end = self._window_end(context)
+        if math.isfinite(end) and context.get_time() >= end:
+            self._on_window_end(context, None, state)
+            return EventStatus.Succeeded()
+        return EventStatus.DidNothing()
 
     def _open_until(self, context: Context, state: State, end: float) -> None:
         end = max(end, self._window_end(context))

@@ -24,7 +24,7 @@ from pydrake.systems.analysis import (
 )
 
 from seacd_drake.diagrams import BuiltDiagram, build
-from seacd_drake.isolation import Monitor, WitnessStepLimiter, chain_monitors
+from seacd_drake.isolation import Monitor, WitnessStepLimiter, chain_monitors, stop_sources
 from seacd_drake.recording import Trace
 from seacd_drake.scenarios import validate
 from seacd_drake.stiffness import resolve_integrator
@@ -81,7 +81,8 @@ def make_simulator(built: BuiltDiagram, scenario: Any,
     if sim_cfg.error_control:
         simulator.get_mutable_integrator().set_target_accuracy(sim_cfg.accuracy)
     built.set_initial_state(context)
-    simulator.set_monitor(chain_monitors([WitnessStepLimiter(simulator), *monitors]))
+    limiter = WitnessStepLimiter(simulator, stop_sources(built.diagram))
+    simulator.set_monitor(chain_monitors([limiter, *monitors]))
     return simulator
 
 

@@ -16,10 +16,15 @@ which the integrator took more than one step re-integrated, i.e. isolated a
 witness; the cap is lifted after the first step that did not. The located
 event times and the trajectory are those of plain Drake within the
 isolation window; only the work changes.
+
+Events at known times (a hold window's end) need no witness at all if a
+step ends exactly there: systems that know such a time offer
+``next_stop_time(context)``, and the limiter caps the step to land on it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 from pydrake.systems.analysis import Simulator
@@ -31,14 +36,17 @@ CAP_MARGIN = 1.05
 
 
 class WitnessStepLimiter:
-    """Simulator monitor that shortens steps during a witness isolation."""
+    """Simulator monitor that shortens steps during a witness isolation, and
+    lands a step exactly on each time the diagram's systems ask to stop at
+    (``next_stop_time(context)``, e.g. the end of a hold window)."""
 
-    def __init__(self, simulator: Simulator) -> None:
+    def __init__(self, simulator: Simulator, stop_sources: Sequence = ()) -> None:
         self._integrator = simulator.get_mutable_integrator()
         self._max_step = self._integrator.get_maximum_step_size()
         self._steps = 0
         self._time = simulator.get_context().get_time()
-        self._capped = False
+        self._cap = math.inf
+        self._sources = list(stop_sources)
 
     def __call__(self, root_context: Context) -> EventStatus:
         steps = self._integrator.get_num_steps_taken()
@@ -46,14 +54,23 @@ class WitnessStepLimiter:
         taken, elapsed = steps - self._steps, t - self._time
         if taken < 0:  # statistics were reset (a new Initialize)
             taken = 1
-        if taken > 1 and elapsed > 0:
-            self._integrator.set_maximum_step_size(min(self._max_step, CAP_MARGIN * elapsed))
-            self._capped = True
-        elif self._capped:
-            self._integrator.set_maximum_step_size(self._max_step)
-            self._capped = False
+        cap = CAP_MARGIN * elapsed if taken > 1 and elapsed > 0 else math.inf
+        for system in self._sources:
+            stop = system.next_stop_time(system.GetMyContextFromRoot(root_context))
+            if stop > t:
+                # t + (stop - t) == stop exactly once t >= stop / 2 (Sterbenz)
+                cap = min(cap, stop - t)
+        cap = min(cap, self._max_step)
+        if cap != self._cap:
+            self._integrator.set_maximum_step_size(cap)
+            self._cap = cap
         self._steps, self._time = steps, t
         return EventStatus.DidNothing()
+
+
+def stop_sources(diagram) -> list:
+    """The systems of ``diagram`` that ask for exact step ends."""
+    return [s for s in diagram.GetSystems() if hasattr(s, "next_stop_time")]
 
 
 Monitor = Callable[[Context], EventStatus]

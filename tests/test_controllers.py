@@ -20,7 +20,7 @@ from pydrake.systems.primitives import LinearSystem, Multiplexer
 from seacd_drake.controllers.switching import BangBangDamperController
 
 from seacd_drake.experiment import simulate
-from seacd_drake.isolation import WitnessStepLimiter
+from seacd_drake.isolation import WitnessStepLimiter, stop_sources
 from seacd_drake.recording import TraceRecorder
 from seacd_drake.scenarios import make_scenario
 
@@ -38,7 +38,8 @@ def crossing_tol(zeros, omega, amplitude=1.0, decay=0.0):
 
 
 def run_oscillator(omega: float, hold_window: float, arm_time: float, t_end: float,
-                   amplitude: float = 1.0, scheduled=(), threshold=1e-4, decay=0.0):
+                   amplitude: float = 1.0, scheduled=(), threshold=1e-4, decay=0.0,
+                   exact_stops: bool = False):
     """Simulate the controller on ``e = amplitude * exp(-decay t) sin(omega t)``
     (zeros at ``n pi / omega``); return (rise times, fall times, trace)."""
     builder = DiagramBuilder()
@@ -63,7 +64,7 @@ def run_oscillator(omega: float, hold_window: float, arm_time: float, t_end: flo
     context.SetAccuracy(ACCURACY)
     sim.get_mutable_integrator().set_target_accuracy(ACCURACY)
     osc.GetMyMutableContextFromRoot(context).SetContinuousState([0.0, amplitude * omega])
-    sim.set_monitor(WitnessStepLimiter(sim))
+    sim.set_monitor(WitnessStepLimiter(sim, stop_sources(diagram) if exact_stops else ()))
     sim.Initialize()
     sim.AdvanceTo(t_end)
     tr = rec.trace()
@@ -93,6 +94,16 @@ def test_window_is_high_exactly_hold_window_after_each_crossing():
     # the command is low between windows
     between = (tr.time > zeros[0] + 0.4 + 1e-6) & (tr.time < zeros[1] - 1e-6)
     assert np.all(tr["command"][between] == LOW)
+
+
+def test_with_exact_stops_a_window_ends_exactly_at_crossing_plus_hold_window():
+    """Landing a step on next_stop_time() closes the window at t_c + W itself
+    (without it, the fallback witness closes it WINDOW_END_SLACK later)."""
+    omega = 2 * math.pi / 1.3
+    rises, falls, tr = run_oscillator(omega, 0.4, 0.0, 6.0, exact_stops=True)
+    assert falls.size == 8
+    for rise, fall in zip(rises, falls, strict=False):
+        assert fall == rise + 0.4
 
 
 def test_a_crossing_inside_an_open_window_restarts_it():

@@ -127,8 +127,8 @@ def test_damper_windows_open_at_the_exact_crossings():
     assert len(exact) >= 3
     for (a, b), rise, fall in zip(exact, rises, falls, strict=False):
         assert abs(rise - a) < 1e-5
-        # the end is a time witness: isolated within 0.01 * acc after the start
-        assert 0 <= (fall - rise) - c.scenario.control.hold_window <= 0.01 * c.acc + 1e-12
+        # a step lands on the window's end (WitnessStepLimiter): exact
+        assert fall == rise + c.scenario.control.hold_window
         assert abs(fall - b) < 1e-5
 
 
