@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from seacd_drake.experiment import RunResult, simulate
+from seacd_drake.impact_study import reproduce_impact
 from seacd_drake.plots import plot_pairs, plot_response
 from seacd_drake.scenarios import apply_overrides, make_scenario
 from seacd_drake.tables import METRIC_COLUMNS, markdown, to_csv
@@ -81,4 +82,5 @@ def _reproduce_mr(out: Path, overrides: list[str]) -> str:
 STUDIES: dict[str, Callable[[Path, list[str]], str]] = {
     "ideal": reproduce_ideal,
     "mr": _reproduce_mr,
+    "impact": reproduce_impact,
 }

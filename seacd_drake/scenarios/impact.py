@@ -75,8 +75,9 @@ class ReflexConfig:
 
 
 def _impact_simulation() -> SimulationConfig:
-    """4 s: the bounces are over and the arm presses on the obstacle."""
-    return SimulationConfig(duration=4.0)
+    """5 s: the bounces are over, the arm presses on the obstacle, and the
+    4 s metrics window after the move fits."""
+    return SimulationConfig(duration=5.0)
 
 
 @register
