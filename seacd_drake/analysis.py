@@ -125,9 +125,6 @@ def linearization_obstacle(scenario: Any) -> str | None:
     method (e.g. a test bed with free play); otherwise the damper law and the
     plant form decide.
     """
-    for name in ("Jl", "k", "damper_law"):
-        if not hasattr(scenario, name):
-            return f"scenario {scenario.kind!r} has no SEA plant parameters ({name})"
     own = getattr(scenario, "linearization_obstacle", None)
     if callable(own):
         reason = own()
@@ -138,14 +135,17 @@ def linearization_obstacle(scenario: Any) -> str | None:
         if value is not None and value > 0:
             return (f"free play ({fname} = {value:g}) has no derivative where the "
                     "gear meets the shaft")
+    law = scenario.damper_law() if hasattr(scenario, "damper_law") else None
+    if law is not None and law.can_stick and all(
+            float(law.viscous_coefficient(c)) == 0.0 for c in law.command_range):
+        return ("Coulomb friction (the damper has a yield torque and no viscous "
+                "part) has no derivative at zero relative velocity")
+    for name in ("Jl", "k", "damper_law"):
+        if not hasattr(scenario, name):
+            return f"scenario {scenario.kind!r} has no SEA plant parameters ({name})"
     if getattr(scenario, "Jm", None) is not None:
         return ("the analysis linearizes the prescribed-motor plant; scenario "
                 f"{scenario.kind!r} integrates the motor too")
-    law = scenario.damper_law()
-    low, high = law.command_range
-    if law.can_stick and all(float(law.viscous_coefficient(c)) == 0.0 for c in (low, high)):
-        return ("Coulomb friction (the damper has a yield torque and no viscous "
-                "part) has no derivative at zero relative velocity")
     return None
 
 

@@ -149,12 +149,64 @@ def plot_impact(rows, outcomes, path: Path) -> Path:
     return path
 
 
+def _value(rows, case: str, label: str, key: str):
+    for row in rows:
+        if row["case"] == case and row["label"] == label:
+            return row.get(key)
+    return None
+
+
+def _findings(rows) -> list[str]:
+    """What the table says about the thesis' claim, numbers from the rows."""
+    first, overshoot, slow = (c for c, _ in CASES)
+
+    def v(case, label, key, fmt="{:.0f}"):
+        value = _value(rows, case, label, key)
+        return "-" if value is None else fmt.format(value)
+
+    def ratio(case, label, ref="passive"):
+        value = _ratio(rows, case, label, ref)
+        return "-" if value is None else f"{value:.2f}"
+
+    stiff = "stiff joint (k = 1e6)"
+    return [
+        "What this measures (every number from the table above):",
+        "",
+        f"- {first}: the damper decides how fast the arm is flung at the obstacle. "
+        f"Impact speed {v(first, 'passive', 'impact_speed_deg_s')} deg/s passive, "
+        f"{v(first, 'locked', 'impact_speed_deg_s')} locked (b = b0 + 50), "
+        f"{v(first, 'locked, b_high 200', 'impact_speed_deg_s')} at b0 + 200, "
+        f"{v(first, stiff, 'impact_speed_deg_s')} for the stiff joint; peak contact "
+        f"torque {ratio(first, 'locked')}x, {ratio(first, 'locked, b_high 200')}x and "
+        f"{ratio(first, stiff)}x the SEA's: high damping moves the joint towards the "
+        "stiff one as b grows.",
+        f"- The static press afterwards is the spring's: "
+        f"{v(first, 'passive', 'press_torque_nm')} N·m with any damper "
+        f"(k times the 60° the motor is past the obstacle), "
+        f"{v(first, stiff, 'press_torque_nm')} N·m for the stiff joint.",
+        f"- {slow}: the arm is dragged at the motor's speed either way; damping "
+        f"changes the peak by {ratio(slow, 'locked')}x (b0 + 50) and "
+        f"{ratio(slow, 'locked, b_high 200')}x (b0 + 200); the stiff joint: "
+        f"{ratio(slow, stiff)}x.",
+        f"- {overshoot}: bang-bang damps after the crossing, towards a motor at "
+        f"rest, which brakes the arm: {ratio(overshoot, 'bang-bang')}x the SEA's peak.",
+        f"- Reflex: releasing the damper 5 ms into the contact gives "
+        f"{ratio(first, 'locked + reflex', 'locked')}x (mid-swing) and "
+        f"{ratio(slow, 'locked + reflex', 'locked')}x (slow move) the locked "
+        "damper's peak. In mid-swing the motor is at rest when the arm arrives, so "
+        "the damper was braking the arm; and the first peak comes within a quarter "
+        "contact period (about 25 ms) of the impact, little later than the release.",
+    ]
+
+
 def _section(rows, modal_table: str, out: Path, still: bool = False) -> str:
     first, overshoot, slow = (c for c, _ in CASES)
 
     def r(case, label, ref="passive"):
         value = _ratio(rows, case, label, ref)
-        return "-" if value is None else f"{value:.2f}"
+        if value is None:
+            return "-"
+        return "no contact" if value == 0 else f"{value:.2f}"
 
     lines = [
         "## Linear analysis and collision safety",
@@ -201,6 +253,7 @@ def _section(rows, modal_table: str, out: Path, still: bool = False) -> str:
     for case in (first, overshoot, slow):
         lines.append(f"| {case} | {r(case, 'locked + reflex', 'locked')} | "
                      f"{r(case, 'trajectory-aware + reflex', 'trajectory-aware')} |")
+    lines += ["", *_findings(rows)]
     lines += [
         "",
         "### Animation (`seacd animate`)",

@@ -182,3 +182,27 @@ def test_default_ideal_levels_are_b0_and_b0_plus_b_high():
     result = analyze(scenario)
     low, high = scenario.damper_law().command_range
     assert [lv.modes.damping for lv in result.levels] == [low, high]
+
+
+def test_mr_level_is_the_viscous_term_alone(capsys):
+    assert main(["analyze", "--scenario", "mr", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    d = make_scenario("mr").damper
+    viscous = d.faces * math.pi * d.eta * (d.R2**4 - d.R1**4) / (2 * d.gap)
+    assert out["damping_levels_nms"] == [pytest.approx(viscous, rel=1e-12)]
+    assert out["damping_ratio"][0] == pytest.approx(viscous / (2 * math.sqrt(2.0 * 1.0)),
+                                                    rel=1e-12)
+
+
+def test_free_play_is_refused_with_a_reason():
+    @dc.dataclass
+    class Slack:
+        slack_deg: float = 2.0
+
+    @dc.dataclass
+    class WithSlack(_FakeScenario):
+        law: DamperLaw = dc.field(default_factory=lambda: ViscousDamper(1.0, 1.0))
+        slack: Slack = dc.field(default_factory=Slack)
+
+    with pytest.raises(NotLinearizableError, match="free play"):
+        bare_plant(WithSlack())
