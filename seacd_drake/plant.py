@@ -29,7 +29,12 @@ plant stays scalar convertible):
 * Inputs that jump at event times (a knot of the motor motion, a new damper
   command) are reconciled by a per-step *discrete* update, which Drake runs
   after the unrestricted updates of the same instant: controllers and motion
-  sources therefore change their outputs with unrestricted updates.
+  sources therefore change their outputs with unrestricted updates. (Drake
+  re-determines the active witnesses only after unrestricted updates, too.)
+  A source that jumps with a *discrete* update is seen one step late by that
+  check; the dynamics guard it: stuck with a holding torque beyond the
+  static limit, the damper slips at once, so it never holds more than
+  ``T_static``.
 
 With ``energy_accounting=True`` four more continuous states integrate the
 power flows (motor work, damper dissipation, external work, motor friction),
@@ -381,6 +386,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 tau_m = self._motor_torque_port.Eval(context).item(0)
             tau_ext = self._external_torque_port.Eval(context).item(0)
             command = self._command(context)
+            guard_hold = False
             if self._mode_index is None:
                 stuck, direction = False, 0.0
             else:
@@ -390,6 +396,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                     # A fully symbolic context (Drake's feedthrough analysis,
                     # ToSymbolic): both modes, selected by the mode variable.
                     return self._evaluate_symbolic_mode(context, flag)
+                guard_hold = stuck is None
                 if stuck is None:
                     stuck = to_float(flag) == STICK
                 if not isinstance(direction, Expression):
@@ -402,7 +409,16 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                     a = (tau_m - self.bm * wm + tau_ext) / (self.Jl + self.Jm)
                 tau_d = tau_ext - spring - self.Jl * a
                 dwm = None if self.prescribed else a
-                return x, wm, tau_m, tau_ext, 0.0 * e, tau_d, a, dwm
+                hold = to_float(tau_d) if guard_hold else 0.0
+                if not guard_hold or abs(hold) <= to_float(self.damper.static_limit(command)):
+                    return x, wm, tau_m, tau_ext, 0.0 * e, tau_d, a, dwm
+                # Stuck, but the damper cannot hold: an input jumped at an
+                # instant whose discrete updates ran before it changed (a
+                # source that updates with a *discrete* event), so neither the
+                # per-step check nor a breakaway witness saw it. Slip in the
+                # holding torque's direction now; the per-step check makes the
+                # mode agree at the next step.
+                direction = _sign(hold)
             edot = wl - wm
             if self.num_damper_states:
                 tau_d = self.damper.hysteretic_torque(
@@ -622,6 +638,11 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 return stuck_slip
             return self._switch(context, state, SLIP, direction)
 
+        def _switched_now(self, context) -> bool:
+            """True if a witness event switched the mode at this instant."""
+            last = to_float(context.get_discrete_state(self._zeno_index).GetAtIndex(0))
+            return last == to_float(context.get_time())
+
         def _on_step_reconcile_mode(self, context, discrete_state):
             """Make the mode consistent with inputs that jumped at this instant."""
             x = self._x(context)
@@ -640,7 +661,12 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             elif edot == 0.0:
                 holds, hold_sign = self._can_hold(context)
                 new = (STICK, 0.0) if holds else (SLIP, hold_sign)
-            elif edot * direction <= 0.0:  # a velocity jump reversed the slip
+            elif edot * direction <= 0.0 and (
+                abs(edot) > STOP_SPEED_TOLERANCE or not self._switched_now(context)
+            ):  # a velocity jump reversed the slip, or the direction went
+                # stale while the stop witness idled. Kept: a direction that
+                # a breakaway set at this very instant (the step that ends
+                # there leaves |edot| ~ 1e-9 of either sign).
                 new = (SLIP, _sign(edot))
             else:
                 return EventStatus.DidNothing()

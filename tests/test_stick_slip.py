@@ -185,11 +185,14 @@ def test_stuck_damper_breaks_away_at_the_analytic_torque_and_time(law, command, 
     # the holding torque is exact while stuck: only the isolation window counts
     assert abs(t - t_break) <= 2 * ISOLATION, t - t_break
     assert e_at == p["e0"]  # locked exactly until then
-    # the damper torque at breakaway is the static limit
-    ends = np.flatnonzero(run.trace.kind == STEP_END)
-    before = ends[run.trace.time[ends] <= t][-1]
+    # the damper holds up to the static limit and never beyond: the largest
+    # torque while stuck is T_s (to the isolation window times the torque's
+    # slope); past the limit it is the sliding torque (a drop for the caliper)
     slope = p["r"] * p["share"]
-    assert run.column("tau_d")[before] == pytest.approx(p["limit"], abs=slope * 2 * ISOLATION)
+    stuck = run.trace.time <= t
+    assert np.max(run.column("tau_d")[stuck]) == pytest.approx(p["limit"],
+                                                             abs=slope * 2 * ISOLATION)
+    assert np.max(run.column("tau_d")) <= p["limit"] + 1e-12 or isinstance(law, MrDamper)
     # before breakaway the relative velocity is exactly zero
     if Jm is not None:
         stuck = run.trace.time <= t_break - 1e-6
@@ -623,7 +626,12 @@ class RegularizedBingham(DamperLaw):
         return 0.0 * command
 
     def slip_torque(self, edot, command, direction):
-        return self.law.yield_torque(command) * np.tanh(edot / self.eps) + (
+        # math.tanh for floats: a rejected trial step may hand it a NaN, and
+        # numpy would warn; np.tanh for Drake's symbolic feedthrough analysis
+        x = edot / self.eps
+        with np.errstate(invalid="ignore"):
+            smooth = math.tanh(x) if isinstance(x, float) else np.tanh(x)
+        return self.law.yield_torque(command) * smooth + (
             self.law.viscous_coefficient(command) * edot
         )
 
@@ -799,3 +807,87 @@ def test_command_out_of_range_on_the_port_is_clipped():
     high = rig(law, 1e9, e0=1.0, duration=0.5)
     top = rig(law, law.command_range[1], e0=1.0, duration=0.5)
     np.testing.assert_array_equal(high.column("tau_d"), top.column("tau_d"))
+
+
+# ---------------------------------------------------------------- input timing
+
+
+class SteppedTorque:
+    """A motor torque that steps at ``t_step``, by a discrete or an
+    unrestricted timed event (the project's convention is unrestricted)."""
+
+    @staticmethod
+    def make(value: float, t_step: float, discrete: bool):
+        from pydrake.systems.framework import LeafSystem
+
+        class Source(LeafSystem):
+            def __init__(self):
+                super().__init__()
+                self._index = self.DeclareDiscreteState([0.0])
+                self.DeclareStateOutputPort("torque", self._index)
+                if discrete:
+                    self.DeclarePeriodicDiscreteUpdateEvent(1e12, t_step, self._on_discrete)
+                else:
+                    self.DeclarePeriodicUnrestrictedUpdateEvent(1e12, t_step,
+                                                                self._on_unrestricted)
+
+            def _on_discrete(self, context, discrete_state):
+                discrete_state.get_mutable_vector(self._index).SetAtIndex(0, value)
+
+            def _on_unrestricted(self, context, state):
+                state.get_mutable_discrete_state(self._index).SetAtIndex(0, value)
+
+        return Source()
+
+
+def _two_inertia_step_run(discrete: bool):
+    law, Fn, Jl, Jm, k = CaliperDamper(), 40.0, 1.0, 0.25, 2.0
+    b = DiagramBuilder()
+    plant = b.AddSystem(SeaPlant(law, Jl, k, Jm=Jm, energy_accounting=True))
+    b.Connect(b.AddSystem(ConstantVectorSource([Fn])).get_output_port(),
+              plant.get_damper_command_input_port())
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0])).get_output_port(),
+              plant.get_external_torque_input_port())
+    source = b.AddSystem(SteppedTorque.make(3.0, 0.5, discrete))
+    b.Connect(source.get_output_port(), plant.get_motor_torque_input_port())
+    groups = [plant.get_state_output_port(), plant.get_damper_torque_output_port(),
+              plant.get_damper_mode_output_port()]
+    names = [f"x{i}" for i in range(plant.num_continuous_states())] + [
+        "tau_d", "slipping", "direction"]
+    mux = b.AddSystem(Multiplexer([g.size() for g in groups]))
+    for i, g in enumerate(groups):
+        b.Connect(g, mux.get_input_port(i))
+    recorder = b.AddSystem(TraceRecorder(names, 1e-6))
+    b.Connect(mux.get_output_port(), recorder.get_signals_input_port())
+    b.Connect(plant.get_arm_motor_error_output_port(), recorder.get_arm_motor_error_input_port())
+    simulator = Simulator(b.Build())
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05,
+                                         accuracy=ACCURACY, use_error_control=True), simulator)
+    context = simulator.get_mutable_context()
+    context.SetAccuracy(ACCURACY)
+    simulator.get_mutable_integrator().set_target_accuracy(ACCURACY)
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(context))
+    simulator.Initialize()
+    simulator.AdvanceTo(1.5)
+    return Run(recorder.trace(), plant, simulator, None), law.static_limit(Fn)
+
+
+def test_a_torque_stepped_by_a_discrete_event_still_breaks_the_damper_away():
+    """Stuck at rest; the motor torque steps to 3 N·m at 0.5 s, so the
+    holding torque becomes Jl*3/(Jl+Jm) = 2.4 N·m > T_s = 1.4 N·m. A source
+    that steps with a *discrete* update changes after the plant's per-step
+    check of that instant; the plant must slip anyway, never holding more
+    than T_s, exactly like with the conventional unrestricted source."""
+    discrete, limit = _two_inertia_step_run(discrete=True)
+    conventional, _ = _two_inertia_step_run(discrete=False)
+    for run in (discrete, conventional):
+        assert np.max(np.abs(run.column("tau_d"))) <= limit + 1e-12
+    first = conventional.stick_slip_switches()[0]
+    assert first[1] == SLIP and first[0] == pytest.approx(0.5, abs=1e-12)
+    # the discrete source's mode flag follows one step later (the next
+    # per-step check), but the motion slips from 0.5 s in both runs
+    late = discrete.stick_slip_switches()[0]
+    assert late[1] == SLIP and 0.5 < late[0] <= 0.5 + 0.05
+    t = np.linspace(0.0, 1.5, 301)
+    np.testing.assert_allclose(DenseTrace(discrete.trace).value("x0", t),
+                               DenseTrace(conventional.trace).value("x0", t), atol=1e-6)
