@@ -113,10 +113,12 @@ class BangBangDamperController(LeafSystem):
         return self._window_end(context) + WINDOW_END_SLACK - context.get_time()
 
     def next_stop_time(self, context: Context) -> float:
-        """The end of the open window (``inf`` if none): the simulator should
-        end a step exactly there (see :mod:`seacd_drake.isolation`)."""
+        """The end of the open window, or the detector's approach to a zero
+        if sooner (``inf`` if neither): the simulator should end a step
+        exactly there (see :mod:`seacd_drake.isolation`)."""
         end = self._window_end(context)
-        return end if math.isfinite(end) else math.inf
+        end = end if math.isfinite(end) else math.inf
+        return min(end, self._detector.next_stop_time(context))
 
     def _on_step_close_window(self, context: Context, state: State) -> EventStatus:
         end = self._window_end(context)

@@ -22,6 +22,7 @@ only its first crossing).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from pydrake.systems.framework import (
@@ -33,6 +34,11 @@ from pydrake.systems.framework import (
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+
+#: steps approaching a predicted zero land this fraction of the way there
+APPROACH = 0.9
+#: nearer than this (s), the step lands just past the predicted zero
+FINAL_BRACKET = 1e-6
 
 #: ``on_crossing(context, state, rising)`` may also write the owner's state
 CrossingCallback = Callable[[Context, State, bool], EventStatus | None]
@@ -73,6 +79,26 @@ class ErrorCrossingDetector:
         if context.get_discrete_state(self._armed_index).GetAtIndex(0) > 0.5:
             return [self._zero_witness]
         return []
+
+    def next_stop_time(self, context: Context) -> float:
+        """Where a step should end so that the zero is isolated cheaply.
+
+        While armed and closing in on zero, a Newton prediction of the zero
+        (``t - e/edot``): steps land ``APPROACH`` of the way there, then, once
+        it is nearer than ``FINAL_BRACKET``, just past it, so the witness's
+        bisection starts from a bracket of 1-2 us instead of a whole step
+        (see :mod:`seacd_drake.isolation`). ``inf`` when no zero is near.
+        """
+        if context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5:
+            return math.inf
+        e, edot = self._error_port.Eval(context).tolist()
+        if e * edot >= 0.0:  # at zero, at rest, or moving away from it
+            return math.inf
+        distance = -e / edot
+        t = context.get_time()
+        if distance < FINAL_BRACKET:  # a bracket no smaller than FINAL_BRACKET
+            return t + max(2.0 * distance, FINAL_BRACKET)
+        return t + APPROACH * distance
 
     def _calc_error(self, context: Context) -> float:
         return self._error_port.Eval(context)[0]

@@ -20,6 +20,12 @@ isolation window; only the work changes.
 Events at known times (a hold window's end) need no witness at all if a
 step ends exactly there: systems that know such a time offer
 ``next_stop_time(context)``, and the limiter caps the step to land on it.
+A system can also steer steps toward a state event it can predict: the
+crossing detector (:mod:`seacd_drake.crossings`) lands steps short of the
+Newton estimate of the zero, then just past it, so the witness bisects a
+microsecond bracket instead of a whole step. Where the steps land changes
+only the work: every event is still located by its witness (or ends a
+step at its exact time).
 """
 
 from __future__ import annotations
@@ -33,6 +39,9 @@ from pydrake.systems.framework import Context, EventStatus
 #: the capped step is this much longer than the last bisection interval, so
 #: that round-off in the re-integration cannot leave the zero just outside
 CAP_MARGIN = 1.05
+#: a requested stop nearer than this (s) is ignored: a step that short is
+#: round-off, and the requesting system has a fallback (a witness)
+MIN_CAP = 1e-10
 
 
 class WitnessStepLimiter:
@@ -57,7 +66,7 @@ class WitnessStepLimiter:
         cap = CAP_MARGIN * elapsed if taken > 1 and elapsed > 0 else math.inf
         for system in self._sources:
             stop = system.next_stop_time(system.GetMyContextFromRoot(root_context))
-            if stop > t:
+            if stop - t > MIN_CAP:
                 # t + (stop - t) == stop exactly once t >= stop / 2 (Sterbenz)
                 cap = min(cap, stop - t)
         cap = min(cap, self._max_step)

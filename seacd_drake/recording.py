@@ -97,6 +97,10 @@ class TraceRecorder(LeafSystem):
     def DoGetWitnessFunctions(self, context: Context):
         return self._detector.witnesses(context)
 
+    def next_stop_time(self, context: Context) -> float:
+        """Steps approaching a zero of ``e`` land near it (cheap isolation)."""
+        return self._detector.next_stop_time(context)
+
     def _sample(self, context: Context, kind: int) -> None:
         self._times.append(context.get_time())
         self._kinds.append(kind)
