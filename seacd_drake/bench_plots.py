@@ -117,13 +117,20 @@ def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str |
     return _save(fig, path)
 
 
+#: (key, axis label) of the distribution panels
+DISTRIBUTION_METRICS = [*BAR_METRICS, ("damping_effort_s", "damping effort (s)")]
+
+
 def plot_distributions(rows: Sequence[Mapping], path: str | Path,
-                       metrics: Sequence[tuple[str, str]] = BAR_METRICS,
-                       title: str = "") -> Path:
+                       metrics: Sequence[tuple[str, str]] = DISTRIBUTION_METRICS,
+                       title: str = "", order: Sequence[str] | None = None) -> Path:
     """Box plots of each metric per strategy over many runs (e.g. a
-    Monte Carlo sweep); runs where a metric is missing are counted in the
-    tick label (``n/a k``)."""
-    strategies = list(dict.fromkeys(str(r["strategy"]) for r in rows))
+    Monte Carlo sweep), strategies in ``order`` (else as they come); runs
+    where a metric is missing are counted in the tick label (``n/a k``)."""
+    rows = [r for r in rows if r.get("status", "ok") != "skipped"]
+    present = list(dict.fromkeys(str(r["strategy"]) for r in rows))
+    strategies = [s for s in (order or []) if s in present] + \
+        [s for s in present if s not in (order or [])]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.4 * len(metrics), 4.0),
                              squeeze=False)
     for ax, (key, label) in zip(axes.ravel(), metrics, strict=True):

@@ -316,8 +316,20 @@ def expand(spec: SweepSpec) -> list[SweepTask]:
     return sorted(tasks, key=lambda t: t.run_id)
 
 
+def _error_text(err: BaseException) -> str:
+    text = str(err).strip()
+    first = text.splitlines()[0] if text else ""
+    return f"{type(err).__name__}: {first}".rstrip(": ")
+
+
 def run_task(task: SweepTask) -> dict[str, Any]:
-    """One run as one row; never raises: a failure is a row with its error."""
+    """One run as one row; never raises: a failure is a row with its error.
+
+    Status ``error``: the scenario's values are refused (a sampled value out
+    of range) or the run raised. Status ``skipped``: the diagram builder
+    rejects the pair (a ``ValueError`` from building, e.g. a strategy that
+    needs a linearizable plant on the test bed), as ``seacd bench`` does.
+    """
     from seacd_drake.experiment import simulate
 
     start = time.perf_counter()
@@ -329,16 +341,17 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     }
     try:
         scenario = make_scenario(task.scenario, overrides=task.overrides)
-        summary = simulate(scenario, task.strategy).summary()
+        try:
+            summary = simulate(scenario, task.strategy).summary()
+        except ValueError as err:
+            summary = {"status": "skipped", "error": _error_text(err)}
         for key in ("scenario", "strategy"):
             summary.pop(key, None)
         row.update(summary)
     except (KeyboardInterrupt, GeneratorExit):
         raise
     except BaseException as err:  # noqa: BLE001 (SystemExit too: a row, not a dead worker)
-        text = str(err).strip()
-        first = text.splitlines()[0] if text else ""
-        row.update(status="error", error=f"{type(err).__name__}: {first}".rstrip(": "))
+        row.update(status="error", error=_error_text(err))
     row["run_wall_s"] = time.perf_counter() - start
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row
@@ -520,7 +533,8 @@ def _spread(values: Sequence[float], missing: int) -> str | float | None:
 
 
 def summarize(rows: Sequence[dict], spec: SweepSpec) -> str:
-    """A Markdown table: per grid point and strategy, each metric's median
+    """A Markdown table: per grid point and strategy (skipped pairs left
+    out), each metric's median
     and 5-95 % range over the random samples (the value itself for a single
     run); ``n/a`` counts runs where the metric does not exist (no crossing,
     still ringing at the end)."""
@@ -529,7 +543,8 @@ def summarize(rows: Sequence[dict], spec: SweepSpec) -> str:
     grid_fields = [name for name, _ in spec.grid]
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
-        groups.setdefault((row.get("grid_point"), row["strategy"]), []).append(row)
+        if row.get("status") != "skipped":
+            groups.setdefault((row.get("grid_point"), row["strategy"]), []).append(row)
     table = []
     for (_, strategy), members in groups.items():
         ok = [m for m in members if m.get("status") == "ok"]
@@ -678,8 +693,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     def on_row(row: dict) -> None:
         nonlocal failed
         store.add(row)
-        failed += row["status"] != "ok"
-        bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok" else " (error)"))
+        failed += row["status"] == "error"
+        bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok" else f" ({row['status']})"))
 
     lost = 0
     try:
@@ -735,13 +750,17 @@ def _cmd_sweep(args) -> int:
                        retry_errors=args.retry_errors)
     where = f"Dask {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count() or 1} worker(s)"
+    skipped = sorted({r["strategy"] for r in report.rows if r.get("status") == "skipped"})
     print(f"sweep: {report.ran} runs in {report.wall_s:.1f} s ({report.runs_per_s:.2f} runs/s "
           f"on {where}); {report.resumed} already done; {report.failed} failed; "
           f"{report.total} in the spec", file=sys.stderr)
+    if skipped:
+        print(f"sweep: the {spec.scenario} builder rejects {', '.join(skipped)} "
+              f"(rows with status skipped)", file=sys.stderr)
     if args.plot:
         from seacd_drake.bench_plots import plot_distributions
 
-        path = plot_distributions(report.rows, args.plot,
+        path = plot_distributions(report.rows, args.plot, order=spec.strategies,
                                   title=f"{spec.scenario}: {len(report.rows)} runs")
         print(f"wrote {path}", file=sys.stderr)
     if spec.has_random:

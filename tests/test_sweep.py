@@ -212,3 +212,25 @@ def test_an_existing_dask_cluster_by_address_gives_the_same_rows(tmp_path):
                                  progress=False)
     assert remote.complete
     assert _reproducible(sweep.read_rows(tmp_path / "remote.csv")) == _reproducible(local.rows)
+
+
+def test_a_pair_the_builder_rejects_is_a_skipped_row(tmp_path, monkeypatch):
+    from pydrake.systems.framework import BasicVector, LeafSystem
+    from seacd_drake.controllers import STRATEGIES
+
+    class ReadsUnknown(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorInputPort("no_such_signal", BasicVector(1))
+            self.DeclareVectorOutputPort("damper_command", 1,
+                                         lambda context, out: out.SetAtIndex(0, 2.0))
+
+    monkeypatch.setitem(STRATEGIES, "reads-unknown", lambda setup: ReadsUnknown())
+    spec = _spec(grid={"b_high": [20]}, strategies=("passive", "reads-unknown"))
+    report = sweep.run_sweep(spec, tmp_path / "rows.csv", workers=1, progress=False)
+    status = {r["strategy"]: (r["status"], r["error"]) for r in report.rows}
+    assert status["passive"] == ("ok", None)
+    assert status["reads-unknown"][0] == "skipped"
+    assert "no_such_signal" in status["reads-unknown"][1]
+    assert report.failed == 0 and report.complete
+    assert "reads-unknown" not in sweep.summarize(report.rows, spec)

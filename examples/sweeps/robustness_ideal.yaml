@@ -5,8 +5,7 @@
 description: +-20 % inertia and stiffness, ideal scenario, every strategy
 scenario: ideal
 strategies: all
-set:
-  duration: 8.0          # s: the 4 s metrics window and the ringing of the damped cases
+# duration: the scenario's 20 s, so the passive SEA's ringing is measured too
 random:
   count: 120
   seed: 2026

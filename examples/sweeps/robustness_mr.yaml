@@ -3,8 +3,7 @@
 description: +-20 % inertia and stiffness, 0-20 ms MR field lag
 scenario: mr
 strategies: all
-set:
-  duration: 8.0
+# duration: the scenario's 20 s, so the passive SEA's ringing is measured too
 random:
   count: 100
   seed: 2026
