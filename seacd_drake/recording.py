@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
 
 from seacd_drake.crossings import ErrorCrossingDetector
 from seacd_drake.signals import ArmMotorError
@@ -110,8 +110,12 @@ class TraceRecorder(LeafSystem):
         self._reset()
         self._sample(context, INITIAL)
 
-    def _on_step_start(self, context: Context, discrete_state) -> None:
+    def _on_step_start(self, context: Context, discrete_state) -> EventStatus:
         self._sample(context, STEP_START)
+        # It changed no state: reporting so keeps Drake from writing the
+        # discrete state back, which would invalidate every cache, including
+        # the derivative RK5 computed at the end of the last step (FSAL).
+        return EventStatus.DidNothing()
 
     def _on_step_end(self, context: Context) -> None:
         self._sample(context, STEP_END)
