@@ -36,9 +36,11 @@ from pydrake.systems.framework import (
 )
 
 #: steps approaching a predicted zero land this fraction of the way there
-APPROACH = 0.9
-#: nearer than this (s), the step lands just past the predicted zero
-FINAL_BRACKET = 1e-6
+#: (Newton's estimate is good to O(distance^2); a miss only costs bisection)
+APPROACH = 0.99
+#: nearer than this (s), the step lands just past the predicted zero: three
+#: witness isolation windows at the default accuracy (0.01 * 1e-6 s)
+FINAL_BRACKET = 3e-8
 
 #: ``on_crossing(context, state, rising)`` may also write the owner's state
 CrossingCallback = Callable[[Context, State, bool], EventStatus | None]
@@ -86,7 +88,7 @@ class ErrorCrossingDetector:
         While armed and closing in on zero, a Newton prediction of the zero
         (``t - e/edot``): steps land ``APPROACH`` of the way there, then, once
         it is nearer than ``FINAL_BRACKET``, just past it, so the witness's
-        bisection starts from a bracket of 1-2 us instead of a whole step
+        bisection starts from a bracket of a few isolation windows, not a step
         (see :mod:`seacd_drake.isolation`). ``inf`` when no zero is near.
         """
         if context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5:
