@@ -2,8 +2,8 @@
 
     python benchmarks/sweep_scaling.py [--runs 32] [--repeats 3] [--dask]
 
-The same grid (ideal scenario, bang-bang and trajectory-aware over b_high,
-6 s simulated each) is swept into fresh files, alternating 1 worker (in
+The same grid (ideal scenario at its defaults, 20 s simulated, bang-bang
+and trajectory-aware over b_high) is swept into fresh files, alternating 1 worker (in
 this process: the fastest single-worker path) and 2 worker processes (and
 an embedded Dask LocalCluster of 2 workers with --dask), ``repeats`` times
 each. Wall time covers everything a user waits for: pool or cluster
@@ -31,7 +31,7 @@ def spec_of(runs: int):
     n = max(runs // 2, 1)
     b_high = [round(10.0 * (200.0 / 10.0) ** (i / max(n - 1, 1)), 3) for i in range(n)]
     return parse_spec({"scenario": "ideal", "strategies": ["bang-bang", "trajectory-aware"],
-                       "set": {"duration": 6.0}, "grid": {"b_high": b_high}})
+                       "grid": {"b_high": b_high}})
 
 
 def _burn(n: int) -> int:

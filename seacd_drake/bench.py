@@ -37,13 +37,12 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from seacd_drake.progress import ProgressBar
-from seacd_drake.workers import process_pool
+from seacd_drake.workers import resilient_map
 
 if TYPE_CHECKING:
     from seacd_drake.recording import Trace
@@ -203,7 +202,9 @@ def run_case(case: BenchCase) -> CaseOutcome:
     except ValueError as err:
         row.update(status="skipped", error=_one_line(err))
         return CaseOutcome(case, row)
-    except Exception as err:  # noqa: BLE001 (reported as a row, not a crash)
+    except KeyboardInterrupt:
+        raise
+    except BaseException as err:  # noqa: BLE001 (SystemExit too: Drake's failed DEMANDs)
         row.update(status="error", error=f"{type(err).__name__}: {_one_line(err)}")
         return CaseOutcome(case, row)
     finally:
@@ -237,18 +238,22 @@ def parallel_map(func: Callable, items: Sequence, workers: int,
     else:
         import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
 
-        with process_pool(min(workers, len(items))) as pool:
-            futures = {pool.submit(func, items[i]): i for i in order}
-            try:
-                for future in as_completed(futures):
-                    i = futures[future]
-                    results[i] = future.result()
-                    on_done(results[i])
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        for i, result in resilient_map(func, items, workers, _crashed, order):
+            results[i] = result
+            on_done(result)
     return [results[i] for i in range(len(items))]
+
+
+def _crashed(item) -> Any:
+    """The result of a run that killed its worker process."""
+    text = ("the worker process died during this run (a crash inside the simulation: "
+            "run it alone with seacd run to see its message)")
+    if isinstance(item, BenchCase):
+        row = {"scenario": item.scenario, "strategy": item.strategy, "variant": item.variant,
+               "status": "error", "error": text}
+        return CaseOutcome(item, row)
+    return {"scenario": "ideal", "strategy": "optimal", "budget_s": item[1],
+            "status": "error", "error": text}
 
 
 def _run_item(item):

@@ -34,8 +34,6 @@ import socket
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import as_completed as futures_completed
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +43,7 @@ import yaml
 from seacd_drake.progress import ProgressBar
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value
-from seacd_drake.workers import process_pool
+from seacd_drake.workers import resilient_map
 
 #: columns that say where and how long a run took: they differ between
 #: two executions of the same spec, every other column is reproducible
@@ -568,27 +566,21 @@ def _run_local(tasks: Sequence[SweepTask], on_row: Callable[[dict], None]) -> No
         on_row(run_task(task))
 
 
+def _crash_row(task: SweepTask) -> dict[str, Any]:
+    return {"run_id": task.run_id, "params_hash": task.params_hash,
+            "grid_point": task.grid_point, "sample": task.sample,
+            "scenario": task.scenario, "strategy": task.strategy, "status": "error",
+            "error": "the worker process died during this run (a crash inside the "
+                     "simulation: run it alone with seacd run to see its message)",
+            **dict(task.params)}
+
+
 def _run_processes(tasks: Sequence[SweepTask], workers: int,
-                   on_row: Callable[[dict], None]) -> int:
-    """Returns the number of runs lost to a crashed worker (not written)."""
+                   on_row: Callable[[dict], None]) -> None:
     import seacd_drake.experiment  # noqa: F401  (forked workers start with it loaded)
 
-    lost = 0
-    with process_pool(workers) as pool:
-        futures = [pool.submit(run_task, task) for task in tasks]
-        try:
-            for future in futures_completed(futures):
-                try:
-                    row = future.result()
-                except BrokenProcessPool:
-                    lost += 1
-                    continue
-                on_row(row)
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
-    return lost
+    for _, row in resilient_map(run_task, tasks, workers, _crash_row):
+        on_row(row)
 
 
 def _dask():
@@ -641,20 +633,19 @@ def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
 
 @dc.dataclass
 class SweepReport:
-    """What a sweep did: runs in the spec, resumed, run now, failed, lost."""
+    """What a sweep did: runs in the spec, resumed, run now, failed."""
 
     path: Path
     total: int
     resumed: int
     ran: int
     failed: int
-    lost: int
     wall_s: float
     rows: list[dict]
 
     @property
     def complete(self) -> bool:
-        return self.lost == 0 and self.resumed + self.ran == self.total
+        return self.resumed + self.ran == self.total
 
     @property
     def runs_per_s(self) -> float:
@@ -696,7 +687,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
         failed += row["status"] == "error"
         bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok" else f" ({row['status']})"))
 
-    lost = 0
     try:
         if not todo:
             pass
@@ -705,13 +695,13 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
         elif workers <= 1 or len(todo) == 1:
             _run_local(todo, on_row)
         else:
-            lost = _run_processes(todo, min(workers, len(todo)), on_row)
+            _run_processes(todo, min(workers, len(todo)), on_row)
     finally:
         bar.close()
     wall = time.perf_counter() - start
     rows = sorted(store.rows, key=lambda r: str(r["run_id"]))
     report = SweepReport(store.path, len(tasks), len(done), len(store.rows) - len(done),
-                         failed, lost, wall, rows)
+                         failed, wall, rows)
     if report.complete:
         store.finish(rows)
     return report
@@ -767,8 +757,4 @@ def _cmd_sweep(args) -> int:
         print("median [5 %, 95 %] over the samples:", file=sys.stderr)
     print(summarize(report.rows, spec), end="")
     print(f"wrote {report.path}", file=sys.stderr)
-    if report.lost:
-        print(f"seacd: {report.lost} runs lost to a crashed worker: rerun to retry",
-              file=sys.stderr)
-        return 3
     return 0

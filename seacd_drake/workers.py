@@ -15,7 +15,10 @@ from __future__ import annotations
 import multiprocessing
 import sys
 import threading
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
@@ -24,3 +27,44 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     method = "fork" if sys.platform.startswith("linux") and single_threaded else "spawn"
     return ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context(method))
+
+
+def resilient_map(func: Callable[[Any], Any], items: Sequence[Any], workers: int,
+                  on_crash: Callable[[Any], Any], order: Sequence[int] | None = None
+                  ) -> Iterator[tuple[int, Any]]:
+    """``(index, func(item))`` pairs as they finish, on ``workers`` processes,
+    submitted in ``order``, surviving workers that die.
+
+    A run that kills its process (a C++ abort, a segfault, ``os._exit``)
+    breaks the whole pool, and every run in flight fails with it. Those
+    runs are retried one at a time, each in a fresh one-process pool; one
+    that kills that too gives ``on_crash(item)`` as its result. Then the
+    rest continue on a fresh pool.
+    """
+    pending = list(order) if order is not None else list(range(len(items)))
+    while pending:
+        suspects: list[int] = []
+        with process_pool(min(workers, len(pending))) as pool:
+            futures = {pool.submit(func, items[i]): i for i in pending}
+            try:
+                for future in as_completed(futures):
+                    i = futures[future]
+                    try:
+                        result = future.result()
+                    except BrokenProcessPool:
+                        suspects.append(i)
+                        continue
+                    pending.remove(i)
+                    yield i, result
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+        for i in suspects:  # alone, so a crash names its run
+            with process_pool(1) as pool:
+                try:
+                    result = pool.submit(func, items[i]).result()
+                except BrokenProcessPool:
+                    result = on_crash(items[i])
+            pending.remove(i)
+            yield i, result

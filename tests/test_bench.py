@@ -31,6 +31,11 @@ def _broken_factory(setup):
     raise RuntimeError("factory exploded")
 
 
+def _exiting_factory(setup):
+    # what pydrake does on a failed DRAKE_DEMAND: SystemExit, not an Exception
+    raise SystemExit("Failure at simulator.cc:838 in IntegrateContinuousState()")
+
+
 def _rows(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -65,18 +70,21 @@ def test_bench_writes_its_files_with_two_workers(tmp_path, capsys):
 def test_rejected_and_failing_pairs_are_rows_not_crashes(tmp_path, monkeypatch):
     monkeypatch.setitem(STRATEGIES, "reads-unknown", lambda setup: _ReadsUnknownSignal())
     monkeypatch.setitem(STRATEGIES, "broken", _broken_factory)
+    monkeypatch.setitem(STRATEGIES, "exits", _exiting_factory)
     report = bench.run_bench(tmp_path, scenarios=["ideal"],
-                             strategies=["passive", "reads-unknown", "broken"],
+                             strategies=["passive", "reads-unknown", "broken", "exits"],
                              overrides=["duration=1.5", "metrics_window=0.4"], workers=1,
                              progress=False)
     status = {o.case.strategy: o.status for o in report.outcomes}
-    assert status == {"passive": "ok", "reads-unknown": "skipped", "broken": "error"}
+    assert status == {"passive": "ok", "reads-unknown": "skipped", "broken": "error",
+                      "exits": "error"}
     skipped = next(o for o in report.outcomes if o.status == "skipped")
     assert "no_such_signal" in skipped.row["error"]
-    assert "factory exploded" in next(o for o in report.outcomes
-                                      if o.status == "error").row["error"]
+    errors = [o.row["error"] for o in report.outcomes if o.status == "error"]
+    assert "factory exploded" in errors[0] and errors[1].startswith("SystemExit: Failure at")
     assert "Skipped" in report.table and "Failed" in report.table
-    assert [r["status"] for r in _rows(tmp_path / "results.csv")] == ["ok", "skipped", "error"]
+    assert [r["status"] for r in _rows(tmp_path / "results.csv")] == [
+        "ok", "skipped", "error", "error"]
 
 
 def test_bad_bench_input_exits_2(tmp_path, capsys):
