@@ -13,6 +13,9 @@ it starts, with control 1's crossing logic running alongside.
 Crossings are located by witnesses (:mod:`seacd_drake.crossings`), the end of
 a window by a witness on time, scheduled windows by timed events: every
 change of the command happens at an event, as an unrestricted update.
+When the builder sets ``StrategySetup.sample_period`` (a digital test bed),
+both factories return the sampled version instead
+(:mod:`~seacd_drake.controllers.sampled_switching`).
 """
 
 from __future__ import annotations

@@ -79,8 +79,15 @@ def _reproduce_mr(out: Path, overrides: list[str]) -> str:
     return reproduce_mr(out, overrides)
 
 
+def _reproduce_testbed(out: Path, overrides: list[str]) -> str:
+    from seacd_drake.reproduce_testbed import reproduce_testbed  # its own module
+
+    return reproduce_testbed(out, overrides)
+
+
 STUDIES: dict[str, Callable[[Path, list[str]], str]] = {
     "ideal": reproduce_ideal,
     "mr": _reproduce_mr,
     "impact": reproduce_impact,
+    "testbed": _reproduce_testbed,
 }

@@ -317,3 +317,13 @@ def test_whole_testbed_diagram_locked_short_run():
                 "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches",
                 "energy_balance_error_j", "late_peak_to_peak_deg"):
         assert key in summary
+
+
+def test_reproduce_summary_mean_and_spread():
+    from seacd_drake.reproduce_testbed import summarize
+
+    rows = [{"x": 1.0}, {"x": 2.0}, {"x": None}, {"x": 6.0}]
+    mean, std, n = summarize(rows, "x")
+    assert (mean, n) == (3.0, 3)
+    assert std == pytest.approx(math.sqrt(((1 - 3) ** 2 + (2 - 3) ** 2 + (6 - 3) ** 2) / 2))
+    assert summarize([{"x": None}], "x") == (None, None, 0)

@@ -47,8 +47,8 @@ class GearmotorConfig:
     supply_voltage: float = param(
         12.0, "V", "motor board supply (thesis: 12 V gearmotor)", gt=0.0, le=100.0)
     armature_resistance: float = param(
-        8.0, "ohm", "armature resistance (calibrated; plausible 1-10 ohm for a "
-        "12 V motor of this size)", gt=0.0, le=100.0)
+        12.7, "ohm", "armature resistance (calibrated; plausible 2-20 ohm for a "
+        "small 12 V motor)", gt=0.0, le=100.0)
     torque_constant: float = param(
         0.0425, "N·m/A", "torque = back-EMF constant (calibrated; plausible "
         "0.01-0.1 for a 12 V motor)", gt=0.0, le=1.0)
@@ -59,7 +59,7 @@ class GearmotorConfig:
         1.0e-6, "N·m·s/rad", "rotor viscous friction, motor side (plausible)",
         ge=0.0, le=1e-2)
     gear_ratio: float = param(
-        28.0, "", "motor turns per output turn (calibrated; the thesis' data "
+        35.3, "", "motor turns per output turn (calibrated; the thesis' data "
         "sheet was wrong)", gt=0.0, le=1e4)
     gear_output_inertia: float = param(
         1.0e-4, "kg·m²", "gearbox output and gears, output side (plausible)",
@@ -136,7 +136,7 @@ class ServoConfig:
         60.0, "deg", "servo travel from just-open to fully clamped (thesis: about 60°)",
         gt=0.0, le=360.0)
     lever_exponent: float = param(
-        2.0, "", "progressiveness of the lever-to-force map (calibrated)", gt=0.0, le=10.0)
+        2.5, "", "progressiveness of the lever-to-force map (calibrated)", gt=0.0, le=10.0)
 
     @property
     def rate(self) -> float:
@@ -181,7 +181,7 @@ class RunVariation:
     #: encoder line phases, fractions of a line
     motor_encoder_phase: float
     arm_encoder_phase: float
-    #: delay of the servo's first PWM frame after t = 0, s
+    #: delay of the servo's first PWM frame after t = 0, s (whole control periods)
     servo_frame_offset: float
     #: seeds of the encoder noise streams
     motor_noise_seed: int
@@ -255,7 +255,10 @@ class TestbedScenario:
             slack_offset=float(rng.uniform(-half_gap, half_gap)),
             motor_encoder_phase=float(rng.uniform(0.0, 1.0)),
             arm_encoder_phase=float(rng.uniform(0.0, 1.0)),
-            servo_frame_offset=float(rng.uniform(0.0, self.servo.servo_frame_period)),
+            # on the controller's 5 ms grid: the PC sends the position with a
+            # tick, and one clock for every timed event keeps the steps long
+            servo_frame_offset=self.pid.control_period * float(rng.integers(
+                max(1, round(self.servo.servo_frame_period / self.pid.control_period)))),
             motor_noise_seed=int(rng.integers(2**31)),
             arm_noise_seed=int(rng.integers(2**31)),
         )

@@ -1,0 +1,120 @@
+"""``seacd reproduce testbed``: thesis chapter 4, the physical test bed.
+
+Three cases, five runs each as the thesis did (seeds 0 to 4: where the
+gearbox output starts in the free play, the encoders' line phases, the
+servo frame's phase): SEA (caliper open, ``passive``), stiff (clamped from
+the start, ``locked``) and SEA-CD (clamp 0.4 s at each zero crossing of
+the measured error, ``bang-bang`` on the 5 ms controller). Then the
+delayed-damping resonance: SEA-CD with a larger ``ki`` (``RESONANCE_KI``)
+against the thesis' 0.01, same parameters otherwise.
+
+Writes ``table.md`` / ``table.csv`` (mean and standard deviation over the
+seeds per case), ``runs.csv`` (every run), one figure per case
+(``sea.png``, ``stiff.png``, ``sea_cd.png``: encoder positions and error,
+five runs overlaid), ``cases.png`` (the three cases, seed 0) and
+``resonance.png``. All figures come from the 5 ms encoder samples.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from seacd_drake.experiment import RunResult
+from seacd_drake.reproduce import _run
+from seacd_drake.scenarios import apply_overrides, make_scenario
+from seacd_drake.tables import markdown, to_csv
+from seacd_drake.testbed_plots import plot_encoder_runs
+
+CASES = (("SEA", "passive", "sea"), ("stiff", "locked", "stiff"),
+         ("SEA-CD", "bang-bang", "sea_cd"))
+SEEDS = (0, 1, 2, 3, 4)
+#: a ki at which the lagging caliper sustains an oscillation (see module doc)
+RESONANCE_KI = 1.0
+#: metrics summarized over the seeds, with their headers
+SUMMARY = [
+    ("crossing_time_s", "crossing (s)"),
+    ("max_overshoot_deg", "largest error (deg)"),
+    ("ringing_time_s", "ringing (s)"),
+    ("settling_time_s", "settling (s)"),
+    ("ise_deg2s", "ISE (deg²·s)"),
+    ("late_peak_to_peak_deg", "late p-p (deg)"),
+    ("damper_energy_j", "damper energy (J)"),
+]
+
+
+def summarize(rows: list[dict], key: str) -> tuple[float | None, float | None, int]:
+    """(mean, sample standard deviation, count) of a metric over runs; None skipped."""
+    values = [r[key] for r in rows if r.get(key) is not None]
+    if not values:
+        return None, None, 0
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return float(np.mean(values)), std, len(values)
+
+
+def _summary_rows(by_case: dict[str, list[dict]]) -> list[dict]:
+    out = []
+    for case, rows in by_case.items():
+        row: dict = {"case": case, "runs": len(rows)}
+        for key, _ in SUMMARY:
+            mean, std, n = summarize(rows, key)
+            row[key] = None if mean is None else f"{mean:.3g} ± {std:.2g}" + (
+                f" ({n}/{len(rows)})" if n < len(rows) else "")
+            row[f"{key}_mean"], row[f"{key}_std"] = mean, std
+        out.append(row)
+    return out
+
+
+def reproduce_testbed(out: Path, overrides: list[str]) -> str:
+    """Thesis chapter 4 (see module doc); returns the Markdown table."""
+    base = make_scenario("testbed", overrides=overrides)
+    out.mkdir(parents=True, exist_ok=True)
+    total = len(CASES) * len(SEEDS) + 1
+    runs: dict[str, list[RunResult]] = {}
+    rows: dict[str, list[dict]] = {}
+    i = 0
+    for case, strategy, _ in CASES:
+        runs[case], rows[case] = [], []
+        for seed in SEEDS:
+            i += 1
+            run = _run(apply_overrides(base, [f"seed={seed}"]), strategy,
+                       f"{case}, seed {seed}", i, total)
+            run.label = f"seed {seed}"
+            runs[case].append(run)
+            rows[case].append({"case": case, "seed": seed, **run.summary()})
+    i += 1
+    resonance = _run(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "bang-bang",
+                     f"SEA-CD, ki {RESONANCE_KI:g}", i, total)
+    resonance.label = f"SEA-CD, ki = {RESONANCE_KI:g}"
+    thesis_ki = runs["SEA-CD"][0]
+    res_row = {"case": f"SEA-CD, ki {RESONANCE_KI:g}", "seed": 0, **resonance.summary()}
+
+    t_max = base.simulation.duration
+    for case, _, stem in CASES:
+        plot_encoder_runs(runs[case], out / f"{stem}.png",
+                          f"{case}: five runs (seeds 0-4)", t_max)
+    firsts = []
+    for case, _, _ in CASES:
+        first = runs[case][0]
+        first.label = case
+        firsts.append(first)
+    plot_encoder_runs(firsts, out / "cases.png", "SEA, stiff and SEA-CD (seed 0)",
+                      base.move.move_start + 4.0)
+    thesis_ki.label = f"SEA-CD, ki = {base.pid.ki:g}"
+    plot_encoder_runs([thesis_ki, resonance], out / "resonance.png",
+                      "Delayed-damping resonance: larger ki", t_max)
+
+    every = [r for case in rows.values() for r in case] + [res_row]
+    keys = ["case", "seed", *[k for k, _ in SUMMARY], "damping_effort_s", "damper_switches",
+            "status"]
+    (out / "runs.csv").write_text(to_csv(every, keys))
+    summary = _summary_rows(rows)
+    columns = [("case", "case"), ("runs", "runs"), *SUMMARY]
+    table = markdown(summary, columns)
+    table += "\n" + markdown([res_row], [("case", "case"), *SUMMARY[:3],
+                                         ("late_peak_to_peak_deg", "late p-p (deg)")])
+    (out / "table.md").write_text(table)
+    csv_keys = ["case", "runs"] + [f"{k}_{s}" for k, _ in SUMMARY for s in ("mean", "std")]
+    (out / "table.csv").write_text(to_csv(summary, csv_keys))
+    return table
