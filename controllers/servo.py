@@ -3,7 +3,8 @@
 A Hitec HS-485HB moves 60° in 0.2 s: the lever angle slews at a constant
 ``rate`` towards the commanded position and then holds it. A hobby servo
 takes a new position only with each pulse of its PWM frame (20 ms for the
-standard 50 Hz frame); ``dead_time`` adds a pure delay (the PC-to-servo
+standard 50 Hz frame), here on the controller's clock: a frame every
+``frame_ticks`` ticks, at the tick ``frame_phase``; ``dead_time`` adds a pure delay (the PC-to-servo
 chain) in whole frames. The steel cable turns the lever angle into the
 caliper's normal force (the damper command of the plant)::
 
@@ -34,6 +35,13 @@ from pydrake.systems.framework import (
     WitnessFunctionDirection,
 )
 
+#: the slew ends this far before the target (then snaps onto it), rad. A full
+#: travel lasts a whole number of controller ticks, so the exact arrival
+#: would coincide with a tick up to round-off: Drake cannot isolate a
+#: witness zero that close to a timed event (its bisection runs into t + h
+#: == t and aborts). 1e-9 rad is 2e-10 s of slew, far inside any tolerance.
+ARRIVAL_MARGIN = 1e-9
+
 
 class LeverForceMap:
     """Lever angle (rad) to caliper normal force (N); see module doc."""
@@ -58,7 +66,8 @@ class CaliperServo(LeafSystem):
     """Input ``lever_command`` (rad); outputs ``lever_angle`` and ``normal_force``."""
 
     def __init__(self, rate: float, force_map: LeverForceMap, frame_period: float = 0.02,
-                 dead_time: float = 0.0, frame_offset: float = 0.0) -> None:
+                 dead_time: float = 0.0, clock_period: float | None = None,
+                 frame_phase: int = 0) -> None:
         super().__init__()
         if not (math.isfinite(rate) and rate > 0):
             raise ValueError(f"rate = {rate} is out of range: accepted > 0 rad/s")
@@ -66,9 +75,18 @@ class CaliperServo(LeafSystem):
             raise ValueError(f"frame_period = {frame_period} is out of range: accepted > 0 s")
         if not (math.isfinite(dead_time) and dead_time >= 0):
             raise ValueError(f"dead_time = {dead_time} is out of range: accepted >= 0 s")
+        clock = float(frame_period if clock_period is None else clock_period)
+        ticks = round(frame_period / clock)
+        if not (clock > 0 and ticks >= 1 and abs(ticks * clock - frame_period) < 1e-9):
+            raise ValueError(f"frame_period = {frame_period} is out of range: accepted a "
+                             f"whole multiple of the clock period {clock}")
         self.rate = float(rate)
         self.force_map = force_map
         self.frame_period = float(frame_period)
+        self.clock_period = clock
+        #: clock ticks per PWM frame, and the tick (mod that) on which frames fall
+        self.frame_ticks = int(ticks)
+        self.frame_phase = int(frame_phase) % self.frame_ticks
         #: whole frames of dead time (rounded: the servo acts only at frames)
         self.delay_frames = int(round(dead_time / frame_period))
         self._command_port = self.DeclareVectorInputPort("lever_command", BasicVector(1))
@@ -83,8 +101,12 @@ class CaliperServo(LeafSystem):
             "normal_force", BasicVector(1), self._calc_normal_force,
             prerequisites_of_calc={self.all_state_ticket()},
         )
+        # The servo runs on the controller's clock (same period, offset 0), so
+        # its frames fall on exactly the same floating-point times as the
+        # controller's ticks: two event grids that agree only up to round-off
+        # would make Drake take steps of one ulp between "simultaneous" events.
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=self.frame_period, offset_sec=frame_offset, update=self._on_frame
+            period_sec=self.clock_period, offset_sec=0.0, update=self._on_tick
         )
         self._arrival_witness = self.MakeWitnessFunction(
             "servo reaches its target", WitnessFunctionDirection.kPositiveThenNonPositive,
@@ -126,7 +148,12 @@ class CaliperServo(LeafSystem):
 
     def _calc_remaining(self, context: Context) -> float:
         target, direction = context.get_discrete_state(self._motion_index).value()
-        return (target - self._angle(context)) * direction
+        return (target - self._angle(context)) * direction - ARRIVAL_MARGIN
+
+    def _on_tick(self, context: Context, state: State) -> None:
+        tick = int(round(context.get_time() / self.clock_period))
+        if tick % self.frame_ticks == self.frame_phase:
+            self._on_frame(context, state)
 
     def _on_frame(self, context: Context, state: State) -> None:
         """A PWM frame: the servo takes the (delayed) command as its target."""
@@ -140,7 +167,9 @@ class CaliperServo(LeafSystem):
         else:
             target = command
         gap = target - self._angle(context)
-        direction = 0.0 if gap == 0.0 else math.copysign(1.0, gap)
+        direction = 0.0 if abs(gap) <= ARRIVAL_MARGIN else math.copysign(1.0, gap)
+        if direction == 0.0:
+            state.get_mutable_continuous_state().get_mutable_vector().SetAtIndex(0, target)
         state.get_mutable_discrete_state(self._motion_index).SetFromVector([target, direction])
 
     def _on_arrival(self, context: Context, event, state: State) -> None:

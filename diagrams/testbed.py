@@ -95,7 +95,7 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         LeverForceMap(math.radians(servo_cfg.lever_full_deg), scenario.caliper.Fn_max,
                       servo_cfg.lever_exponent),
         frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
-        frame_offset=chance.servo_frame_offset,
+        clock_period=period, frame_phase=chance.servo_frame_phase,
     ))
     pid_cfg = scenario.pid
     pid = builder.AddNamedSystem("pid", DiscretePid(
@@ -194,10 +194,10 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     for i, (port, _) in enumerate(groups):
         builder.Connect(port, mux.get_input_port(i))
     columns = [name for _, cols in groups for name in cols]
-    window_end = scenario.move.move_start + scenario.simulation.metrics_window
+    # No marker at the end of the metrics window: every timed event of this
+    # diagram is on the one controller clock (see CaliperServo).
     threshold = math.radians(scenario.control.crossing_hysteresis_deg)
-    recorder = builder.AddNamedSystem(
-        "recorder", TraceRecorder(columns, threshold, marker_times=[window_end]))
+    recorder = builder.AddNamedSystem("recorder", TraceRecorder(columns, threshold))
     builder.Connect(mux.get_output_port(), recorder.get_signals_input_port())
     builder.Connect(plant.get_arm_motor_error_output_port(),
                     recorder.get_arm_motor_error_input_port())
@@ -211,7 +211,7 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     for i, port in enumerate(sample_groups):
         builder.Connect(port, sample_mux.get_input_port(i))
     sampler = builder.AddNamedSystem(
-        "sample_recorder", SampleRecorder(SAMPLE_COLUMNS, scenario.simulation.sample_period))
+        "sample_recorder", SampleRecorder(SAMPLE_COLUMNS, period))  # the bench's 5 ms log
     builder.Connect(sample_mux.get_output_port(), sampler.get_signals_input_port())
 
     diagram = builder.Build()

@@ -56,6 +56,13 @@ class WitnessStepLimiter:
         self._time = simulator.get_context().get_time()
         self._cap = math.inf
         self._sources = list(stop_sources)
+        # Drake bisects no further than its isolation window (simulator.cc,
+        # GetCurrentWitnessTimeIsolation): an isolation cap below it only
+        # shortens the next steps further and further, towards t + h == t,
+        # where Drake aborts (measured on the testbed scenario).
+        accuracy = simulator.get_context().get_accuracy() or 0.0
+        scale = self._max_step if self._integrator.get_fixed_step_mode() else 1.0
+        self._min_cap = 0.01 * accuracy * scale
 
     def __call__(self, root_context: Context) -> EventStatus:
         steps = self._integrator.get_num_steps_taken()
@@ -63,7 +70,8 @@ class WitnessStepLimiter:
         taken, elapsed = steps - self._steps, t - self._time
         if taken < 0:  # statistics were reset (a new Initialize)
             taken = 1
-        cap = CAP_MARGIN * elapsed if taken > 1 and elapsed > 0 else math.inf
+        cap = (max(CAP_MARGIN * elapsed, self._min_cap) if taken > 1 and elapsed > 0
+               else math.inf)
         for system in self._sources:
             stop = system.next_stop_time(system.GetMyContextFromRoot(root_context))
             if stop - t > MIN_CAP:

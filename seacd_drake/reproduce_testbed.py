@@ -31,7 +31,7 @@ CASES = (("SEA", "passive", "sea"), ("stiff", "locked", "stiff"),
          ("SEA-CD", "bang-bang", "sea_cd"))
 SEEDS = (0, 1, 2, 3, 4)
 #: a ki at which the lagging caliper sustains an oscillation (see module doc)
-RESONANCE_KI = 1.0
+RESONANCE_KI = 6.0
 #: metrics summarized over the seeds, with their headers
 SUMMARY = [
     ("crossing_time_s", "crossing (s)"),

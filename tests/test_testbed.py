@@ -91,9 +91,11 @@ def test_pid_one_encoder_line_is_full_duty():
     assert duty == 100.0
 
 
-def _servo_run(dead_time: float, times: list[float]) -> list[float]:
+def _servo_run(dead_time: float, times: list[float], clock: float | None = None,
+               phase: int = 0) -> list[float]:
     force_map = LeverForceMap(D(60.0), 400.0, 2.0)
-    servo = CaliperServo(D(60.0) / 0.2, force_map, frame_period=0.02, dead_time=dead_time)
+    servo = CaliperServo(D(60.0) / 0.2, force_map, frame_period=0.02, dead_time=dead_time,
+                         clock_period=clock, frame_phase=phase)
     builder = DiagramBuilder()
     builder.AddSystem(servo)
     command = builder.AddSystem(MotionReference(
@@ -127,6 +129,14 @@ def test_servo_rate_limit_timing():
     assert delayed[0] == 0.0
     assert delayed[1] == pytest.approx(30.0, abs=1e-6)
     assert delayed[2] == pytest.approx(60.0, abs=1e-6)
+    # On a 5 ms clock, frames on ticks 1 mod 4 (0.005, 0.025, ...): the command
+    # at 0.013 s is taken at 0.025 s, and the full travel ends exactly on a
+    # tick (0.225 s), which the arrival margin keeps isolable.
+    clocked = _servo_run(0.0, [0.024, 0.125, 0.2249, 0.23], clock=0.005, phase=1)
+    assert clocked[0] == 0.0
+    assert clocked[1] == pytest.approx(30.0, abs=1e-6)
+    assert clocked[2] == pytest.approx(60.0 - 300.0 * 1e-4, abs=1e-5)
+    assert clocked[3] == pytest.approx(60.0, abs=1e-9)
 
 
 def test_lever_force_map():

@@ -9,10 +9,21 @@ The arm swings in a horizontal plane (no gravity).
 
 Every constant says where it comes from: *thesis* (given in the thesis, via
 MODEL.md), *plausible* (a documented value for a part of this kind, not
-measured), or *calibrated* (fitted by ``examples/calibrate_testbed.py`` to
-the thesis' measured chapter 4 behaviour; the fit's residuals are printed
-by that script). The thesis gives no gear ratio (its data sheet was wrong),
-no motor constants, no spring rate and no arm inertia.
+measured), or *calibrated* (chosen so that the model reproduces the
+thesis' measured chapter 4 behaviour; ``examples/calibrate_testbed.py``
+prints the residuals of these defaults against it and can refine them).
+The thesis gives no gear ratio (its data sheet was wrong), no motor
+constants, no spring rate and no arm inertia.
+
+How the calibrated values were found: the SEA's ringing decays through the
+motor being back-driven (its back-EMF damping ``(N kt)^2 / R`` at the
+output), its largest error grows with the motor's no-load speed
+``V / (N kt)``; so ``N kt`` sets the first overshoot and ``R`` the decay,
+for a spring/arm pair whose closed-loop period gives the 3-4 oscillations
+in 4 s. The lever exponent sets how late the caliper's force builds up
+during the servo's 0.2 s slew, hence SEA-CD's largest error. The pad force
+and friction (plausible, not fitted) clamp far above the spring torques:
+the caliper locks the joint, as the thesis describes.
 
 Run-to-run variation (``seed``): where the gearbox output starts inside the
 free play, the encoders' line phases and the phase of the servo's PWM frame
@@ -136,7 +147,7 @@ class ServoConfig:
         60.0, "deg", "servo travel from just-open to fully clamped (thesis: about 60°)",
         gt=0.0, le=360.0)
     lever_exponent: float = param(
-        2.5, "", "progressiveness of the lever-to-force map (calibrated)", gt=0.0, le=10.0)
+        1.5, "", "progressiveness of the lever-to-force map (calibrated)", gt=0.0, le=10.0)
 
     @property
     def rate(self) -> float:
@@ -181,8 +192,9 @@ class RunVariation:
     #: encoder line phases, fractions of a line
     motor_encoder_phase: float
     arm_encoder_phase: float
-    #: delay of the servo's first PWM frame after t = 0, s (whole control periods)
-    servo_frame_offset: float
+    #: controller tick (mod the ticks per frame) on which the servo's PWM
+    #: frames fall: the PC sends the position with a tick
+    servo_frame_phase: int
     #: seeds of the encoder noise streams
     motor_noise_seed: int
     arm_noise_seed: int
@@ -255,9 +267,7 @@ class TestbedScenario:
             slack_offset=float(rng.uniform(-half_gap, half_gap)),
             motor_encoder_phase=float(rng.uniform(0.0, 1.0)),
             arm_encoder_phase=float(rng.uniform(0.0, 1.0)),
-            # on the controller's 5 ms grid: the PC sends the position with a
-            # tick, and one clock for every timed event keeps the steps long
-            servo_frame_offset=self.pid.control_period * float(rng.integers(
+            servo_frame_phase=int(rng.integers(
                 max(1, round(self.servo.servo_frame_period / self.pid.control_period)))),
             motor_noise_seed=int(rng.integers(2**31)),
             arm_noise_seed=int(rng.integers(2**31)),
@@ -269,6 +279,12 @@ class TestbedScenario:
             raise ConfigError(
                 f"mu_s = {self.caliper.mu_s:g} is out of range: accepted > mu_k = "
                 f"{self.caliper.mu_k:g}"
+            )
+        ticks = self.servo.servo_frame_period / self.pid.control_period
+        if not (round(ticks) >= 1 and abs(ticks - round(ticks)) < 1e-9):
+            raise ConfigError(
+                f"servo_frame_period = {self.servo.servo_frame_period:g} is out of range: "
+                f"accepted a whole multiple of control_period = {self.pid.control_period:g} s"
             )
         if self.simulation.duration <= self.move.move_start:
             raise ConfigError(
