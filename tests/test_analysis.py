@@ -206,3 +206,12 @@ def test_free_play_is_refused_with_a_reason():
 
     with pytest.raises(NotLinearizableError, match="free play"):
         bare_plant(WithSlack())
+
+
+@pytest.mark.skipif("testbed" not in SCENARIOS, reason="no testbed scenario registered")
+@pytest.mark.parametrize(("overrides", "reason"), [([], "free play"),
+                                                   (["--set", "slack_deg=0"], "Coulomb")])
+def test_testbed_is_refused_with_its_reason(overrides, reason, capsys):
+    assert main(["analyze", "--scenario", "testbed", *overrides]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and reason in err
