@@ -4,9 +4,16 @@ Three cases, five runs each as the thesis did (seeds 0 to 4: where the
 gearbox output starts in the free play, the encoders' line phases, the
 servo frame's phase): SEA (caliper open, ``passive``), stiff (clamped from
 the start, ``locked``) and SEA-CD (clamp 0.4 s at each zero crossing of
-the measured error, ``bang-bang`` on the 5 ms controller). Then the
-delayed-damping resonance: SEA-CD with a larger ``ki`` (``RESONANCE_KI``)
-against the thesis' 0.01, same parameters otherwise.
+the measured error, ``bang-bang`` on the 5 ms controller). Then SEA-CD
+with a larger ``ki`` (``RESONANCE_KI``) against the thesis' 0.01, same
+parameters otherwise: the thesis saw a bounded oscillation there (the
+lagging caliper clamping at the overshoot peaks). In this model the larger
+``ki`` does leave a late oscillation (``late_peak_to_peak_deg`` > 5°, none
+at 0.01), but ``resonance.png`` shows its source: the integral's slow
+overshoot of the whole arm (a period of seconds), with the arm-motor error
+wiggling a few degrees, not clamps at the error's peaks; the SEA without
+caliper oscillates at that ``ki`` too. The thesis' mechanism is not
+reproduced.
 
 Writes ``table.md`` / ``table.csv`` (mean and standard deviation over the
 seeds per case), ``runs.csv`` (every run), one figure per case
@@ -30,7 +37,7 @@ from seacd_drake.testbed_plots import plot_encoder_runs
 CASES = (("SEA", "passive", "sea"), ("stiff", "locked", "stiff"),
          ("SEA-CD", "bang-bang", "sea_cd"))
 SEEDS = (0, 1, 2, 3, 4)
-#: a ki at which the lagging caliper sustains an oscillation (see module doc)
+#: a larger ki that leaves a late oscillation in SEA-CD (see module doc)
 RESONANCE_KI = 6.0
 #: metrics summarized over the seeds, with their headers
 SUMMARY = [
@@ -103,7 +110,7 @@ def reproduce_testbed(out: Path, overrides: list[str]) -> str:
                       base.move.move_start + 4.0)
     thesis_ki.label = f"SEA-CD, ki = {base.pid.ki:g}"
     plot_encoder_runs([thesis_ki, resonance], out / "resonance.png",
-                      "Delayed-damping resonance: larger ki", t_max)
+                      f"SEA-CD with ki = {RESONANCE_KI:g} against {base.pid.ki:g}", t_max)
 
     every = [r for case in rows.values() for r in case] + [res_row]
     keys = ["case", "seed", *[k for k, _ in SUMMARY], "damping_effort_s", "damper_switches",
