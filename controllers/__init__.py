@@ -15,6 +15,7 @@ from collections.abc import Callable
 from pydrake.systems.framework import LeafSystem
 from seacd_drake.controllers.clipped_lqr import make_clipped_lqr
 from seacd_drake.controllers.constant import make_locked, make_passive
+from seacd_drake.controllers.mpc import make_mpc
 from seacd_drake.controllers.strategy_setup import StrategySetup
 from seacd_drake.controllers.switching import make_bang_bang, make_trajectory_aware
 
@@ -26,6 +27,7 @@ STRATEGIES: dict[str, StrategyFactory] = {
     "bang-bang": make_bang_bang,
     "trajectory-aware": make_trajectory_aware,
     "clipped-lqr": make_clipped_lqr,
+    "mpc": make_mpc,
 }
 
 __all__ = ["STRATEGIES", "StrategySetup", "make_strategy"]

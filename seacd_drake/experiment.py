@@ -125,5 +125,9 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
         "derivative_evaluations": int(integrator.get_num_derivative_evaluations()),
         "unrestricted_updates": int(simulator.get_num_unrestricted_updates()),
     }
+    # A strategy may report its own figures (e.g. the MPC's solve times).
+    statistics = getattr(built.strategy, "statistics", None)
+    if callable(statistics):
+        stats.update(statistics())
     metrics = built.metrics(trace) if trace.time.size > 2 else {}
     return RunResult(scenario, strategy, built, trace, metrics, status, error, stats)

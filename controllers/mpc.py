@@ -1,0 +1,325 @@
+"""`MpcDamperController`: a receding-horizon QP chooses the damper torque each period.
+
+Every ``period`` (a periodic *unrestricted* update, like every strategy here,
+so the plant's per-step mode check sees the new command at the same
+instant) it measures the state, predicts ``N`` periods with a linear model
+(:mod:`~seacd_drake.controllers.mpc_model`), solves the QP over the extra
+damper torque (:mod:`~seacd_drake.controllers.mpc_qp`), and turns the first
+torque into a command the damper can realize:
+
+    level = s*v[0] / (dY + dC*|ebar[0]|),   command = low + level*(high - low)
+
+with ``ebar[0]`` the predicted mean relative velocity over the period (for
+a held viscous command the damper's impulse over the period is then exactly
+``v[0]*dt``), clipped to [0, 1] and to the effort budget. The plant still
+enforces the physics.
+
+* Preview: by default the prediction uses the planned motor motion (the
+  information trajectory-aware control uses). ``preview=false``: the motor
+  keeps its measured velocity for the current period and then holds.
+* Effort budget: the full-damping seconds spent inside the metrics window
+  (``damping_effort_s``) are accounted exactly from the applied levels, the
+  QP keeps the rest within ``effort_budget``, and the applied level is
+  clipped to what is left: the budget is kept by construction.
+* Failure: if no QP of the period succeeds (status other than solved /
+  solved-inaccurate, e.g. the iteration or time limit), the command of
+  thesis control 1 (bang-bang, crossings sampled at the period, budget
+  clipped) is applied for that period and counted.
+
+State (numeric discrete, so a context holds everything the next period
+needs): the command, the effort spent, the fallback's last error and window
+end, and the previous solution (predicted relative velocities and primal)
+for the sign pattern and the warm start. The solver's duals are a cache
+(warm-start hint only). :meth:`statistics` gives solve times and iterations.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+
+from seacd_drake.controllers.mpc_model import (
+    DamperRange,
+    LinearPrediction,
+    prescribed_prediction,
+)
+from seacd_drake.controllers.mpc_qp import DamperTorqueQp, QpWeights, SolverSettings
+from seacd_drake.controllers.strategy_setup import StrategySetup
+from seacd_drake.motion import PiecewiseLinearMotion
+from seacd_drake.signals import ArmMotorError, MotorMotion
+
+
+@dataclass(frozen=True)
+class EffortWindow:
+    """Where the effort budget applies: ``[start, start + length)``."""
+
+    start: float
+    length: float
+    budget: float  # full-damping seconds; inf: no budget
+
+    def fractions(self, t0: float, dt: float, n: int) -> np.ndarray:
+        """Fraction of each of ``n`` periods from ``t0`` inside the window."""
+        a = t0 + dt * np.arange(n)
+        lo = np.maximum(a, self.start)
+        hi = np.minimum(a + dt, self.start + self.length)
+        return np.clip(hi - lo, 0.0, None) / dt
+
+
+@dataclass(frozen=True)
+class FallbackLaw:
+    """Thesis control 1, sampled: high for ``hold_window`` after a crossing."""
+
+    hold_window: float
+    arm_time: float
+
+
+class MpcDamperController(LeafSystem):
+    """Receding-horizon damper control (see module doc).
+
+    Inputs ``arm_motor_error`` = ``[e, edot]`` and ``motor_motion`` =
+    ``[thm, wm, am]``; output ``damper_command``.
+    """
+
+    def __init__(
+        self,
+        model: LinearPrediction,
+        damper: DamperRange,
+        qp: DamperTorqueQp,
+        window: EffortWindow,
+        fallback: FallbackLaw,
+        motion: PiecewiseLinearMotion | None,
+    ) -> None:
+        super().__init__()
+        self._model, self._damper, self._qp = model, damper, qp
+        self._window, self._fallback = window, fallback
+        self._dt = model.dt
+        self._N = qp.N
+        self._preview = None
+        if motion is not None:
+            self._preview = (np.array(motion.times, dtype=float),
+                             np.array(motion.angles, dtype=float))
+        self._error_port = self.DeclareVectorInputPort(
+            "arm_motor_error", BasicVector(ArmMotorError.size)
+        )
+        self._motor_port = self.DeclareVectorInputPort(
+            "motor_motion", BasicVector(MotorMotion.size)
+        )
+        low = damper.command_low
+        self._command_index = self.DeclareDiscreteState([low])
+        self._spent_index = self.DeclareDiscreteState([0.0])
+        self._fallback_index = self.DeclareDiscreteState([0.0, -math.inf])
+        # [valid, edot guess (N), z (3N)]
+        self._warm_index = self.DeclareDiscreteState(np.zeros(1 + 4 * self._N))
+        self._damper_command_port = self.DeclareStateOutputPort(
+            "damper_command", self._command_index
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self._dt, offset_sec=0.0, update=self._on_tick
+        )
+        self.DeclareInitializationPublishEvent(self._on_initialize)
+        self._reset_statistics()
+
+    # ---- ports ----
+    def get_arm_motor_error_input_port(self):
+        return self._error_port
+
+    def get_motor_motion_input_port(self):
+        return self._motor_port
+
+    def get_damper_command_output_port(self):
+        return self._damper_command_port
+
+    @property
+    def qp(self) -> DamperTorqueQp:
+        return self._qp
+
+    # ---- statistics ----
+    def _reset_statistics(self) -> None:
+        self._solve_us: list[float] = []
+        self._iterations: list[int] = []
+        self._fallbacks = 0
+        self._dual = None
+
+    def statistics(self) -> dict[str, float | int | None]:
+        """Per-period update+solve time (µs), solver iterations, fallbacks."""
+        times = np.array(self._solve_us)
+        iters = np.array(self._iterations)
+        has = times.size > 0
+        return {
+            "mpc_solve_us_median": float(np.median(times)) if has else None,
+            "mpc_solve_us_p99": float(np.percentile(times, 99)) if has else None,
+            "mpc_iterations_median": float(np.median(iters)) if iters.size else None,
+            "mpc_fallbacks": int(self._fallbacks),
+            "mpc_updates": int(times.size),
+        }
+
+    def _on_initialize(self, context: Context) -> None:
+        self._reset_statistics()
+
+    # ---- prediction inputs ----
+    def exogenous(self, t: float, wm_now: float) -> np.ndarray:
+        """``w`` over the horizon: motor velocity per period (preview or held)."""
+        N, dt = self._N, self._dt
+        w = np.zeros((N, self._model.num_inputs))
+        column = self._model.motor_velocity_input
+        if self._preview is not None:
+            times, angles = self._preview
+            grid = t + dt * np.arange(N + 1)
+            w[:, column] = np.diff(np.interp(grid, times, angles)) / dt
+        else:
+            w[0, column] = wm_now
+        return w
+
+    def _fallback_level(self, context: Context, state: State, t: float, e: float) -> float:
+        """Advance the sampled bang-bang law; its level for this period."""
+        last_e, window_end = context.get_discrete_state(self._fallback_index).value()
+        crossed = (last_e < 0.0 <= e) or (last_e > 0.0 >= e)
+        if crossed and t >= self._fallback.arm_time:
+            window_end = t + self._fallback.hold_window
+        state.get_mutable_discrete_state(self._fallback_index).SetFromVector(
+            [e if e != 0.0 else last_e, window_end]
+        )
+        return 1.0 if t < window_end else 0.0
+
+    # ---- the periodic update ----
+    def _on_tick(self, context: Context, state: State) -> None:
+        start = time.perf_counter()
+        t = context.get_time()
+        e, edot = self._error_port.Eval(context)
+        _, wm, _ = self._motor_port.Eval(context)
+        x0 = np.array([e, edot + wm])
+        N, dt = self._N, self._dt
+        fractions = self._window.fractions(t, dt, N)
+        spent = context.get_discrete_state(self._spent_index).GetAtIndex(0)
+        budget_left = max(self._window.budget - spent, 0.0)
+        warm = context.get_discrete_state(self._warm_index).value()
+        guess = z = y = None
+        if warm[0] > 0.5:
+            guess, z, y = warm[1:1 + N], warm[1 + N:], self._dual
+        solution = self._qp.solve(x0, self.exogenous(t, wm), fractions, budget_left,
+                                  guess, z, y)
+        fallback_level = self._fallback_level(context, state, t, e)
+        warm_out = state.get_mutable_discrete_state(self._warm_index)
+        if solution.ok:
+            s0, v0, ebar0 = solution.signs[0], solution.torque[0], solution.edot[0]
+            limit = self._damper.extra_limit(ebar0)
+            level = s0 * v0 / limit if (s0 != 0.0 and limit > 0.0) else 0.0
+            next_guess, next_z, next_y = self._qp.shift(solution)
+            warm_out.SetFromVector(np.concatenate([[1.0], next_guess, next_z]))
+            self._dual = next_y
+        else:
+            level = fallback_level
+            self._fallbacks += 1
+            warm_out.SetFromVector(np.zeros(1 + 4 * N))
+            self._dual = None
+        level = min(max(level, 0.0), 1.0)
+        if fractions[0] > 0.0 and math.isfinite(budget_left):
+            level = min(level, budget_left / (fractions[0] * dt))
+        state.get_mutable_discrete_state(self._spent_index).SetAtIndex(
+            0, spent + level * fractions[0] * dt
+        )
+        state.get_mutable_discrete_state(self._command_index).SetAtIndex(
+            0, self._damper.command(level)
+        )
+        self._solve_us.append((time.perf_counter() - start) * 1e6)
+        self._iterations.append(solution.iterations)
+
+
+# ---------------------------------------------------------------- factory
+
+def _prescribed_model(setup: StrategySetup, damper: DamperRange, dt: float):
+    scenario = setup.scenario
+    return prescribed_prediction(scenario.Jl, scenario.k, damper, dt)
+
+
+#: scenario kind -> prediction model builder
+PREDICTION_MODELS = {
+    "ideal": _prescribed_model,
+    "mr": _prescribed_model,
+}
+
+
+def move_cost(model: LinearPrediction, motion: PiecewiseLinearMotion, q_error: float,
+              start: float) -> float:
+    """Cost (``sum dt*q*e^2``, to infinity) of the planned move from rest, with
+    the damper held as ``model`` has it: the move is previewed period by
+    period, then the cost-to-go closes the sum."""
+    dt = model.dt
+    end = max(motion.times[-1], start) + dt
+    grid = start + dt * np.arange(int(math.ceil((end - start) / dt)) + 1)
+    wm = np.diff(np.interp(grid, np.array(motion.times), np.array(motion.angles))) / dt
+    x = np.zeros(model.num_states)
+    w = np.zeros(model.num_inputs)
+    total = 0.0
+    for velocity in wm:
+        w[model.motor_velocity_input] = velocity
+        x = model.A @ x + model.W @ w
+        total += dt * q_error * float(model.error_row @ x) ** 2
+    P = model.cost_to_go(q_error)
+    return math.inf if P is None else total + float(x @ P @ x)
+
+
+def best_constant_level(setup: StrategySetup, damper: DamperRange, dt: float,
+                        levels: int = 41) -> float:
+    """The constant damping level with the least cost of the planned move:
+    the continuation the terminal cost assumes (a design-time choice from
+    the nominal move, also for the reactive MPC)."""
+    build = PREDICTION_MODELS[setup.scenario.kind]
+    q = math.degrees(1.0) ** 2
+    best, best_cost = 0.0, math.inf
+    for level in np.linspace(0.0, 1.0, levels):
+        shifted = DamperRange(
+            damper.command_low, damper.command_high,
+            damper.yield_low + level * damper.extra_yield, damper.yield_high,
+            damper.viscous_low + level * damper.extra_viscous, damper.viscous_high,
+        )
+        cost = move_cost(build(setup, shifted, dt), setup.motion, q, setup.move_start)
+        if cost < best_cost:
+            best, best_cost = float(level), cost
+    return best
+
+
+def make_mpc(setup: StrategySetup) -> MpcDamperController:
+    """The MPC strategy from the scenario's ``mpc`` fields."""
+    scenario = setup.scenario
+    config = getattr(scenario, "mpc", None)
+    if config is None or scenario.kind not in PREDICTION_MODELS:
+        raise ValueError(f"strategy 'mpc' is not available for scenario {scenario.kind!r}")
+    damper = DamperRange.from_law(setup.damper, setup.command_low, setup.command_high)
+    dt = config.mpc_period
+    model = PREDICTION_MODELS[scenario.kind](setup, damper, dt)
+    terminal = {
+        "best-constant": lambda: best_constant_level(setup, damper, dt),
+        "locked": lambda: 1.0,
+        "passive": lambda: 0.0,
+        "none": lambda: None,
+    }[config.terminal_cost]()
+    move = abs(math.radians(scenario.move.move_deg)) or 1.0
+    qp = DamperTorqueQp(
+        model,
+        damper,
+        config.horizon,
+        QpWeights(
+            error=config.error_weight + config.tracking_weight,
+            damping=config.damping_weight,
+            terminal_level=terminal,
+        ),
+        torque_scale=scenario.k * move,
+        settings=SolverSettings(
+            backend=config.qp_solver,
+            max_iter=config.max_iter,
+            tolerance=config.qp_tolerance,
+            time_limit=config.solve_time_limit,
+            sign_iterations=config.sign_iterations,
+        ),
+    )
+    budget = config.effort_budget if config.effort_budget > 0 else math.inf
+    window = EffortWindow(setup.move_start, scenario.simulation.metrics_window, budget)
+    p = setup.params
+    fallback = FallbackLaw(p.hold_window, setup.move_start + p.arm_delay)
+    motion = setup.motion if config.preview else None
+    return MpcDamperController(model, damper, qp, window, fallback, motion)

@@ -1,0 +1,72 @@
+"""Fields of the MPC damper controller, a part shared by every scenario kind.
+
+Each scenario that offers the ``mpc`` strategy holds one :class:`MpcConfig`
+as its field ``mpc``; the leaf names below are its ``--set`` keys, so they
+must stay unique within every scenario that includes this part.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+from seacd_drake.scenarios.config import param
+
+#: QP backends: ``osqp`` is the package used directly (set up once, updated
+#: and warm-started every step); the others go through ``qpsolvers`` (a new
+#: problem every step: for cross-checks, not for speed).
+QP_SOLVERS = ("osqp", "clarabel", "daqp", "proxqp", "piqp", "highs", "quadprog",
+              "cvxopt", "ecos", "scs", "qpsolvers-osqp")
+
+
+TERMINAL_COSTS = ("best-constant", "locked", "passive", "none")
+
+
+@dc.dataclass
+class MpcConfig:
+    """Receding-horizon QP over the damper torque (see ``controllers/mpc.py``)."""
+
+    horizon: int = param(40, "steps", "prediction horizon N", ge=1, le=2000)
+    mpc_period: float = param(
+        1e-3, "s", "control period (one QP per period)", gt=0.0, le=1.0
+    )
+    error_weight: float = param(
+        1.0, "1", "weight of the arm-motor error, cost in deg²·s", ge=0.0
+    )
+    tracking_weight: float = param(
+        0.0, "1", "weight of the arm-to-command error, cost in deg²·s", ge=0.0
+    )
+    damping_weight: float = param(
+        0.0, "deg²·s per s", "cost of one second of full damping (effort)", ge=0.0
+    )
+    effort_budget: float = param(
+        0.0, "s", "hard budget of full-damping seconds over the metrics window "
+        "after the move starts (0: no budget)", ge=0.0,
+    )
+    terminal_cost: str = param(
+        "best-constant", "", "cost-to-go after the horizon (Lyapunov equation) "
+        "with the damper held at the constant level that best does the planned "
+        "move (best-constant), at its highest (locked) or lowest (passive) "
+        "setting, or none", choices=TERMINAL_COSTS,
+    )
+    preview: bool = param(
+        True, "", "predict with the planned motor motion (false: motor held)"
+    )
+    qp_solver: str = param(
+        "osqp", "", "QP backend (osqp direct; others through qpsolvers)",
+        choices=QP_SOLVERS,
+    )
+    max_iter: int = param(
+        400, "iterations", "OSQP iteration limit per solve (deterministic)", ge=1
+    )
+    qp_tolerance: float = param(
+        1e-4, "", "OSQP absolute and relative tolerance (scaled problem)",
+        gt=0.0, le=1.0,
+    )
+    solve_time_limit: float = param(
+        0.0, "s", "OSQP wall-clock limit per solve (0: off; makes runs "
+        "non-deterministic)", ge=0.0,
+    )
+    sign_iterations: int = param(
+        3, "", "QPs per step at most: re-solve while the predicted sign "
+        "pattern of the relative velocity changes", ge=1, le=50,
+    )
