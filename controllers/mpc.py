@@ -112,8 +112,8 @@ class MpcDamperController(LeafSystem):
         self._command_index = self.DeclareDiscreteState([low])
         self._spent_index = self.DeclareDiscreteState([0.0])
         self._fallback_index = self.DeclareDiscreteState([0.0, -math.inf])
-        # [valid, edot guess (N), z (3N)]
-        self._warm_index = self.DeclareDiscreteState(np.zeros(1 + 4 * self._N))
+        # [valid, plan: the last solution's torques shifted by one period (N)]
+        self._warm_index = self.DeclareDiscreteState(np.zeros(1 + self._N))
         self._damper_command_port = self.DeclareStateOutputPort(
             "damper_command", self._command_index
         )
@@ -197,24 +197,25 @@ class MpcDamperController(LeafSystem):
         spent = context.get_discrete_state(self._spent_index).GetAtIndex(0)
         budget_left = max(self._window.budget - spent, 0.0)
         warm = context.get_discrete_state(self._warm_index).value()
-        guess = z = y = None
+        plan = dual = None
         if warm[0] > 0.5:
-            guess, z, y = warm[1:1 + N], warm[1 + N:], self._dual
-        solution = self._qp.solve(x0, self.exogenous(t, wm), fractions, budget_left,
-                                  guess, z, y)
+            plan, dual = warm[1:], self._dual
+        if budget_left > 0.0 or fractions[0] == 0.0:
+            solution = self._qp.solve(x0, self.exogenous(t, wm), plan, dual)
+        else:  # budget spent inside the window: only the lowest setting is left
+            solution = self._qp.idle(x0, self.exogenous(t, wm))
         fallback_level = self._fallback_level(context, state, t, e)
         warm_out = state.get_mutable_discrete_state(self._warm_index)
         if solution.ok:
             s0, v0, ebar0 = solution.signs[0], solution.torque[0], solution.edot[0]
             limit = self._damper.extra_limit(ebar0)
             level = s0 * v0 / limit if (s0 != 0.0 and limit > 0.0) else 0.0
-            next_guess, next_z, next_y = self._qp.shift(solution)
-            warm_out.SetFromVector(np.concatenate([[1.0], next_guess, next_z]))
-            self._dual = next_y
+            next_plan, self._dual = self._qp.shift(solution)
+            warm_out.SetFromVector(np.concatenate([[1.0], next_plan]))
         else:
             level = fallback_level
             self._fallbacks += 1
-            warm_out.SetFromVector(np.zeros(1 + 4 * N))
+            warm_out.SetFromVector(np.zeros(1 + N))
             self._dual = None
         level = min(max(level, 0.0), 1.0)
         if fractions[0] > 0.0 and math.isfinite(budget_left):

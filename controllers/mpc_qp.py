@@ -9,35 +9,42 @@ push against the relative velocity, between its lowest and highest setting::
 
 with ``ebar[k] = (e[k+1] - e[k]) / dt`` the predicted mean relative velocity
 over period ``k`` (affine in ``v``), ``dY``/``dC`` the yield torque and the
-viscous coefficient added at full level. For one *fixed* sign pattern
-``s`` these constraints are linear, and they are exactly the realizable set
-of that pattern: the union over all patterns is the true, non-convex set.
-Each QP therefore searches one convex piece exactly; the pattern comes from
-the previous solution (shifted by one period), and when the solution's own
-predicted signs differ, the QP is solved again on the new piece (at most
-``sign_iterations`` times). Steps whose predicted speed is below a dead
-band get ``s = 0`` and ``v = 0``: there the relative velocity may change
-sign freely (the lowest setting is always realizable). A slack ``sigma``
-with an exact (L1) penalty keeps every piece feasible when the guessed
-pattern was wrong; a solution with ``sigma = 0`` and a consistent pattern is
-realizable in the model. Why this is sound: no solution ever asks the
-damper for energy injection or for more than its range (every piece lies
-inside the true set), and the command that is applied is converted from
-the first torque at the measured state and clipped to the device range, so
-the plant only ever receives commands it can realize.
+viscous coefficient added at full level (a yield damper also needs
+``s[k] ebar[k] >= 0`` where it pushes: friction cannot drive the motion).
+
+**Non-convexity, handled soundly.** For one *fixed* sign pattern ``s`` the
+constraints are linear and are exactly the realizable set of that pattern;
+the true set is the union over all patterns. Each QP searches one convex
+piece exactly. The pattern comes from the previous period's plan (shifted
+by one period and predicted again from the measured state), then from each
+solution's own predicted signs, re-solving while they change (at most
+``sign_iterations`` QPs). Steps whose speed is in a dead band, or whose sign
+disagrees with the prediction at ``v = 0``, get ``s = 0`` and ``v = 0`` (the
+lowest setting, realizable whatever the sign). So ``v = 0`` is feasible in
+every piece: every QP is feasible, and every solution lies inside the true
+set: it never asks for energy injection or for more than the damper's
+range. The best objective over the iterations is kept. Finally, the applied
+command is converted from the first torque at the measured state and
+clipped to the device range, so the plant only receives realizable
+commands (and the plant enforces the physics regardless).
 
 Objective (in deg²·s, the ISE's unit): ``sum dt*q*e[k]^2`` over the
-horizon, the passive cost-to-go ``x[N]' P x[N]`` (a short horizon then
-behaves like a long one), ``damping_weight`` per second of full damping,
-and a tiny regularization that makes the solution unique (so two solvers
-can be compared). The damping level of a torque is ``s v / (dY + dC |e^|)``
-at the *predicted* speed ``e^`` of the previous iterate (the effort is not
-linear in the torque); the controller accounts the applied level exactly.
+horizon, the exact cost-to-go of a constant damping level after the horizon
+(Lyapunov equation: a short horizon then behaves like a long one),
+``damping_weight`` per second of full damping, and a tiny regularization
+that makes the solution unique (so two solvers can be compared). The
+damping level of a torque is ``s v / (dY + dC |ebar|)`` at the speeds of the
+current iterate (the effort is not linear in the torque); the controller
+accounts the applied level exactly.
 
-Solvers: ``osqp`` directly (set up once; every step only updates ``q``,
-``l``, ``u`` and the values of ``A`` and warm-starts; iteration limit, so
-the result is deterministic) or any ``qpsolvers`` backend (a new problem
-per solve, for cross-checks).
+Solvers: ``osqp`` directly (set up once; each solve only updates ``q``,
+``l``, ``u`` and warm-starts: ``P`` and ``A`` never change, so the KKT
+matrix is factored once; fixed iteration limit, so results are
+deterministic), or any
+``qpsolvers`` backend (a new problem per solve, for cross-checks). Torques
+are solved in units of the largest torque the damper can add at the
+predicted speeds, with the cost divided accordingly, which keeps ``P`` and
+the factorization fixed while every problem stays well scaled.
 """
 
 from __future__ import annotations
@@ -52,9 +59,12 @@ from seacd_drake.controllers.mpc_model import DamperRange, LinearPrediction
 
 #: OSQP's infinity; bounds at or beyond it are absent
 _INF = 1e30
-#: weight of the exact penalty on the realizability slack (normalized cost)
-SLACK_PENALTY = 1e4
-#: regularization of v and sigma (normalized cost): unique solutions
+#: smallest torque unit of a solve, in units of the torque scale
+MIN_TORQUE_UNIT = 1e-3
+#: largest primal residual (scaled torque units) of an iterate stopped by
+#: the iteration limit that is still used
+ACCEPT_RESIDUAL = 1e-3
+#: regularization of v (normalized cost): unique solutions
 REGULARIZATION = 1e-7
 
 
@@ -64,15 +74,13 @@ class QpSolution:
 
     ok: bool
     torque: np.ndarray  # extra torque per period, N·m (N,)
-    slack: np.ndarray  # realizability slack, N·m (N,)
     edot: np.ndarray  # predicted mean relative velocity per period (N,)
     signs: np.ndarray  # sign pattern of the accepted piece (N,)
     levels: np.ndarray  # damping level per period (N,)
     iterations: int  # solver iterations over all sign iterations
     solves: int
     status: str
-    z: np.ndarray | None = None  # scaled primal [v~, sigma~]
-    y: np.ndarray | None = None  # dual
+    y: np.ndarray | None = None  # dual (unscaled units), a warm-start hint
     objective: float = math.nan
 
 
@@ -169,11 +177,8 @@ class DamperTorqueQp:
                              + self._GamN.T @ self._P_term @ self._GamN)
         self._cost_norm = float(max(np.max(np.diag(H)), 1e-300))
         H = H / self._cost_norm + 2.0 * REGULARIZATION * np.eye(N)
-        P = np.zeros((3 * N, 3 * N))
-        P[:N, :N] = H
-        P[N:, N:] = 2.0 * REGULARIZATION * np.eye(2 * N)
-        self._P = sp.csc_matrix(np.triu(P))
-        self._P_full = sp.csc_matrix(P)
+        self._P = sp.csc_matrix(np.triu(H))
+        self._P_full = sp.csc_matrix(H)
         # [q of v~ (N); ebar with v = 0 (N)] = affine_map @ [x0; w]
         q_x0 = 2.0 * vs * (self._Q * self._Ge.T @ self._Fe
                            + self._GamN.T @ self._P_term @ self._PhiN) / self._cost_norm
@@ -191,23 +196,21 @@ class DamperTorqueQp:
     def _build_constraints(self) -> None:
         """Constant matrix; the sign pattern only moves the bounds.
 
-        Variables ``[v~ (N), sigma+ (N), sigma- (N)]`` (torque and slacks in
-        units of the torque scale). Rows: [0, N) torque sign box;
-        [N, 2N) ``v~_k - dC*Gd_k v~ - sigma+_k + sigma-_k`` (realizability,
-        upper bound for s = +1, lower for s = -1); [2N, 4N) slacks >= 0;
-        4N the effort budget (its coefficients are refreshed only while the
-        budget can bind within the horizon).
+        Rows (torques ``v~`` in units of the solve's torque unit): [0, N)
+        the sign box; [N, 2N) ``(I - dC*Gd) v~``, the realizability upper
+        bound for s = +1 (lower for s = -1); for a yield damper [2N, 3N)
+        ``Gd*vs v~``, the no-reversal rows. The effort budget is not a row:
+        its coefficients (level per torque) change with the predicted speeds,
+        and refreshing them every period made OSQP stall near exhaustion;
+        the controller keeps the budget exactly by clipping what it applies.
         """
         N, dC = self.N, self.damper.extra_viscous
-        dense = np.zeros((4 * N + 1, 3 * N))
-        dense[:N, :N] = np.eye(N)
-        dense[N:2 * N, :N] = np.eye(N) - dC * self._Gd
-        dense[N:2 * N, N:2 * N] = -np.eye(N)
-        dense[N:2 * N, 2 * N:] = np.eye(N)
-        dense[2 * N:4 * N, N:] = np.eye(2 * N)
-        dense[4 * N, :N] = 1.0  # placeholder values, kept as structure
+        self._has_reversal_rows = self.damper.extra_yield > 0.0
+        blocks = [np.eye(N), np.eye(N) - dC * self._Gd]
+        if self._has_reversal_rows:
+            blocks.append(self._Gd * self.vs)
+        dense = np.vstack(blocks)
         pattern = dense != 0.0
-        pattern[N:2 * N, :N] |= np.tril(np.ones((N, N), dtype=bool)) if dC else False
         rows, cols = np.nonzero(pattern)
         ids = np.arange(rows.size, dtype=float) + 1.0
         A = sp.csc_matrix((ids, (rows, cols)), shape=dense.shape)
@@ -215,14 +218,9 @@ class DamperTorqueQp:
         self._A_indices, self._A_indptr = A.indices.copy(), A.indptr.copy()
         self._A_shape = A.shape
         self._A_data = dense[rows[perm], cols[perm]]
-        self._budget_entries = np.flatnonzero(rows[perm] == 4 * N)
-        self._budget_cols = cols[perm][self._budget_entries]
-        self._budget_coefficients = None  # what the solver holds now
         m = self._A_shape[0]
         self._l, self._u = np.full(m, -_INF), np.full(m, _INF)
-        self._l[2 * N:4 * N] = 0.0
-        self._q = np.zeros(3 * N)
-        self._q[N:] = SLACK_PENALTY
+        self._q = np.zeros(N)
 
     def _A_matrix(self, data: np.ndarray) -> sp.csc_matrix:
         return sp.csc_matrix((data, self._A_indices, self._A_indptr), shape=self._A_shape)
@@ -234,7 +232,7 @@ class DamperTorqueQp:
         m = self._A_shape[0]
         self._osqp = osqp.OSQP()
         self._osqp.setup(
-            P=self._P, q=np.zeros(self._A_shape[1]), A=self._A_matrix(self._A_data),
+            P=self._P, q=np.zeros(self.N), A=self._A_matrix(self._A_data),
             l=np.full(m, -_INF), u=np.full(m, _INF),
             verbose=False, eps_abs=s.tolerance, eps_rel=s.tolerance,
             max_iter=s.max_iter, polishing=False, warm_starting=True,
@@ -276,42 +274,49 @@ class DamperTorqueQp:
         self,
         x0: np.ndarray,
         w: np.ndarray,
-        window: np.ndarray,
-        budget_left: float,
-        edot_guess: np.ndarray | None = None,
-        warm_z: np.ndarray | None = None,
+        plan: np.ndarray | None = None,
         warm_y: np.ndarray | None = None,
     ) -> QpSolution:
         """Solve from state ``x0`` with exogenous inputs ``w`` (N x m).
 
-        ``window[k]`` is the fraction of period ``k`` inside the effort
-        window; ``budget_left`` the full-damping seconds still allowed there
-        (``inf``: no budget). ``edot_guess`` gives the sign pattern and the
-        speeds of the effort linearization (default: the passive prediction).
+        ``plan`` (N·m per period, e.g. the previous
+        solution shifted) gives the first sign pattern and the warm start;
+        without it the prediction at ``v = 0`` does.
         """
         N, vs, dt = self.N, self.vs, self.model.dt
         damper = self.damper
         affine = self._affine_map @ np.concatenate([np.asarray(x0, dtype=float),
                                                     np.asarray(w, dtype=float).ravel()])
         q_v, ebar_free = affine[:N], affine[N:]
-        guess = ebar_free if edot_guess is None else np.asarray(edot_guess, dtype=float)
-        signs = self.signs_of(guess)
-        edge_low = (damper.extra_viscous * ebar_free - damper.extra_yield) / vs
-        edge_high = (damper.extra_viscous * ebar_free + damper.extra_yield) / vs
-        reach = float(np.sum(window)) * dt
-        budget_binds = math.isfinite(budget_left) and budget_left < 1.5 * reach
-        l, u = self._l, self._u
-        u[4 * N] = min(budget_left, _INF) if budget_binds else _INF
-        q = self._q
+        plan = np.zeros(N) if plan is None else np.asarray(plan, dtype=float)
+        ebar = ebar_free + self._Gd @ plan
+        signs = self._pattern(ebar, ebar_free)
+        # Torques in units of r*vs, r from the largest torque the damper can
+        # add at the predicted speeds; the cost divided by r² keeps P (and so
+        # OSQP's factorization) fixed while the problem stays well scaled.
+        speed = max(float(np.max(np.abs(ebar))), float(np.max(np.abs(ebar_free))))
+        r = max(float(damper.extra_limit(speed)) / vs, MIN_TORQUE_UNIT)
+        unit = r * vs
+        l, u, q = self._l, self._u, self._q
+        edge = damper.extra_viscous * ebar_free / unit
+        edge_low, edge_high = edge - damper.extra_yield / unit, edge + damper.extra_yield / unit
+        reversal_edge = -ebar_free / r
         damping_cost = dt * self.weights.damping / self._cost_norm
         total_iter, solves = 0, 0
         best: QpSolution | None = None
         status = "not solved"
-        z, y = warm_z, warm_y
+        z = plan / unit
+        y = None if warm_y is None else warm_y / r
         for _ in range(self.settings.sign_iterations):
+            if not signs.any():  # nothing to damp over the horizon: v = 0 exactly
+                zeros = np.zeros(N)
+                if best is None:
+                    best = QpSolution(True, zeros, ebar_free, signs, zeros.copy(),
+                                      total_iter, solves, "no damping possible", None, 0.0)
+                break
             positive, negative = signs > 0.0, signs < 0.0
-            level_per_v = vs / np.maximum(damper.extra_limit(guess), 1e-12)
-            q[:N] = q_v + signs * (damping_cost * level_per_v)
+            level_per_v = unit / np.maximum(damper.extra_limit(ebar), 1e-300)
+            q[:] = q_v / r + signs * (damping_cost * level_per_v / (r * r))
             l[:N] = 0.0
             l[:N][negative] = -_INF
             u[:N] = 0.0
@@ -321,63 +326,76 @@ class DamperTorqueQp:
             lm[negative] = edge_low[negative]
             um[:] = _INF
             um[positive] = edge_high[positive]
-            data = None
-            if budget_binds:
-                coefficients = window * dt * signs * level_per_v
-                if (self._budget_coefficients is None
-                        or not np.array_equal(coefficients, self._budget_coefficients)):
-                    data = self._A_data.copy()
-                    data[self._budget_entries] = coefficients[self._budget_cols]
-                    self._budget_coefficients = coefficients
-            ok, zz, yy, iters, status, obj = self._solve_once(q, l, u, data, z, y)
+            if self._has_reversal_rows:
+                lr, ur = l[2 * N:3 * N], u[2 * N:3 * N]
+                lr[:] = -_INF
+                lr[positive] = reversal_edge[positive]
+                ur[:] = _INF
+                ur[negative] = reversal_edge[negative]
+            ok, zz, yy, iters, status, obj = self._solve_once(q, l, u, z, y)
             total_iter += iters
             solves += 1
             if not ok:
                 break
-            v = zz[:N] * vs
-            ebar = ebar_free + self._Gd @ v
-            levels = signs * zz[:N] * level_per_v
-            best = QpSolution(True, v, (zz[N:2 * N] + zz[2 * N:]) * vs, ebar, signs,
-                              levels, total_iter, solves, status, zz, yy, obj)
-            new_signs = self.signs_of(ebar)
+            v = zz * unit
+            ebar_v = ebar_free + self._Gd @ v
+            if best is None or obj < best.objective:
+                levels = signs * zz * level_per_v
+                best = QpSolution(True, v, ebar_v, signs, levels, total_iter, solves,
+                                  status, None if yy is None else yy * r, obj)
+            new_signs = self._pattern(ebar_v, ebar_free)
             if np.array_equal(new_signs, signs):
                 break
-            signs, guess, z, y = new_signs, ebar, zz, yy
+            signs, ebar, z, y = new_signs, ebar_v, zz, yy
         if best is None:
-            return QpSolution(False, np.zeros(N), np.zeros(N), ebar_free, signs,
-                              np.zeros(N), total_iter, solves, status)
+            return QpSolution(False, np.zeros(N), ebar_free, signs, np.zeros(N),
+                              total_iter, solves, status)
         best.iterations, best.solves = total_iter, solves
         return best
 
-    def _solve_once(self, q, l, u, data, z, y):
-        if self._osqp is not None:
-            return self._solve_osqp(q, l, u, data, z, y)
-        return self._solve_qpsolvers(q, l, u, data)
+    def idle(self, x0: np.ndarray, w: np.ndarray) -> QpSolution:
+        """The plan with no extra torque (nothing solved)."""
+        N = self.N
+        affine = self._affine_map @ np.concatenate([np.asarray(x0, dtype=float),
+                                                    np.asarray(w, dtype=float).ravel()])
+        zeros = np.zeros(N)
+        return QpSolution(True, zeros, affine[N:], zeros.copy(), zeros.copy(), 0, 0, "idle",
+                          None, 0.0)
 
-    def _solve_osqp(self, q, l, u, data, z, y):
+    def _pattern(self, ebar: np.ndarray, ebar_free: np.ndarray) -> np.ndarray:
+        """Signs of ``ebar``, zero in the dead band and wherever ``v = 0`` would
+        not be feasible (the prediction at ``v = 0`` has the other sign)."""
+        s = self.signs_of(ebar)
+        s[s * ebar_free < 0.0] = 0.0
+        return s
+
+    def _solve_once(self, q, l, u, z, y):
+        if self._osqp is not None:
+            return self._solve_osqp(q, l, u, z, y)
+        return self._solve_qpsolvers(q, l, u)
+
+    def _solve_osqp(self, q, l, u, z, y):
         # The extension object directly: the Python wrapper's per-call
         # bookkeeping (derivative caches, inf clipping) costs more than a
         # warm-started solve of this size. Infinite bounds are OSQP_INFTY.
         solver = self._osqp_ext
         solver.update_data_vec(q=q, l=l, u=u)
-        if data is not None:
-            solver.update_data_mat(P_x=None, P_i=None, A_x=data, A_i=None)
         if z is not None:
             solver.warm_start(z, y)
         solver.solve()
         info = solver.info
         x = solver.solution.x
-        ok = info.status_val in _OSQP_OK and bool(np.all(np.isfinite(x)))
+        # An iterate stopped by the iteration limit is used if it is nearly
+        # feasible: the command is clipped to the realizable range anyway.
+        ok = bool(np.all(np.isfinite(x))) and (
+            info.status_val in _OSQP_OK
+            or (info.status_val == _OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
         return ok, x.copy(), solver.solution.y.copy(), int(info.iter), info.status, info.obj_val
 
-    def _solve_qpsolvers(self, q, l, u, data):
+    def _solve_qpsolvers(self, q, l, u):
         import qpsolvers
 
-        if data is None:
-            data = self._A_data.copy()
-            if self._budget_coefficients is not None:
-                data[self._budget_entries] = self._budget_coefficients[self._budget_cols]
-        A = self._A_matrix(data)
+        A = self._A_matrix(self._A_data)
         has_l, has_u = l > -_INF, u < _INF
         eq = has_l & has_u & (l == u)
         up = has_u & ~eq
@@ -403,24 +421,18 @@ class DamperTorqueQp:
         return True, np.asarray(x), None, 0, "solved", obj
 
     # ------------------------------------------------------------ helpers
-    def shift(self, solution: QpSolution) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """Warm start for the next period: (edot guess, z, y) moved one step."""
+    def shift(self, solution: QpSolution) -> tuple[np.ndarray, np.ndarray | None]:
+        """Warm start for the next period: (plan, duals) moved one step."""
         def shifted(a):
             return np.concatenate([a[1:], a[-1:]])
 
         N = self.N
-        edot = shifted(solution.edot)
-        z = None
-        if solution.z is not None:
-            zz = solution.z
-            z = np.concatenate([shifted(zz[:N]), shifted(zz[N:2 * N]), shifted(zz[2 * N:])])
         y = None
         if solution.y is not None:
             yy = solution.y
-            y = np.concatenate([shifted(yy[:N]), shifted(yy[N:2 * N]),
-                                shifted(yy[2 * N:3 * N]), shifted(yy[3 * N:4 * N]),
-                                yy[4 * N:]])
-        return edot, z, y
+            groups = [shifted(yy[i * N:(i + 1) * N]) for i in range(yy.size // N)]
+            y = np.concatenate(groups + [yy[N * len(groups):]])
+        return shifted(solution.torque), y
 
 
 def _osqp_ok_statuses() -> set[int]:
@@ -433,3 +445,9 @@ def _osqp_ok_statuses() -> set[int]:
 
 
 _OSQP_OK = _osqp_ok_statuses()
+try:
+    from osqp import ext_builtin as _ext
+
+    _OSQP_MAX_ITER = int(_ext.OSQP_MAX_ITER_REACHED)
+except (ImportError, AttributeError):  # pragma: no cover - older osqp
+    _OSQP_MAX_ITER = -2
