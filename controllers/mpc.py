@@ -41,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
-
 from seacd_drake.controllers.mpc_model import (
     DamperRange,
     LinearPrediction,
@@ -49,6 +48,7 @@ from seacd_drake.controllers.mpc_model import (
 )
 from seacd_drake.controllers.mpc_qp import DamperTorqueQp, QpWeights, SolverSettings
 from seacd_drake.controllers.strategy_setup import StrategySetup
+
 from seacd_drake.motion import PiecewiseLinearMotion
 from seacd_drake.signals import ArmMotorError, MotorMotion
 
@@ -142,19 +142,23 @@ class MpcDamperController(LeafSystem):
         self._solve_us: list[float] = []
         self._iterations: list[int] = []
         self._fallbacks = 0
+        self._updates = 0
         self._dual = None
 
     def statistics(self) -> dict[str, float | int | None]:
-        """Per-period update+solve time (µs), solver iterations, fallbacks."""
+        """Update+solve wall time (µs) and OSQP iterations of the periods that
+        solved at least one QP (periods with nothing to damp skip the QP),
+        fallbacks, and the counts."""
         times = np.array(self._solve_us)
         iters = np.array(self._iterations)
         has = times.size > 0
         return {
             "mpc_solve_us_median": float(np.median(times)) if has else None,
             "mpc_solve_us_p99": float(np.percentile(times, 99)) if has else None,
-            "mpc_iterations_median": float(np.median(iters)) if iters.size else None,
+            "mpc_iterations_median": float(np.median(iters)) if has else None,
             "mpc_fallbacks": int(self._fallbacks),
-            "mpc_updates": int(times.size),
+            "mpc_solving_updates": int(times.size),
+            "mpc_updates": int(self._updates),
         }
 
     def _on_initialize(self, context: Context) -> None:
@@ -226,8 +230,10 @@ class MpcDamperController(LeafSystem):
         state.get_mutable_discrete_state(self._command_index).SetAtIndex(
             0, self._damper.command(level)
         )
-        self._solve_us.append((time.perf_counter() - start) * 1e6)
-        self._iterations.append(solution.iterations)
+        self._updates += 1
+        if solution.solves > 0:
+            self._solve_us.append((time.perf_counter() - start) * 1e6)
+            self._iterations.append(solution.iterations)
 
 
 # ---------------------------------------------------------------- factory

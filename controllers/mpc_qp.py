@@ -54,7 +54,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-
 from seacd_drake.controllers.mpc_model import DamperRange, LinearPrediction
 
 #: OSQP's infinity; bounds at or beyond it are absent
@@ -276,6 +275,7 @@ class DamperTorqueQp:
         w: np.ndarray,
         plan: np.ndarray | None = None,
         warm_y: np.ndarray | None = None,
+        warm_start: bool = True,
     ) -> QpSolution:
         """Solve from state ``x0`` with exogenous inputs ``w`` (N x m).
 
@@ -307,6 +307,8 @@ class DamperTorqueQp:
         status = "not solved"
         z = plan / unit
         y = None if warm_y is None else warm_y / r
+        if not warm_start:
+            z, y = np.zeros(N), np.zeros(self._A_shape[0])
         for _ in range(self.settings.sign_iterations):
             if not signs.any():  # nothing to damp over the horizon: v = 0 exactly
                 zeros = np.zeros(N)
@@ -346,7 +348,9 @@ class DamperTorqueQp:
             new_signs = self._pattern(ebar_v, ebar_free)
             if np.array_equal(new_signs, signs):
                 break
-            signs, ebar, z, y = new_signs, ebar_v, zz, yy
+            signs, ebar = new_signs, ebar_v
+            if warm_start:
+                z, y = zz, yy
         if best is None:
             return QpSolution(False, np.zeros(N), ebar_free, signs, np.zeros(N),
                               total_iter, solves, status)
