@@ -247,6 +247,7 @@ def _prescribed_model(setup: StrategySetup, damper: DamperRange, dt: float):
 PREDICTION_MODELS = {
     "ideal": _prescribed_model,
     "mr": _prescribed_model,
+    "impact": _prescribed_model,
 }
 
 

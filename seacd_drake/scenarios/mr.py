@@ -16,6 +16,7 @@ from seacd_drake.scenarios.config import (
 )
 from seacd_drake.scenarios.faults import CommandFaultsConfig
 from seacd_drake.scenarios.lqr_config import LqrConfig
+from seacd_drake.scenarios.mpc_config import MpcConfig
 
 #: the fluid's yield-stress range (LORD MRF-140CG, thesis table 5), Pa
 MRF_140CG_MAX_YIELD_STRESS = 60e3
@@ -78,6 +79,7 @@ class MrScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=_chapter5_control)
     lqr: LqrConfig = dc.field(default_factory=LqrConfig)
+    mpc: MpcConfig = dc.field(default_factory=MpcConfig)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 
