@@ -134,6 +134,8 @@ class DamperTorqueQp:
         self._osqp = None
         if self._backend == "osqp":
             self._setup_osqp()
+        elif self._backend == "daqp-direct":
+            self._setup_daqp()
         else:
             self._check_qpsolvers_backend()
 
@@ -240,6 +242,12 @@ class DamperTorqueQp:
             **s.extra,
         )
         self._osqp_ext = self._osqp._solver
+
+    def _setup_daqp(self) -> None:
+        import daqp  # noqa: F401  (fail at construction, not at the first solve)
+
+        self._A_dense = self._A_matrix(self._A_data).toarray()
+        self._H_dense = np.ascontiguousarray(self._P_full.toarray())
 
     def _check_qpsolvers_backend(self) -> None:
         import qpsolvers
@@ -376,7 +384,23 @@ class DamperTorqueQp:
     def _solve_once(self, q, l, u, z, y):
         if self._osqp is not None:
             return self._solve_osqp(q, l, u, z, y)
+        if self._backend == "daqp-direct":
+            return self._solve_daqp(q, l, u)
         return self._solve_qpsolvers(q, l, u)
+
+    def _solve_daqp(self, q, l, u):
+        """DAQP (dual active set, exact on this small dense QP; iteration
+        limit ``max_iter``): for QPs whose optimum sits on many bounds."""
+        import daqp
+
+        sense = np.where(l == u, 5, 0).astype(np.int32)  # 5: equality (immutable)
+        x, fval, flag, info = daqp.solve(
+            self._H_dense, q.copy(), self._A_dense, u.copy(), l.copy(), sense,
+            iter_limit=self.settings.max_iter,
+        )
+        ok = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+        iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
+        return ok, np.asarray(x), None, iters, f"daqp {flag}", float(fval)
 
     def _solve_osqp(self, q, l, u, z, y):
         # The extension object directly: the Python wrapper's per-call

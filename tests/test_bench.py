@@ -137,12 +137,18 @@ def test_full_adds_the_offline_optimum_curve_when_its_module_exists(tmp_path, mo
             return {"damping_effort_s": self.budget, "ise_deg2s": 1000.0 / (1 + self.budget)}
 
     def optimal_schedule(scenario):
-        calls.append(scenario.effort_budget if hasattr(scenario, "effort_budget") else None)
+        from seacd_drake.scenarios import flat_dict
+
+        calls.append(flat_dict(scenario).get("effort_budget"))
         return _Result(calls[-1])
 
     fake = types.ModuleType("seacd_drake.optimal")
     fake.optimal_schedule = optimal_schedule
     monkeypatch.setitem(sys.modules, "seacd_drake.optimal", fake)
+    # once imported, the real module is also an attribute of the package
+    import seacd_drake
+
+    monkeypatch.setattr(seacd_drake, "optimal", fake, raising=False)
     assert bench.optimum_available()
     bench.run_bench(tmp_path, scenarios=["ideal"], strategies=["passive"],
                     overrides=["duration=1.5", "metrics_window=0.4"], full=True, workers=1,

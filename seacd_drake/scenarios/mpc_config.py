@@ -12,9 +12,10 @@ import dataclasses as dc
 from seacd_drake.scenarios.config import param
 
 #: QP backends: ``osqp`` is the package used directly (set up once, updated
-#: and warm-started every step); the others go through ``qpsolvers`` (a new
-#: problem every step: for cross-checks, not for speed).
-QP_SOLVERS = ("osqp", "clarabel", "daqp", "proxqp", "piqp", "highs", "quadprog",
+#: and warm-started every step); ``daqp-direct`` calls DAQP (dual active set)
+#: directly; the others go through ``qpsolvers`` (a new problem every step:
+#: for cross-checks, not for speed).
+QP_SOLVERS = ("osqp", "daqp-direct", "clarabel", "daqp", "proxqp", "piqp", "highs", "quadprog",
               "cvxopt", "ecos", "scs", "qpsolvers-osqp")
 
 
