@@ -21,10 +21,11 @@ enforces the physics.
   (``damping_effort_s``) are accounted exactly from the applied levels, the
   QP keeps the rest within ``effort_budget``, and the applied level is
   clipped to what is left: the budget is kept by construction.
-* Failure: if no QP of the period succeeds (status other than solved /
-  solved-inaccurate, e.g. the iteration or time limit), the command of
-  thesis control 1 (bang-bang, crossings sampled at the period, budget
-  clipped) is applied for that period and counted.
+* Failure: if no QP of the period succeeds (OSQP: not solved, solved
+  inaccurately, or stopped by the iteration limit at a nearly feasible
+  iterate; e.g. the opt-in wall-clock limit), the command of thesis
+  control 1 (bang-bang, crossings sampled at the period, budget clipped)
+  is applied for that period and counted.
 
 State (numeric discrete, so a context holds everything the next period
 needs): the command, the effort spent, the fallback's last error and window
@@ -63,6 +64,11 @@ class EffortWindow:
 
     def fractions(self, t0: float, dt: float, n: int) -> np.ndarray:
         """Fraction of each of ``n`` periods from ``t0`` inside the window."""
+        end = self.start + self.length
+        if t0 >= self.start and t0 + n * dt <= end:
+            return np.ones(n)
+        if t0 >= end or t0 + n * dt <= self.start:
+            return np.zeros(n)
         a = t0 + dt * np.arange(n)
         lo = np.maximum(a, self.start)
         hi = np.minimum(a + dt, self.start + self.length)
@@ -140,6 +146,7 @@ class MpcDamperController(LeafSystem):
     # ---- statistics ----
     def _reset_statistics(self) -> None:
         self._solve_us: list[float] = []
+        self._solve_cpu_us: list[float] = []
         self._iterations: list[int] = []
         self._fallbacks = 0
         self._updates = 0
@@ -156,6 +163,11 @@ class MpcDamperController(LeafSystem):
             "mpc_solve_us_median": float(np.median(times)) if has else None,
             "mpc_solve_us_p99": float(np.percentile(times, 99)) if has else None,
             "mpc_iterations_median": float(np.median(iters)) if has else None,
+            # CPU time of the same updates: what the wall time would be on an
+            # idle machine (the wall time includes preemption by other work)
+            "mpc_solve_cpu_us_median": float(np.median(self._solve_cpu_us)) if has else None,
+            "mpc_solve_cpu_us_p99": (float(np.percentile(self._solve_cpu_us, 99))
+                                     if has else None),
             "mpc_fallbacks": int(self._fallbacks),
             "mpc_solving_updates": int(times.size),
             "mpc_updates": int(self._updates),
@@ -172,8 +184,9 @@ class MpcDamperController(LeafSystem):
         column = self._model.motor_velocity_input
         if self._preview is not None:
             times, angles = self._preview
-            grid = t + dt * np.arange(N + 1)
-            w[:, column] = np.diff(np.interp(grid, times, angles)) / dt
+            if t < times[-1] and t + N * dt > times[0]:  # the horizon meets the move
+                grid = t + dt * np.arange(N + 1)
+                w[:, column] = np.diff(np.interp(grid, times, angles)) / dt
         else:
             w[0, column] = wm_now
         return w
@@ -191,7 +204,7 @@ class MpcDamperController(LeafSystem):
 
     # ---- the periodic update ----
     def _on_tick(self, context: Context, state: State) -> None:
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         t = context.get_time()
         e, edot = self._error_port.Eval(context)
         _, wm, _ = self._motor_port.Eval(context)
@@ -233,6 +246,7 @@ class MpcDamperController(LeafSystem):
         self._updates += 1
         if solution.solves > 0:
             self._solve_us.append((time.perf_counter() - start) * 1e6)
+            self._solve_cpu_us.append((time.process_time() - cpu_start) * 1e6)
             self._iterations.append(solution.iterations)
 
 

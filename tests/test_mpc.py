@@ -229,3 +229,34 @@ def test_mpc_needs_its_scenario_fields():
                           scenario.move.move_start, scenario.control, Bare())
     with pytest.raises(ValueError, match="not available"):
         make_strategy("mpc", setup)
+
+
+# ---- a yield-stress damper (MR) ----------------------------------------------
+
+MR_RANGE = DamperRange.from_law(MrDamper(), 0.0, 10e3)
+MR_MODEL = prescribed_prediction(1.0, 2.0, MR_RANGE, 5e-3)
+
+
+def _mr_qp(backend):
+    return DamperTorqueQp(MR_MODEL, MR_RANGE, N, QpWeights(error=1.0, terminal_level=0.0),
+                          2.0 * math.radians(120.0),
+                          SolverSettings(backend=backend, sign_iterations=1))
+
+
+def test_mr_qp_direct_daqp_matches_clarabel_and_never_pushes_the_motion():
+    """The yield damper's QP (box on the yield torque, no-reversal rows):
+    DAQP called directly and Clarabel through qpsolvers agree, and wherever
+    the solution brakes, its own predicted relative velocity keeps the sign
+    it brakes against (friction never drives the motion)."""
+    daqp, clarabel = _mr_qp("daqp-direct"), _mr_qp("clarabel")
+    w = np.zeros((N, MR_MODEL.num_inputs))
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x0 = np.array([rng.uniform(-2.1, 2.1), rng.uniform(-3.0, 3.0)])
+        a, b = daqp.solve(x0, w), clarabel.solve(x0, w)
+        assert a.ok and b.ok
+        assert a.objective == pytest.approx(b.objective, abs=1e-6 * max(abs(b.objective), 1))
+        assert np.all(a.signs * a.torque >= -1e-9 * MR_RANGE.extra_yield)
+        assert np.all(a.signs * a.torque <= MR_RANGE.extra_yield * (1 + 1e-9))
+        braking = a.signs * a.torque > 1e-6 * MR_RANGE.extra_yield
+        assert np.all(a.signs[braking] * a.edot[braking] >= -1e-9)

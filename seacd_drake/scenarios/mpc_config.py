@@ -5,7 +5,6 @@ as its field ``mpc``; the leaf names below are its ``--set`` keys, so they
 must stay unique within every scenario that includes this part.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 

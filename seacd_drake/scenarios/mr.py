@@ -61,6 +61,14 @@ def _chapter5_control() -> ControlConfig:
     return ControlConfig(arm_delay=0.2, hold_window=0.4)
 
 
+def _chapter5_mpc() -> MpcConfig:
+    """5 ms periods, so the 40-step horizon (200 ms) spans a whole braking
+    (the arm at 3 rad/s stops in about 0.15 s at 10 kPa); DAQP, an active-set
+    solver, since the optimum sits on the yield-torque bounds, where OSQP
+    needs hundreds to thousands of iterations."""
+    return MpcConfig(mpc_period=5e-3, qp_solver="daqp-direct")
+
+
 @register
 @dc.dataclass
 class MrScenario:
@@ -79,7 +87,7 @@ class MrScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=_chapter5_control)
     lqr: LqrConfig = dc.field(default_factory=LqrConfig)
-    mpc: MpcConfig = dc.field(default_factory=MpcConfig)
+    mpc: MpcConfig = dc.field(default_factory=_chapter5_mpc)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 
