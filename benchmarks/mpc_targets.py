@@ -79,13 +79,10 @@ def mr_targets() -> None:
         bb = _run("mr", "bang-bang", sets)
         mpc = _run("mr", "mpc", sets)
 
-        def ratio(key):
-            a, b = mpc.get(key), bb.get(key)
-            return None if a is None or b in (None, 0) else a / b
-
         for key, limit in (("max_overshoot_deg", 0.5), ("ringing_time_s", 0.6),
                            ("damping_effort_s", 0.5), ("ise_deg2s", 1.0)):
-            r = ratio(key)
+            a, b = mpc.get(key), bb.get(key)
+            r = None if a is None or b in (None, 0) else a / b
             text = "n/a" if r is None else f"{r:.3f}"
             print(f"   {key}: MPC / bang-bang = {text} (target <= {limit}): "
                   f"{_verdict(r is not None and r <= limit)}")
