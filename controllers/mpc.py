@@ -306,11 +306,25 @@ def best_constant_level(setup: StrategySetup, damper: DamperRange, dt: float,
 
 
 def make_mpc(setup: StrategySetup) -> MpcDamperController:
-    """The MPC strategy from the scenario's ``mpc`` fields."""
+    """The MPC strategy from the scenario's ``mpc`` fields.
+
+    A scenario without a prediction model here (the test bed: free play, a
+    Coulomb caliper behind a rate-limited servo, a PID-driven gearmotor) is
+    refused with one line, like every model-based strategy that cannot
+    linearize its plant.
+    """
+    from seacd_drake.analysis import NotLinearizableError
+
     scenario = setup.scenario
     config = getattr(scenario, "mpc", None)
-    if config is None or scenario.kind not in PREDICTION_MODELS:
-        raise ValueError(f"strategy 'mpc' is not available for scenario {scenario.kind!r}")
+    if scenario.kind not in PREDICTION_MODELS:
+        raise NotLinearizableError(
+            f"strategy 'mpc' has no prediction model for scenario {scenario.kind!r} "
+            f"(it has one for {', '.join(PREDICTION_MODELS)})"
+        )
+    if config is None:
+        raise ValueError(f"strategy 'mpc' is not available for scenario {scenario.kind!r}: "
+                         "it has no mpc fields")
     damper = DamperRange.from_law(setup.damper, setup.command_low, setup.command_high)
     dt = config.mpc_period
     model = PREDICTION_MODELS[scenario.kind](setup, damper, dt)

@@ -227,7 +227,7 @@ def test_mpc_needs_its_scenario_fields():
 
     setup = StrategySetup(scenario.damper_law(), low, high, scenario.move.motion(),
                           scenario.move.move_start, scenario.control, Bare())
-    with pytest.raises(ValueError, match="not available"):
+    with pytest.raises(ValueError, match="no mpc fields"):
         make_strategy("mpc", setup)
 
 

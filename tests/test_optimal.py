@@ -11,6 +11,7 @@ from seacd_drake.controllers.playback import registered_strategy, schedule_facto
 
 from seacd_drake import optimal as opt
 from seacd_drake.experiment import simulate
+from seacd_drake.recording import STEP_START
 from seacd_drake.scenarios import make_scenario
 
 
@@ -27,12 +28,14 @@ def test_playback_applies_each_command_on_its_interval():
     with registered_strategy("schedule", schedule_factory(1.0, 0.02, commands)):
         run = simulate(scenario, "schedule")
     assert run.status == "ok", run.error
-    t, command = run.trace.time, run.trace["command"]
+    # the recorder samples the start of every step, after the updates there
+    starts = run.trace.kind == STEP_START
+    t, command = run.trace.time[starts], run.trace["command"][starts]
     for i, c in enumerate(commands):
-        inside = (t > 1.0 + 0.02 * i + 1e-9) & (t < 1.0 + 0.02 * (i + 1) - 1e-9)
+        inside = (t >= 1.0 + 0.02 * i) & (t < 1.0 + 0.02 * (i + 1) - 1e-9)
         assert inside.any() and np.all(command[inside] == c)
     assert np.all(command[t < 1.0 - 1e-9] == 2.0)
-    assert np.all(command[t > 1.1 + 1e-9] == 2.0)
+    assert np.all(command[t >= 1.1] == 2.0)
 
 
 def test_registered_strategy_is_removed_afterwards():
