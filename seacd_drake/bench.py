@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from seacd_drake.progress import ProgressBar
-from seacd_drake.workers import resilient_map
+from seacd_drake.workers import resilient_map, terminate_as_interrupt
 
 if TYPE_CHECKING:
     from seacd_drake.recording import Trace
@@ -507,6 +507,7 @@ def add_bench_parser(sub) -> None:
 def _cmd_bench(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is out of range: accepted >= 1")
+    terminate_as_interrupt()
     report = run_bench(args.out, scenarios=args.scenarios, strategies=args.strategies,
                        overrides=args.overrides, full=args.full, workers=args.workers)
     print(report.table, end="")

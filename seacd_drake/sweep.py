@@ -43,7 +43,7 @@ import yaml
 from seacd_drake.progress import ProgressBar
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value
-from seacd_drake.workers import resilient_map
+from seacd_drake.workers import resilient_map, terminate_as_interrupt
 
 #: columns that say where and how long a run took: they differ between
 #: two executions of the same spec, every other column is reproducible
@@ -734,6 +734,7 @@ def add_sweep_parser(sub) -> None:
 def _cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers = {args.workers} is out of range: accepted >= 1")
+    terminate_as_interrupt()
     spec = load_spec(args.spec)
     out = Path(args.out or Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv")
     report = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,

@@ -13,6 +13,7 @@ and off Linux, it spawns.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -68,3 +69,14 @@ def resilient_map(func: Callable[[Any], Any], items: Sequence[Any], workers: int
                     result = on_crash(items[i])
             pending.remove(i)
             yield i, result
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def terminate_as_interrupt() -> None:
+    """Make SIGTERM (``kill``, a batch system's stop) end a batch the way
+    Ctrl-C does: runs in flight are abandoned, rows already written kept."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _interrupt)

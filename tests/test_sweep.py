@@ -234,3 +234,32 @@ def test_a_pair_the_builder_rejects_is_a_skipped_row(tmp_path, monkeypatch):
     assert "no_such_signal" in status["reads-unknown"][1]
     assert report.failed == 0 and report.complete
     assert "reads-unknown" not in sweep.summarize(report.rows, spec)
+
+
+def test_sigterm_stops_a_sweep_like_ctrl_c_and_it_resumes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import time
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: ideal\nstrategies: [passive]\n"
+                    "set: {duration: 1.6, metrics_window: 0.5}\n"
+                    "random: {count: 16, seed: 3, fields: {k: {scale: [0.8, 1.2]}}}\n")
+    out = tmp_path / "rows.csv"
+    seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
+    proc = subprocess.Popen([seacd, "sweep", str(spec), "--out", str(out), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not (out.exists() and out.read_text().count("\n") >= 3):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and b"interrupted" in err
+    kept = sweep.read_rows(out)
+    assert 2 <= len(kept) < 16
+    resumed = sweep.run_sweep(sweep.load_spec(spec), out, workers=2, progress=False)
+    assert (resumed.resumed, resumed.ran) == (len(kept), 16 - len(kept))
+    ids = [r["run_id"] for r in sweep.read_rows(out)]
+    assert ids == [f"s{i:04d}-passive" for i in range(16)]
