@@ -30,6 +30,15 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
                                mp_context=multiprocessing.get_context(method))
 
 
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now: an interrupted
+    batch must not leave processes finishing runs nobody will read."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def resilient_map(func: Callable[[Any], Any], items: Sequence[Any], workers: int,
                   on_crash: Callable[[Any], Any], order: Sequence[int] | None = None
                   ) -> Iterator[tuple[int, Any]]:
@@ -57,9 +66,8 @@ def resilient_map(func: Callable[[Any], Any], items: Sequence[Any], workers: int
                         continue
                     pending.remove(i)
                     yield i, result
-            except BaseException:
-                for future in futures:
-                    future.cancel()
+            except BaseException:  # Ctrl-C, SIGTERM, an error in the caller
+                stop_workers(pool)
                 raise
         for i in suspects:  # alone, so a crash names its run
             with process_pool(1) as pool:
