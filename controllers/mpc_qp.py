@@ -327,15 +327,10 @@ class DamperTorqueQp:
             positive, negative = signs > 0.0, signs < 0.0
             level_per_v = unit / np.maximum(damper.extra_limit(ebar), 1e-300)
             q[:] = q_v / r + signs * (damping_cost * level_per_v / (r * r))
-            l[:N] = 0.0
-            l[:N][negative] = -_INF
-            u[:N] = 0.0
-            u[:N][positive] = _INF
-            lm, um = l[N:2 * N], u[N:2 * N]
-            lm[:] = -_INF
-            lm[negative] = edge_low[negative]
-            um[:] = _INF
-            um[positive] = edge_high[positive]
+            l[:N] = np.where(negative, -_INF, 0.0)
+            u[:N] = np.where(positive, _INF, 0.0)
+            l[N:2 * N] = np.where(negative, edge_low, -_INF)
+            u[N:2 * N] = np.where(positive, edge_high, _INF)
             if self._has_reversal_rows:
                 lr, ur = l[2 * N:3 * N], u[2 * N:3 * N]
                 lr[:] = -_INF
@@ -354,7 +349,7 @@ class DamperTorqueQp:
                 best = QpSolution(True, v, ebar_v, signs, levels, total_iter, solves,
                                   status, None if yy is None else yy * r, obj)
             new_signs = self._pattern(ebar_v, ebar_free)
-            if np.array_equal(new_signs, signs):
+            if (new_signs == signs).all():
                 break
             signs, ebar = new_signs, ebar_v
             if warm_start:
@@ -377,8 +372,8 @@ class DamperTorqueQp:
     def _pattern(self, ebar: np.ndarray, ebar_free: np.ndarray) -> np.ndarray:
         """Signs of ``ebar``, zero in the dead band and wherever ``v = 0`` would
         not be feasible (the prediction at ``v = 0`` has the other sign)."""
-        s = self.signs_of(ebar)
-        s[s * ebar_free < 0.0] = 0.0
+        s = np.sign(ebar)
+        s[(np.abs(ebar) < self.speed_deadband) | (s * ebar_free < 0.0)] = 0.0
         return s
 
     def _solve_once(self, q, l, u, z, y):
