@@ -35,6 +35,8 @@ from pydrake.systems.framework import (
     WitnessFunctionDirection,
 )
 
+from seacd_drake.plant import DamperCommandError
+
 #: the slew ends this far before the target (then snaps onto it), rad. A full
 #: travel lasts a whole number of controller ticks, so the exact arrival
 #: would coincide with a tick up to round-off: Drake cannot isolate a
@@ -158,6 +160,10 @@ class CaliperServo(LeafSystem):
     def _on_frame(self, context: Context, state: State) -> None:
         """A PWM frame: the servo takes the (delayed) command as its target."""
         command = self._command_port.Eval(context)[0]
+        if command != command:  # NaN: the damper's input on the test bed
+            raise DamperCommandError(
+                f"lever_command is NaN at t = {context.get_time():.6f} s: "
+                "the strategy produced no number")
         if self._register_index is not None:
             queue = context.get_discrete_state(self._register_index).value()
             target = float(queue[0])

@@ -35,6 +35,12 @@ from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
 from seacd_drake.diagrams.built import BuiltDiagram
 
 from seacd_drake.encoders import QuantizedEncoder
+from seacd_drake.faults import (
+    insert_actuator_faults,
+    insert_command_faults,
+    insert_driver_fault,
+    insert_sensor_fault,
+)
 from seacd_drake.gearmotor import DcGearmotor
 from seacd_drake.metrics import MetricsSpec, compute_metrics
 from seacd_drake.motion import MotionReference
@@ -112,6 +118,12 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     motor_encoder = builder.AddNamedSystem("motor_encoder", QuantizedEncoder(
         math.radians(enc.motor_encoder_deg), period, chance.motor_encoder_phase, noise,
         chance.motor_noise_seed))
+    # What the controllers and the logger read (through a sensor fault, if any).
+    faults = getattr(scenario, "faults", None)
+    arm_reading = insert_sensor_fault(
+        builder, arm_encoder.get_reading_output_port(), faults, "arm", period)
+    motor_reading = insert_sensor_fault(
+        builder, motor_encoder.get_reading_output_port(), faults, "motor", period)
 
     # Plant state [e, wl, thm, wm, energies...] -> pieces, all C++.
     n = plant.num_continuous_states()
@@ -129,7 +141,8 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     builder.Connect(gearmotor.get_output_state_output_port(), gear_angle.get_input_port())
 
     # Drive train: duty -> gearmotor -> slack -> shaft, reaction back.
-    builder.Connect(pid.get_duty_output_port(), gearmotor.get_duty_input_port())
+    builder.Connect(insert_driver_fault(builder, pid.get_duty_output_port(), faults),
+                    gearmotor.get_duty_input_port())
     builder.Connect(gearmotor.get_output_state_output_port(),
                     slack.get_drive_state_input_port())
     builder.Connect(pieces.get_output_port(1), slack.get_driven_state_input_port())
@@ -140,10 +153,10 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     builder.Connect(arm_angle_gain.get_output_port(), arm_encoder.get_angle_input_port())
     builder.Connect(gear_angle.get_output_port(), motor_encoder.get_angle_input_port())
     builder.Connect(reference.get_reference_output_port(), pid.get_reference_input_port())
-    builder.Connect(arm_encoder.get_reading_output_port(), pid.get_measured_input_port())
+    builder.Connect(arm_reading, pid.get_measured_input_port())
     readings = builder.AddNamedSystem("readings", Multiplexer([1, 1]))
-    builder.Connect(arm_encoder.get_reading_output_port(), readings.get_input_port(0))
-    builder.Connect(motor_encoder.get_reading_output_port(), readings.get_input_port(1))
+    builder.Connect(arm_reading, readings.get_input_port(0))
+    builder.Connect(motor_reading, readings.get_input_port(1))
     measured_error = builder.AddNamedSystem(
         "measured_error", MatrixGain(np.array([[1.0, -1.0]])))
     builder.Connect(readings.get_output_port(), measured_error.get_input_port())
@@ -157,9 +170,11 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     )
     strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
     command_port = strategy.GetOutputPort("damper_command")
-    builder.Connect(command_port, servo.get_lever_command_input_port())
-    builder.Connect(servo.get_normal_force_output_port(),
-                    plant.get_damper_command_input_port())
+    builder.Connect(insert_command_faults(builder, command_port, faults, low, damper=False),
+                    servo.get_lever_command_input_port())
+    builder.Connect(
+        insert_actuator_faults(builder, servo.get_normal_force_output_port(), faults),
+        plant.get_damper_command_input_port())
     signals = {
         "measured_error": measured_error.get_output_port(),
         "arm_motor_error": plant.get_arm_motor_error_output_port(),
@@ -203,8 +218,8 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
                     recorder.get_arm_motor_error_input_port())
 
     sample_groups = [
-        reference.get_reference_output_port(), arm_encoder.get_reading_output_port(),
-        motor_encoder.get_reading_output_port(), measured_error.get_output_port(),
+        reference.get_reference_output_port(), arm_reading,
+        motor_reading, measured_error.get_output_port(),
         pid.get_duty_output_port(), command_port,
     ]
     sample_mux = builder.AddNamedSystem("samples", Multiplexer([1] * len(sample_groups)))

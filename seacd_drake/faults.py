@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from pydrake.systems.framework import (
     BasicVector,
     Context,
@@ -26,7 +27,12 @@ from pydrake.systems.framework import (
     State,
 )
 
-from seacd_drake.scenarios.faults import COMMAND_FAULTS, DAMPER_FAULTS
+from seacd_drake.scenarios.faults import (
+    COMMAND_FAULTS,
+    DAMPER_FAULTS,
+    DRIVER_FAULTS,
+    SENSOR_FAULTS,
+)
 
 _NEVER = 1e12  # period of one-shot timed events, s
 
@@ -111,17 +117,177 @@ def insert_command_faults(
     command_port: OutputPort,
     faults: Any,
     released_command: float,
+    damper: bool = True,
 ) -> OutputPort:
     """The port to feed the damper: ``command_port`` itself when no command
-    or damper fault is selected, else the output of a :class:`CommandFault`."""
-    if faults is None or not faults.any_command_fault:
+    or damper fault is selected, else the output of a :class:`CommandFault`.
+    ``damper=False`` injects only the strategy's faults (a builder that puts
+    the damper's own faults further down the path)."""
+    if faults is None:
+        return command_port
+    damper_fault = faults.damper_fault if damper else "none"
+    if faults.command_fault == "none" and damper_fault == "none":
         return command_port
     fault = builder.AddNamedSystem(
         "command_fault",
         CommandFault(
             faults.command_fault, faults.command_fault_time,
-            faults.damper_fault, faults.damper_fault_time, released_command,
+            damper_fault, faults.damper_fault_time, released_command,
         ),
     )
     builder.Connect(command_port, fault.get_damper_command_input_port())
     return fault.get_damper_command_output_port()
+
+
+def insert_actuator_faults(
+    builder: DiagramBuilder, force_port: OutputPort, faults: Any
+) -> OutputPort:
+    """Test bed: a stuck servo (the caliper force stays at its value at
+    ``servo_fault_time``) and a snapped cable (``damper_fault``: no force)
+    on the servo-to-caliper path."""
+    if faults is None or (faults.servo_fault == "none" and faults.damper_fault == "none"):
+        return force_port
+    fault = builder.AddNamedSystem(
+        "actuator_fault",
+        CommandFault(
+            "frozen" if faults.servo_fault == "stuck" else "none", faults.servo_fault_time,
+            faults.damper_fault, faults.damper_fault_time, 0.0,
+        ),
+    )
+    builder.Connect(force_port, fault.get_damper_command_input_port())
+    return fault.get_damper_command_output_port()
+
+
+class DutySaturation(LeafSystem):
+    """A motor board that, from ``start``, delivers at most ``limit`` percent."""
+
+    def __init__(self, limit: float, start: float) -> None:
+        super().__init__()
+        if not (math.isfinite(limit) and limit >= 0):
+            raise ValueError(f"driver_duty_limit = {limit} is out of range: accepted >= 0 %")
+        self._limit = float(limit)
+        self._duty_port = self.DeclareVectorInputPort("duty", BasicVector(1))
+        self._active_index = self.DeclareDiscreteState([0.0])
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=_NEVER, offset_sec=start, update=self._on_start)
+        self._output_port = self.DeclareVectorOutputPort(
+            "duty", BasicVector(1), self._calc_duty,
+            prerequisites_of_calc={
+                self._duty_port.ticket(), self.discrete_state_ticket(self._active_index)
+            },
+        )
+
+    def get_duty_input_port(self):
+        return self._duty_port
+
+    def get_duty_output_port(self):
+        return self._output_port
+
+    def _on_start(self, context: Context, state: State) -> None:
+        state.get_mutable_discrete_state(self._active_index).SetAtIndex(0, 1.0)
+
+    def _calc_duty(self, context: Context, output) -> None:
+        duty = self._duty_port.Eval(context)[0]
+        if context.get_discrete_state(self._active_index).GetAtIndex(0) > 0.5:
+            duty = min(max(duty, -self._limit), self._limit)
+        output.SetAtIndex(0, duty)
+
+
+def insert_driver_fault(builder: DiagramBuilder, duty_port: OutputPort, faults: Any
+                        ) -> OutputPort:
+    """Test bed: the duty the motor receives (saturated after the fault time)."""
+    if faults is None or faults.driver_fault == "none":
+        return duty_port
+    if faults.driver_fault not in DRIVER_FAULTS:
+        raise ValueError(f"driver_fault = {faults.driver_fault!r} is not one of {DRIVER_FAULTS}")
+    fault = builder.AddNamedSystem(
+        "driver_fault", DutySaturation(faults.driver_duty_limit, faults.driver_fault_time))
+    builder.Connect(duty_port, fault.get_duty_input_port())
+    return fault.get_duty_output_port()
+
+
+class EncoderFault(LeafSystem):
+    """An encoder reading that fails from ``start`` (noise, dropout, stuck).
+
+    The test bed's encoders are stateless and read at the controllers'
+    ticks (``period``); so is this: its output is the reading as the
+    readers get it at a tick. It remembers what it delivered at every tick
+    (a periodic update at the same instants, which Drake computes from the
+    pre-update state, so no tick is delayed): a dropped sample hands out
+    that last value, a stuck encoder the value it had at ``start``. Draws
+    are seeded per tick index, so a run is reproducible.
+    """
+
+    def __init__(self, kind: str, start: float, period: float, noise_std: float = 0.0,
+                 dropout_rate: float = 0.0, seed: int = 0) -> None:
+        super().__init__()
+        if kind not in SENSOR_FAULTS or kind == "none":
+            raise ValueError(f"sensor_fault = {kind!r} is not one of {SENSOR_FAULTS[1:]}")
+        self._kind, self._start, self._period = kind, float(start), float(period)
+        self._noise_std, self._dropout_rate = float(noise_std), float(dropout_rate)
+        self._seed = int(seed)
+        self._reading_port = self.DeclareVectorInputPort("reading", BasicVector(1))
+        #: [last delivered reading, stuck (0/1)]
+        self._memory_index = self.DeclareDiscreteState([0.0, 0.0])
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._on_tick)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self._period, offset_sec=0.0, update=self._on_tick)
+        if kind == "stuck":
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                period_sec=_NEVER, offset_sec=self._start, update=self._on_stuck)
+        self._output_port = self.DeclareVectorOutputPort(
+            "reading", BasicVector(1), self._calc_reading)
+
+    def get_reading_input_port(self):
+        return self._reading_port
+
+    def get_reading_output_port(self):
+        return self._output_port
+
+    def _draw(self, k: int) -> tuple[float, float]:
+        """(uniform, normal) of tick ``k``."""
+        rng = np.random.default_rng([self._seed, k])
+        return float(rng.random()), float(rng.standard_normal())
+
+    def _delivered(self, context: Context) -> float:
+        last, stuck = context.get_discrete_state(self._memory_index).value()
+        reading = self._reading_port.Eval(context)[0]
+        t = context.get_time()
+        if stuck > 0.5:
+            return last
+        if t < self._start:
+            return reading
+        k = int(round(t / self._period))
+        uniform, normal = self._draw(k)
+        if self._kind == "noise":
+            return reading + self._noise_std * normal
+        if self._kind == "dropout" and uniform < self._dropout_rate:
+            return last
+        return reading
+
+    def _calc_reading(self, context: Context, output) -> None:
+        output.SetAtIndex(0, self._delivered(context))
+
+    def _on_tick(self, context: Context, state: State) -> None:
+        state.get_mutable_discrete_state(self._memory_index).SetAtIndex(
+            0, self._delivered(context))
+
+    def _on_stuck(self, context: Context, state: State) -> None:
+        memory = state.get_mutable_discrete_state(self._memory_index)
+        memory.SetAtIndex(0, self._reading_port.Eval(context)[0])
+        memory.SetAtIndex(1, 1.0)
+
+
+def insert_sensor_fault(builder: DiagramBuilder, reading_port: OutputPort, faults: Any,
+                        encoder: str, period: float) -> OutputPort:
+    """Test bed: the reading of ``encoder`` (``arm`` or ``motor``) as the
+    controllers and the logger get it."""
+    if faults is None or faults.sensor_fault == "none" or faults.sensor_fault_encoder != encoder:
+        return reading_port
+    fault = builder.AddNamedSystem(f"{encoder}_encoder_fault", EncoderFault(
+        faults.sensor_fault, faults.sensor_fault_time, period,
+        noise_std=math.radians(faults.sensor_noise_deg),
+        dropout_rate=faults.sensor_dropout_rate, seed=faults.sensor_fault_seed,
+    ))
+    builder.Connect(reading_port, fault.get_reading_input_port())
+    return fault.get_reading_output_port()

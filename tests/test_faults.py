@@ -10,13 +10,16 @@ the run at the fault time with what was logged so far.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from seacd_cli import run_cli
 
 from seacd_drake.experiment import simulate
-from seacd_drake.faults import CommandFault
+from seacd_drake.faults import CommandFault, EncoderFault
 from seacd_drake.recording import STEP_END
 from seacd_drake.scenarios import make_scenario
 
@@ -123,3 +126,147 @@ def test_command_fault_system_rejects_unknown_faults():
         CommandFault("boom", 1.0, "none", 1.0, 0.0)
     with pytest.raises(ValueError, match="damper_fault = 'boom'"):
         CommandFault("none", 1.0, "boom", 1.0, 0.0)
+
+
+# ---------------------------------------------------------------- test bed
+
+
+class _TickReader(LeafSystem):
+    """Reads ``reading`` at every tick into its state, as the PID does."""
+
+    def __init__(self, period):
+        super().__init__()
+        self._port = self.DeclareVectorInputPort("reading", BasicVector(1))
+        self.reads: list[tuple[float, float]] = []
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._on_tick)
+
+    def _on_tick(self, context, state):
+        self.reads.append((context.get_time(), self._port.Eval(context)[0]))
+
+
+class _Clock(LeafSystem):
+    """Outputs the time: a reading that changes at every tick."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareVectorOutputPort("t", BasicVector(1),
+                                     lambda c, out: out.SetAtIndex(0, c.get_time()))
+
+
+def _read_through(fault, period=0.005, duration=2.0):
+    builder = DiagramBuilder()
+    clock = builder.AddSystem(_Clock())
+    builder.AddSystem(fault)
+    reader = builder.AddSystem(_TickReader(period))
+    builder.Connect(clock.get_output_port(), fault.get_reading_input_port())
+    builder.Connect(fault.get_reading_output_port(), reader.get_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(duration)
+    t, value = np.array(reader.reads).T
+    return t, value
+
+
+def test_encoder_dropout_holds_the_last_value_at_the_drop_rate():
+    start, rate = 0.5, 0.3
+    t, value = _read_through(EncoderFault("dropout", start, 0.005, dropout_rate=rate, seed=3))
+    before, after = t < start, t >= start
+    np.testing.assert_array_equal(value[before], t[before])  # healthy: the live reading
+    live = value[after] == t[after]
+    held = ~live
+    # a lost sample repeats what the reader got at the previous tick
+    np.testing.assert_array_equal(value[after][held], np.roll(value, 1)[after][held])
+    # binomial count of drops within 4 standard deviations
+    n = after.sum()
+    assert abs(held.sum() - rate * n) < 4 * math.sqrt(n * rate * (1 - rate))
+
+
+def test_stuck_encoder_keeps_its_value_from_the_fault_time():
+    start = 0.5
+    t, value = _read_through(EncoderFault("stuck", start, 0.005))
+    np.testing.assert_array_equal(value[t < start], t[t < start])
+    assert np.all(value[t >= start] == pytest.approx(start, abs=1e-12))
+
+
+def test_noise_fault_adds_seeded_gaussian_noise():
+    start, std = 0.5, 0.01
+    t, value = _read_through(EncoderFault("noise", start, 0.005, noise_std=std, seed=1))
+    noise = (value - t)[t >= start]
+    n = noise.size
+    assert abs(noise.mean()) < 4 * std / math.sqrt(n)
+    assert abs(noise.std() / std - 1) < 4 / math.sqrt(2 * n)
+    again = _read_through(EncoderFault("noise", start, 0.005, noise_std=std, seed=1))[1]
+    np.testing.assert_array_equal(value, again)
+
+
+TESTBED = ["duration=3"]
+
+
+def _testbed(*overrides, strategy="bang-bang"):
+    return simulate(make_scenario("testbed", overrides=[*TESTBED, *overrides]), strategy)
+
+
+def test_testbed_nan_command_is_rejected_by_the_servo():
+    run = _testbed("command_fault=nan", "command_fault_time=1.5")
+    assert run.status == "error"
+    assert "lever_command is NaN" in run.error
+    frame = make_scenario("testbed").servo.servo_frame_period
+    assert 1.5 <= run.stats["simulated_s"] <= 1.5 + frame  # at the servo's next frame
+
+
+def test_testbed_stuck_arm_encoder_is_what_the_bench_logs():
+    t_fault = 1.2
+    run = _testbed("sensor_fault=stuck", f"sensor_fault_time={t_fault}")
+    assert run.status == "ok", run.error
+    s = run.trace.samples
+    after = s["t"] > t_fault
+    assert np.all(s["arm_reading"][after] == s["arm_reading"][after][0])
+    # while the arm itself moves on
+    thl = run.trace["thl"][run.trace.time > t_fault]
+    assert np.ptp(thl) > math.radians(1.0)
+
+
+@pytest.fixture(scope="module")
+def healthy_testbed():
+    return _testbed()
+
+
+@pytest.mark.parametrize("fault", ["noise", "dropout"])
+def test_testbed_sensor_faults_change_the_run_only_after_the_fault(fault, healthy_testbed):
+    t_fault = 1.2
+    healthy = healthy_testbed
+    faulty = _testbed(f"sensor_fault={fault}", f"sensor_fault_time={t_fault}")
+    assert faulty.status == "ok", faulty.error
+    a, b = healthy.trace.samples, faulty.trace.samples
+    before = a["t"] < t_fault
+    np.testing.assert_array_equal(a["arm_reading"][before], b["arm_reading"][before])
+    assert np.any(a["arm_reading"][~before] != b["arm_reading"][~before])
+
+
+def test_testbed_stuck_servo_freezes_the_caliper_force():
+    t_fault = 1.2
+    run = _testbed("servo_fault=stuck", f"servo_fault_time={t_fault}")
+    assert run.status == "ok", run.error
+    trace, keep = _after(run, t_fault)
+    law = make_scenario("testbed").damper_law()
+    stuck_force = trace["normal_force"][np.searchsorted(trace.time, t_fault)]
+    slipping = keep & (trace["slipping"] > 0.5)
+    expected = float(law.yield_torque(stuck_force)) * trace["direction"][slipping]
+    np.testing.assert_allclose(trace["damper_torque"][slipping], expected, rtol=ROUND_OFF)
+    assert np.ptp(trace["normal_force"][keep]) > 0  # the servo itself kept moving
+
+
+def test_testbed_saturating_driver_limits_the_delivered_duty():
+    limit = 30.0
+    scenario = make_scenario("testbed", overrides=[
+        *TESTBED, "driver_fault=saturation", f"driver_duty_limit={limit}"])
+    run = simulate(scenario, "bang-bang")
+    assert run.status == "ok", run.error
+    trace = run.trace
+    ends = trace.kind == STEP_END
+    g = scenario.gearmotor
+    emf = g.torque_constant * g.gear_ratio
+    delivered = np.clip(trace["duty"][ends], -limit, limit)
+    expected = (delivered * g.supply_voltage / 100 - emf * trace["gear_velocity"][ends]) \
+        / g.armature_resistance
+    np.testing.assert_allclose(trace["current"][ends], expected, rtol=1e-9, atol=1e-12)
+    assert np.max(np.abs(trace["duty"])) > limit  # the PID asked for more

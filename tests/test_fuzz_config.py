@@ -25,7 +25,7 @@ from seacd_drake.scenarios import (
 )
 
 SLOW = 2.0
-FUZZ = settings(max_examples=200, deadline=None, derandomize=True,
+FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
 KINDS = sorted(SCENARIOS)
 LEAVES = sorted({name for cls in SCENARIOS.values() for name in field_index(cls)})

@@ -20,7 +20,7 @@ examples each, no deadline (a run takes ~0.1-3 s); short durations.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from seacd_drake.controllers import STRATEGIES
 
@@ -28,16 +28,24 @@ from seacd_drake.experiment import simulate
 from seacd_drake.recording import STEP_END
 from seacd_drake.scenarios import make_scenario
 
-#: derandomized (the same examples in every run, so CI is reproducible);
-#: shrinking is kept (a failure is then a small example, at some minutes' cost)
-SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,
+#: derandomized and without a database (the same examples in every run, so
+#: CI is reproducible); no shrinking: a failing run prints its example as
+#: drawn instead of spending minutes of simulations making it smaller
+SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, database=None,
+                    phases=(Phase.explicit, Phase.generate),
                     suppress_health_check=[HealthCheck.too_slow])
 FEW = settings(SETTINGS, max_examples=10)
 
-#: |edot| below which a step-end sample may sit just past a stop that the
-#: witness isolated: isolation to 0.01*accuracy = 1e-8 s at accelerations
-#: below 100 rad/s^2 leaves at most 1e-6 rad/s.
-STOP_SPEED = 1e-6
+
+def stop_speed(run) -> float:
+    """|edot| below which a step-end sample may sit just past a stop that the
+    witness isolated: Drake isolates to 0.01*accuracy s, and over that window
+    edot changes by at most the largest relative acceleration, bounded by
+    (peak damper torque + peak spring torque) / Jl (prescribed motor, at rest
+    or at constant speed between knots)."""
+    m = run.metrics
+    accel = (m["peak_damper_torque_nm"] + m["peak_spring_torque_nm"]) / run.scenario.Jl
+    return 0.01 * run.scenario.simulation.accuracy * accel
 
 
 def balance_bound(run) -> float:
@@ -94,7 +102,7 @@ def test_damper_never_adds_energy(case, strategy):
     # across a stop has stages just past edot = 0 (measured: -3.8e-15 J).
     step_bound = run.scenario.simulation.accuracy * run.built.plant.energy_unit
     assert np.all(np.diff(energy) >= -step_bound)
-    ends = (trace.kind == STEP_END) & (np.abs(trace["edot"]) > STOP_SPEED)
+    ends = (trace.kind == STEP_END) & (np.abs(trace["edot"]) > stop_speed(run))
     power = trace["damper_torque"][ends] * trace["edot"][ends]
     assert np.all(power >= 0.0)
 

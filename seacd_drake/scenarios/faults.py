@@ -42,3 +42,60 @@ class CommandFaultsConfig:
     @property
     def any_command_fault(self) -> bool:
         return self.command_fault != "none" or self.damper_fault != "none"
+
+
+SENSOR_FAULTS = ("none", "noise", "dropout", "stuck")
+ENCODERS = ("arm", "motor")
+SERVO_FAULTS = ("none", "stuck")
+DRIVER_FAULTS = ("none", "saturation")
+
+
+@dc.dataclass
+class TestbedFaultsConfig(CommandFaultsConfig):
+    """Faults of the test bed: the command path, plus its sensors and actuators.
+
+    * ``damper_fault: field_loss``: the caliper cable snaps (no normal force).
+    * ``sensor_fault`` on the ``sensor_fault_encoder`` from ``sensor_fault_time``:
+      ``noise`` (seeded Gaussian, ``sensor_noise_deg`` per sample, on top of
+      the encoders' own ``encoder_noise_deg``), ``dropout`` (each sample is
+      lost with probability ``sensor_dropout_rate``; the reader keeps the
+      last value it got) or ``stuck`` (the reading stays at its value then).
+    * ``servo_fault: stuck``: from ``servo_fault_time`` the lever does not
+      move: the caliper's normal force stays at its value then.
+    * ``driver_fault: saturation``: from ``driver_fault_time`` the motor
+      board delivers at most ``driver_duty_limit`` percent duty.
+    """
+
+    sensor_fault: str = param(
+        "none", "", "encoder fault from sensor_fault_time", choices=SENSOR_FAULTS
+    )
+    sensor_fault_encoder: str = param(
+        "arm", "", "which encoder the sensor fault hits", choices=ENCODERS
+    )
+    sensor_fault_time: float = param(
+        1.2, "s", "when the sensor fault starts", ge=0.0, le=1e5
+    )
+    sensor_noise_deg: float = param(
+        1.0, "deg", "std of the noise fault per sample", ge=0.0, le=90.0
+    )
+    sensor_dropout_rate: float = param(
+        0.5, "", "probability that a sample is lost (dropout fault)", ge=0.0, le=1.0
+    )
+    sensor_fault_seed: int = param(
+        0, "", "seed of the noise and dropout draws", ge=0, le=2**31 - 1
+    )
+    servo_fault: str = param(
+        "none", "", "servo fault from servo_fault_time", choices=SERVO_FAULTS
+    )
+    servo_fault_time: float = param(
+        1.2, "s", "when the servo sticks", ge=0.0, le=1e5
+    )
+    driver_fault: str = param(
+        "none", "", "motor driver fault from driver_fault_time", choices=DRIVER_FAULTS
+    )
+    driver_fault_time: float = param(
+        0.0, "s", "when the motor driver starts to saturate", ge=0.0, le=1e5
+    )
+    driver_duty_limit: float = param(
+        30.0, "%", "largest duty the saturating driver delivers", ge=0.0, le=100.0
+    )

@@ -49,6 +49,7 @@ from seacd_drake.scenarios.config import (
     param,
     register,
 )
+from seacd_drake.scenarios.faults import TestbedFaultsConfig
 
 
 @dc.dataclass
@@ -251,6 +252,7 @@ class TestbedScenario:
     move: StepCommandConfig = dc.field(default_factory=StepCommandConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     simulation: SimulationConfig = dc.field(default_factory=_testbed_simulation)
+    faults: TestbedFaultsConfig = dc.field(default_factory=TestbedFaultsConfig)
 
     def damper_law(self) -> DamperLaw:
         return self.caliper.law()
