@@ -161,11 +161,14 @@ def _golden_max(f, lo: float, hi: float, iterations: int = 60) -> float:
 
 def last_exceedance(dense: DenseTrace, signal, threshold: float, t_from: float,
                     period: float) -> float | None:
-    """Last time |signal| > threshold after ``t_from``; None if still at the end.
+    """Last time |signal| > threshold after ``t_from``; None if still at the end,
+    or if the trace ends before ``t_from`` (a run stopped early says nothing).
 
     ``signal(t)`` evaluates the signal; the grid locates the last exceedance
     and bisection refines it.
     """
+    if dense.t_end <= t_from:
+        return None
     grid = np.arange(t_from, dense.t_end, period)
     grid = np.append(grid, dense.t_end)
     over = np.abs(signal(grid)) > threshold

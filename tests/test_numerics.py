@@ -162,3 +162,11 @@ def test_zeno_prone_configuration_ends_within_its_budget():
         assert abs(run.metrics["energy_balance_error_j"]) < balance_bound(run)
     else:
         assert "Zeno" in run.error or "wall-clock budget" in run.error
+
+
+def test_a_run_stopped_before_the_move_reports_no_settling():
+    scenario = make_scenario("ideal", overrides=["max_step=1e-6", "wall_time_limit=0.3"])
+    run = simulate(scenario, "bang-bang")
+    assert run.status == "error" and run.stats["simulated_s"] < scenario.move.move_start
+    assert run.metrics["ringing_time_s"] is None
+    assert run.metrics["settling_time_s"] is None
