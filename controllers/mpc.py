@@ -50,6 +50,7 @@ from seacd_drake.controllers.mpc_model import (
 from seacd_drake.controllers.mpc_qp import DamperTorqueQp, QpWeights, SolverSettings
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
+from seacd_drake.faults import wrap_qp_faults
 from seacd_drake.motion import PiecewiseLinearMotion
 from seacd_drake.signals import ArmMotorError, MotorMotion
 
@@ -358,4 +359,5 @@ def make_mpc(setup: StrategySetup) -> MpcDamperController:
     p = setup.params
     fallback = FallbackLaw(p.hold_window, setup.move_start + p.arm_delay)
     motion = setup.motion if config.preview else None
+    qp = wrap_qp_faults(qp, getattr(scenario, "faults", None))  # a selected QP fault
     return MpcDamperController(model, damper, qp, window, fallback, motion)

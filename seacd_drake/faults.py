@@ -14,6 +14,7 @@ same instant and a fault time is hit exactly, not somewhere inside a step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -291,3 +292,37 @@ def insert_sensor_fault(builder: DiagramBuilder, reading_port: OutputPort, fault
     ))
     builder.Connect(reading_port, fault.get_reading_input_port())
     return fault.get_reading_output_port()
+
+
+class FailingQp:
+    """Wraps an MPC's QP so that each solve fails with probability ``rate``.
+
+    The solve still runs (its time and iterations are counted); only its
+    result is reported as failed, so the controller takes its fallback.
+    Draws are seeded per solve index: a run is reproducible.
+    """
+
+    def __init__(self, qp: Any, rate: float, seed: int = 0) -> None:
+        if not (0.0 <= rate <= 1.0):
+            raise ValueError(f"qp_failure_rate = {rate} is out of range: accepted 0 to 1")
+        self._qp, self._rate, self._seed = qp, float(rate), int(seed)
+        self.solves = 0
+        self.injected = 0
+
+    def __getattr__(self, name: str) -> Any:  # everything else is the real QP's
+        return getattr(self._qp, name)
+
+    def solve(self, *args, **kwargs):
+        solution = self._qp.solve(*args, **kwargs)
+        index, self.solves = self.solves, self.solves + 1
+        if np.random.default_rng([self._seed, index]).random() < self._rate:
+            self.injected += 1
+            return dataclasses.replace(solution, ok=False, status="injected failure")
+        return solution
+
+
+def wrap_qp_faults(qp: Any, faults: Any) -> Any:
+    """The MPC's QP, failing as ``faults.qp_fault`` selects (or itself)."""
+    if faults is None or getattr(faults, "qp_fault", "none") == "none":
+        return qp
+    return FailingQp(qp, faults.qp_failure_rate)

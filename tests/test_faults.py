@@ -19,7 +19,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from seacd_cli import run_cli
 
 from seacd_drake.experiment import simulate
-from seacd_drake.faults import CommandFault, EncoderFault
+from seacd_drake.faults import CommandFault, EncoderFault, FailingQp
 from seacd_drake.recording import STEP_END
 from seacd_drake.scenarios import make_scenario
 
@@ -270,3 +270,26 @@ def test_testbed_saturating_driver_limits_the_delivered_duty():
         / g.armature_resistance
     np.testing.assert_allclose(trace["current"][ends], expected, rtol=1e-9, atol=1e-12)
     assert np.max(np.abs(trace["duty"])) > limit  # the PID asked for more
+
+
+# ---------------------------------------------------------------- controller
+
+
+def test_failing_qp_solves_are_survived_and_counted_as_fallbacks():
+    run = simulate(make_scenario("mr", overrides=[
+        "duration=2", "qp_fault=fail", "qp_failure_rate=0.5"]), "mpc")
+    assert run.status == "ok", run.error
+    qp = run.built.strategy.qp
+    assert isinstance(qp, FailingQp) and qp.solves > 100
+    # every injected failure took the fallback, and nothing else did
+    assert run.summary()["mpc_fallbacks"] == qp.injected
+    n = qp.solves
+    assert abs(qp.injected - 0.5 * n) < 4 * math.sqrt(n * 0.25)
+
+
+def test_an_exhausted_iteration_budget_falls_back_and_is_counted():
+    healthy = simulate(make_scenario("mr", overrides=["duration=2"]), "mpc")
+    starved = simulate(make_scenario("mr", overrides=["duration=2", "max_iter=1"]), "mpc")
+    assert healthy.status == starved.status == "ok"
+    assert healthy.summary()["mpc_fallbacks"] == 0
+    assert starved.summary()["mpc_fallbacks"] > 0.5 * starved.summary()["mpc_solving_updates"]

@@ -11,6 +11,10 @@ so a scenario without a selected fault wires exactly the healthy diagram.
 * ``damper_fault``: the damper loses its field (``field_loss``) at
   ``damper_fault_time``: it ignores its command and stays at its released
   setting (MR field off, caliper open, viscous ``b0``).
+* ``qp_fault: fail`` (the ``mpc`` strategy): each QP solve fails with
+  probability ``qp_failure_rate`` (seeded per solve); the controller then
+  applies its fallback (control 1) and counts it (``mpc_fallbacks``). An
+  exhausted iteration budget needs no injection: ``--set max_iter=1``.
 """
 
 
@@ -20,6 +24,7 @@ from seacd_drake.scenarios.config import param
 
 COMMAND_FAULTS = ("none", "nan", "frozen")
 DAMPER_FAULTS = ("none", "field_loss")
+QP_FAULTS = ("none", "fail")
 
 
 @dc.dataclass
@@ -37,6 +42,12 @@ class CommandFaultsConfig:
     )
     damper_fault_time: float = param(
         1.5, "s", "when the damper fault starts", ge=0.0, le=1e5
+    )
+    qp_fault: str = param(
+        "none", "", "MPC: QP solves fail at qp_failure_rate", choices=QP_FAULTS
+    )
+    qp_failure_rate: float = param(
+        0.5, "", "MPC: probability that one QP solve fails (qp_fault)", ge=0.0, le=1.0
     )
 
     @property
