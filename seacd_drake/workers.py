@@ -27,7 +27,16 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     single_threaded = threading.active_count() == 1
     method = "fork" if sys.platform.startswith("linux") and single_threaded else "spawn"
     return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context(method))
+                               mp_context=multiprocessing.get_context(method),
+                               initializer=_worker_signals)
+
+
+def _worker_signals() -> None:
+    """Workers die at once on SIGTERM (a forked worker inherits the parent's
+    handler, and an exception raised inside a Drake callback is not a
+    reliable way out of a run); Ctrl-C is the parent's to handle."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:
@@ -35,7 +44,7 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     batch must not leave processes finishing runs nobody will read."""
     for process in list((getattr(pool, "_processes", None) or {}).values()):
         if process.is_alive():
-            process.terminate()
+            process.kill()
     pool.shutdown(wait=False, cancel_futures=True)
 
 
