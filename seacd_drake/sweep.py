@@ -543,8 +543,10 @@ def summarize(rows: Sequence[dict], spec: SweepSpec) -> str:
     for row in rows:
         if row.get("status") != "skipped":
             groups.setdefault((row.get("grid_point"), row["strategy"]), []).append(row)
+    rank = {name: i for i, name in enumerate(spec.strategies)}
     table = []
-    for (_, strategy), members in groups.items():
+    for (_, strategy), members in sorted(groups.items(), key=lambda kv: (
+            -1 if kv[0][0] is None else kv[0][0], rank.get(kv[0][1], len(rank)))):
         ok = [m for m in members if m.get("status") == "ok"]
         line: dict[str, Any] = {"strategy": strategy, "runs": len(members),
                                 "failed": len(members) - len(ok)}
