@@ -115,6 +115,9 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
             status, error = "error", result.message()
     except (ValueError, RuntimeError) as err:
         status, error = "error", str(err).strip().splitlines()[0]
+    except SystemExit as err:  # pydrake reports a failed internal check this way
+        text = str(err).strip().splitlines()[0] if str(err).strip() else "SystemExit"
+        status, error = "error", f"Drake stopped the simulation: {text}"
     trace = built.trace()
     integrator = simulator.get_integrator()
     stats = {
