@@ -92,9 +92,14 @@ def has_range(params) -> bool:
     return params.get("b_high", 1.0) > 0.0 and params.get("yield_stress_on", 1.0) > 0.0
 
 
-def run_case(kind, params, strategy, duration=3.0, extra=()):
+#: wall-clock budget of one run, s: a runaway (a damper that adds energy)
+#: then fails its test instead of hanging it; off (0) for determinism
+WALL_LIMIT = 60.0
+
+
+def run_case(kind, params, strategy, duration=3.0, extra=(), wall_limit=WALL_LIMIT):
     overrides = [f"{k}={v!r}" for k, v in params.items()]
-    overrides += [f"duration={duration}", "wall_time_limit=0", *extra]
+    overrides += [f"duration={duration}", f"wall_time_limit={wall_limit}", *extra]
     if strategy == "mpc":
         assume(has_range(params))
         overrides += MPC_FAST
@@ -145,8 +150,8 @@ def test_mirrored_move_gives_the_mirrored_response(case, strategy):
 @given(case=scenario_cases, strategy=strategies)
 def test_same_input_same_output_bit_for_bit(case, strategy):
     kind, params = case
-    first = run_case(kind, params, strategy, duration=2.0)
-    second = run_case(kind, params, strategy, duration=2.0)
+    first = run_case(kind, params, strategy, duration=2.0, wall_limit=0)
+    second = run_case(kind, params, strategy, duration=2.0, wall_limit=0)
     np.testing.assert_array_equal(first.trace.time, second.trace.time)
     assert first.trace.columns.keys() == second.trace.columns.keys()
     for name in first.trace.columns:
