@@ -12,6 +12,22 @@ from seacd_drake.metrics import MetricsSpec, compute_metrics
 from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
 
 
+def connect_by_name(builder, system, signals: dict, diagram_name: str) -> None:
+    """Connect each input port of ``system`` to the signal of the same name.
+
+    Strategies name their inputs after the signals they read; a name the
+    diagram does not offer is a one-line ValueError listing what it offers.
+    """
+    for i in range(system.num_input_ports()):
+        port = system.get_input_port(i)
+        if port.get_name() not in signals:
+            raise ValueError(
+                f"strategy {system.get_name()!r} reads {port.get_name()!r}, which the "
+                f"{diagram_name} diagram does not provide ({', '.join(signals)})"
+            )
+        builder.Connect(signals[port.get_name()], port)
+
+
 @dataclass
 class BuiltDiagram:
     """A wired diagram with the systems callers need to reach."""

@@ -23,7 +23,7 @@ from pydrake.systems.primitives import (
     Multiplexer,
 )
 from seacd_drake.controllers import StrategySetup, make_strategy
-from seacd_drake.diagrams.built import BuiltDiagram
+from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name
 
 from seacd_drake.faults import insert_command_faults
 from seacd_drake.metrics import MetricsSpec
@@ -138,14 +138,7 @@ def build_prescribed(scenario: Any, strategy_name: str,
         "plant_state": plant.get_state_output_port(),
         "motor_motion": motor.get_motor_motion_output_port(),
     }
-    for i in range(strategy.num_input_ports()):
-        port = strategy.get_input_port(i)
-        if port.get_name() not in signals:
-            raise ValueError(
-                f"strategy {strategy_name!r} reads {port.get_name()!r}, which the "
-                f"{scenario.kind} diagram does not provide ({', '.join(signals)})"
-            )
-        builder.Connect(signals[port.get_name()], port)
+    connect_by_name(builder, strategy, signals, scenario.kind)
 
     # a damper law with its own state (hysteresis) records it after the energies
     state_columns = STATE_COLUMNS + list(getattr(damper, "state_names", ()))

@@ -32,7 +32,7 @@ from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
-from seacd_drake.diagrams.built import BuiltDiagram
+from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name
 
 from seacd_drake.encoders import QuantizedEncoder
 from seacd_drake.faults import (
@@ -181,14 +181,7 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         "joint_state": plant.get_joint_state_output_port(),
         "plant_state": plant.get_state_output_port(),
     }
-    for i in range(strategy.num_input_ports()):
-        port = strategy.get_input_port(i)
-        if port.get_name() not in signals:
-            raise ValueError(
-                f"strategy {strategy_name!r} reads {port.get_name()!r}, which the "
-                f"testbed diagram does not provide ({', '.join(signals)})"
-            )
-        builder.Connect(signals[port.get_name()], port)
+    connect_by_name(builder, strategy, signals, "testbed")
 
     # Recorders: the physics per integration step, the bench's view every tick.
     groups = [
