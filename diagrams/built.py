@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -10,6 +11,19 @@ from pydrake.systems.framework import Diagram, LeafSystem
 
 from seacd_drake.metrics import MetricsSpec, compute_metrics
 from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
+
+
+def metrics_spec(scenario: Any, command_low: float, command_high: float) -> MetricsSpec:
+    """What the metrics need from a scenario with a ``move`` and a spring ``k``."""
+    return MetricsSpec(
+        move_start=scenario.move.move_start,
+        move=math.radians(scenario.move.move_deg),
+        command_low=command_low,
+        command_high=command_high,
+        spring_rate=scenario.k,
+        window=scenario.simulation.metrics_window,
+        sample_period=scenario.simulation.sample_period,
+    )
 
 
 def connect_by_name(builder, system, signals: dict, diagram_name: str) -> None:

@@ -23,10 +23,9 @@ from pydrake.systems.primitives import (
     Multiplexer,
 )
 from seacd_drake.controllers import StrategySetup, make_strategy
-from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name
+from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
 from seacd_drake.faults import insert_command_faults
-from seacd_drake.metrics import MetricsSpec
 from seacd_drake.motion import PrescribedMotorMotion
 from seacd_drake.plant import SeaPlant
 from seacd_drake.recording import TraceRecorder
@@ -168,15 +167,7 @@ def build_prescribed(scenario: Any, strategy_name: str,
                     recorder.get_arm_motor_error_input_port())
     diagram = builder.Build()
     diagram.set_name(f"{scenario.kind}_{strategy_name}")
-    spec = MetricsSpec(
-        move_start=scenario.move.move_start,
-        move=math.radians(scenario.move.move_deg),
-        command_low=low,
-        command_high=high,
-        spring_rate=scenario.k,
-        window=scenario.simulation.metrics_window,
-        sample_period=scenario.simulation.sample_period,
-    )
+    spec = metrics_spec(scenario, low, high)
     return BuiltDiagram(
         diagram, plant, strategy, recorder, spec,
         derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k,

@@ -32,7 +32,7 @@ from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
-from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name
+from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
 from seacd_drake.encoders import QuantizedEncoder
 from seacd_drake.faults import (
@@ -224,15 +224,7 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
 
     diagram = builder.Build()
     diagram.set_name(f"{scenario.kind}_{strategy_name}")
-    spec = MetricsSpec(
-        move_start=scenario.move.move_start,
-        move=math.radians(scenario.move.move_deg),
-        command_low=low,
-        command_high=high,
-        spring_rate=scenario.k,
-        window=scenario.simulation.metrics_window,
-        sample_period=scenario.simulation.sample_period,
-    )
+    spec = metrics_spec(scenario, low, high)
 
     def set_initial_state(root) -> None:
         """At rest; gearbox output somewhere in the slack; servo at its command."""
