@@ -18,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from seacd_drake.plots import save_figure  # noqa: E402
+
 #: (key, axis label) of the bar panels
 BAR_METRICS = [
     ("max_overshoot_deg", "max overshoot (deg)"),
@@ -46,15 +48,6 @@ def _color_of(name: str, i: int, order: Sequence[str] | None) -> str:
     return colors[i % len(colors)]
 
 
-def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
 def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
                      metrics: Sequence[tuple[str, str]] = BAR_METRICS,
                      order: Sequence[str] | None = None) -> Path:
@@ -78,7 +71,7 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
         ax.grid(axis="y", alpha=0.3)
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str | Path,
@@ -114,7 +107,7 @@ def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str |
     for ax in axes.ravel()[len(kinds):]:
         ax.set_visible(False)
     fig.suptitle("Precision (ISE) against compliance (damping effort)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 #: (key, axis label) of the distribution panels
@@ -149,4 +142,4 @@ def plot_distributions(rows: Sequence[Mapping], path: str | Path,
         ax.grid(axis="y", alpha=0.3)
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)

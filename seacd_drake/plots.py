@@ -18,6 +18,16 @@ import numpy as np  # noqa: E402
 from seacd_drake.metrics import resample, stick_intervals  # noqa: E402
 
 
+def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Lay out, write (making the folder) and close a figure; its path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _curves(run, period: float = 1e-3) -> dict[str, np.ndarray]:
     names = ["thl", "thm", "e", "command"]
     if "slipping" in run.trace.columns:
@@ -66,12 +76,7 @@ def plot_response(runs: Sequence, path: str | Path, title: str = "",
     ax2.legend(fontsize=8, loc="upper right")
     if title:
         ax1.set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_pairs(pairs: Sequence[tuple[str, Sequence]], path: str | Path,
@@ -94,9 +99,4 @@ def plot_pairs(pairs: Sequence[tuple[str, Sequence]], path: str | Path,
         ax.legend(fontsize=8)
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

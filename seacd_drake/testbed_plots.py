@@ -17,6 +17,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from seacd_drake.plots import save_figure  # noqa: E402
+
 
 def _label(run) -> str:
     return getattr(run, "label", None) or run.strategy
@@ -50,9 +52,4 @@ def plot_encoder_runs(runs: Sequence, path: str | Path, title: str = "",
     ax2.legend(fontsize=7, loc="upper right", ncol=2)
     if title:
         ax1.set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
