@@ -55,6 +55,7 @@ TIMING_COLUMNS = ["wall_s", "sim_wall_s"]
 EXTRA_TABLE_COLUMNS: list[tuple[str, str]] = [
     ("stick_time_s", "stick (s)"),
     ("late_peak_to_peak_deg", "late p-p (deg)"),
+    ("late_tracking_peak_to_peak_deg", "late arm p-p (deg)"),
     ("peak_contact_torque_nm", "peak contact (N·m)"),
     ("contact_energy_j", "contact energy (J)"),
 ]

@@ -28,6 +28,14 @@ the integral's slow mode of the whole arm, not the caliper's:
   last 5 s of the ``ki = 3`` and ``ki = 6`` runs, seed 0, every clamp
   holds at ``|e|`` <= 3.1°).
 
+* it is not sustained: over 16 s (``--set duration=16``, seeds 0-2) the
+  SEA-CD rings until 5.7 s at ``ki = 6`` and 8.9 s at ``ki = 10``, and the
+  last 2 s span 4.1-4.3° and 2.8-7.2° (the slack's residue, below); at
+  ``ki = 10`` the SEA alone is unstable (a 144° limit cycle of the
+  error, held by the duty's saturation, 500° of the arm) while the
+  locked joint stays at 2.8°: the switching caliper bounds an unstable
+  loop and lets it die out, it does not drive a stable one.
+
 With ``servo_dead_time = 0.12`` s the clamps do land at about 90 % of
 the error's peaks and keep an oscillation going, but at ``ki = 0.01``
 as well (late peak-to-peak 15°), and SEA-CD loses its calibration
@@ -74,6 +82,7 @@ SUMMARY = [
     ("settling_time_s", "settling (s)"),
     ("ise_deg2s", "ISE (deg²·s)"),
     ("late_peak_to_peak_deg", "late p-p (deg)"),
+    ("late_tracking_peak_to_peak_deg", "late arm p-p (deg)"),
     ("damper_energy_j", "damper energy (J)"),
 ]
 

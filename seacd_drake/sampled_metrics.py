@@ -14,7 +14,10 @@ model is judged the way the thesis judged the bench:
   of the move; ``None`` when the last sample is still outside;
 * ISE: the sum of squared error samples times the period over the window;
 * ``late_peak_to_peak_deg``: max - min of the error over the last
-  ``late_span`` seconds (a sustained oscillation shows here);
+  ``late_span`` seconds (a sustained oscillation shows here; on the test
+  bed it also holds the gearbox's travel in the slack);
+* ``late_tracking_peak_to_peak_deg``: the same of the tracking error, the
+  arm alone (the slack and the gearbox's rattle in it are not in it);
 * ``oscillations``: how the thesis counted them off its plots: half the
   number of swings of the error from beyond one side of the ringing band
   (5 % of the move) to beyond the other, after the move starts (a swing
@@ -76,6 +79,9 @@ def sampled_metrics(
     ise = float(np.sum(np.degrees(ea[in_window]) ** 2) * period)
     late = t >= t[-1] - late_span + 0.5 * period if t.size else np.zeros(0, bool)
     late_p2p = math.degrees(float(np.ptp(err[late]))) if np.any(late) else None
+    tracking_late = np.asarray(tracking, dtype=float)[late]
+    late_tracking_p2p = (math.degrees(float(np.ptp(tracking_late)))
+                         if tracking_late.size else None)
     oscillations = None
     if ea.size:
         band = ringing_fraction * amplitude
@@ -89,5 +95,6 @@ def sampled_metrics(
         "settling_time_s": settling,
         "ise_deg2s": ise,
         "late_peak_to_peak_deg": late_p2p,
+        "late_tracking_peak_to_peak_deg": late_tracking_p2p,
         "oscillations": oscillations,
     }

@@ -62,7 +62,8 @@ def to_csv(rows: Sequence[dict], keys: Sequence[str]) -> str:
 LOWER_IS_BETTER = frozenset({
     "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
     "ise_deg2s", "damping_effort_s", "peak_spring_torque_nm", "peak_damper_torque_nm",
-    "damper_switches", "late_peak_to_peak_deg", "peak_contact_torque_nm",
+    "damper_switches", "late_peak_to_peak_deg", "late_tracking_peak_to_peak_deg",
+    "peak_contact_torque_nm",
     "contact_energy_j",
 })
 

@@ -275,7 +275,8 @@ def test_sampled_metrics_on_a_synthetic_record():
     move = D(120.0)
     tau = t - 1.0
     error = np.where(tau < 0, 0.0, D(-50.0) * np.exp(-tau) * np.cos(2 * math.pi * tau))
-    m = sampled_metrics(t, error, error, move_start=1.0, move=move, window=4.0)
+    tracking = np.where(t < 5.0, D(-3.0), D(0.5) * np.sin(2 * math.pi * t))
+    m = sampled_metrics(t, error, tracking, move_start=1.0, move=move, window=4.0)
     first_up = np.flatnonzero((error[:-1] < 0) & (error[1:] >= 0) & (t[1:] >= 1.0))[0] + 1
     assert m["crossing_time_s"] == pytest.approx(t[first_up] - 1.0)
     assert m["max_overshoot_deg"] == pytest.approx(math.degrees(error[first_up:].max()))
@@ -283,6 +284,9 @@ def test_sampled_metrics_on_a_synthetic_record():
     assert m["ringing_time_s"] == pytest.approx(t[outside[-1]] - 1.0)
     late = t > 4.0 + 0.5 * T
     assert m["late_peak_to_peak_deg"] == pytest.approx(math.degrees(np.ptp(error[late])))
+    # The tracking error of the last 2 s: -3 deg until 5 s, then a 0.5 deg sine
+    # whose samples reach -0.5 deg (t = 5.75 s): from -3 to +0.5, 3.5 deg.
+    assert m["late_tracking_peak_to_peak_deg"] == pytest.approx(3.5)
     assert m["ise_deg2s"] == pytest.approx(
         np.sum(np.degrees(error[(t >= 1.0) & (t < 5.0)]) ** 2) * T)
     # By hand: the extremes at tau = 0, 0.5, ..., 2.0 are -50, +30.3, -18.4,
@@ -351,7 +355,8 @@ def test_whole_testbed_diagram_locked_short_run():
     for key in ("crossing_time_s", "max_overshoot_deg", "ringing_time_s",
                 "settling_time_s", "ise_deg2s", "damping_effort_s", "damper_energy_j",
                 "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches",
-                "energy_balance_error_j", "late_peak_to_peak_deg"):
+                "energy_balance_error_j", "late_peak_to_peak_deg",
+                "late_tracking_peak_to_peak_deg"):
         assert key in summary
 
 
