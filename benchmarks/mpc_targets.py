@@ -1,11 +1,15 @@
 """Measure the MPC targets of issue 5 and print every figure with its command.
 
-    python benchmarks/mpc_targets.py [--part ideal|mr|speed|all]
+    python benchmarks/mpc_targets.py [--part ideal|mr|testbed|speed|all]
 
 * ideal, ``effort_budget=2.0`` at ``b_high`` 10, 50, 200: MPC with preview
   against the offline optimum (same budget) and control 1; MPC without
   preview against control 1. ISE always with the damping effort.
 * mr, 5 and 10 kPa: MPC against bang-bang (overshoot, ringing, effort, ISE).
+* testbed, seeds 0-4 (the 0.2 s servo): MPC against the thesis' bang-bang
+  (largest error after the crossing, damping effort, late peak-to-peak of
+  the measured error and of the arm's tracking error), and ``locked``'s
+  late peak-to-peak: what no caliper command can go below.
 * speed: median / p99 update+solve at N = 40 (wall and CPU), and a 20 s
   ideal run with the MPC at 1 kHz against real time.
 
@@ -42,10 +46,13 @@ def _run(kind: str, strategy: str, sets: list[str]) -> dict:
         summary = optimal_schedule(scenario).summary()
     else:
         summary = simulate(scenario, strategy).summary()
-    print(f"  {summary.get('ise_deg2s', float('nan')):10.1f} deg²·s  effort "
-          f"{summary.get('damping_effort_s', float('nan')):6.3f} s  "
-          f"overshoot {summary.get('max_overshoot_deg') or float('nan'):7.2f} deg  "
-          f"ringing {summary.get('ringing_time_s') or float('nan'):6.3f} s   "
+    def value(key: str) -> float:  # nan when missing (None), e.g. still ringing
+        v = summary.get(key)
+        return float("nan") if v is None else v
+
+    print(f"  {value('ise_deg2s'):10.1f} deg²·s  effort {value('damping_effort_s'):6.3f} s  "
+          f"overshoot {value('max_overshoot_deg'):7.2f} deg  "
+          f"ringing {value('ringing_time_s'):6.3f} s   "
           f"<- {_cmd(kind, strategy, sets)}", flush=True)
     return summary
 
@@ -88,6 +95,30 @@ def mr_targets() -> None:
                   f"{_verdict(r is not None and r <= limit)}")
 
 
+def testbed_targets() -> None:
+    print("== testbed, seeds 0-4: MPC against the thesis' bang-bang (and locked)")
+    seeds = range(5)
+    for seed in seeds:
+        print(f"-- seed = {seed}")
+        sets = [f"seed={seed}"]
+        bb = _run("testbed", "bang-bang", sets)
+        mpc = _run("testbed", "mpc", sets)
+        locked = _run("testbed", "locked", sets)
+        below = bb["max_overshoot_deg"] - mpc["max_overshoot_deg"]
+        print(f"   largest error {mpc['max_overshoot_deg']:.2f} vs {bb['max_overshoot_deg']:.2f} "
+              f"deg: {below:.2f} below (target >= 15): {_verdict(below >= 15.0)}")
+        print(f"   damping effort {mpc['damping_effort_s']:.3f} vs "
+              f"{bb['damping_effort_s']:.3f} s (target: no more): "
+              f"{_verdict(mpc['damping_effort_s'] <= bb['damping_effort_s'])}")
+        late = mpc["late_peak_to_peak_deg"]
+        print(f"   late peak-to-peak of the measured error {late:.2f} deg (target < 2): "
+              f"{_verdict(late < 2.0)}; bang-bang {bb['late_peak_to_peak_deg']:.2f}, "
+              f"locked {locked['late_peak_to_peak_deg']:.2f}; of the arm's tracking error "
+              f"{mpc['late_tracking_peak_to_peak_deg']:.2f} (bang-bang "
+              f"{bb['late_tracking_peak_to_peak_deg']:.2f}, locked "
+              f"{locked['late_tracking_peak_to_peak_deg']:.2f})")
+
+
 def speed_targets() -> None:
     print("== speed: 20 s ideal run, MPC at 1 kHz, N = 40 "
           f"(machine load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
@@ -110,7 +141,8 @@ def speed_targets() -> None:
           f"{_verdict(s['sim_wall_s'] < 20.0)}   <- {_cmd('ideal', 'mpc', ['duration=20'])}")
 
 
-PARTS = {"ideal": ideal_targets, "mr": mr_targets, "speed": speed_targets}
+PARTS = {"ideal": ideal_targets, "mr": mr_targets, "testbed": testbed_targets,
+         "speed": speed_targets}
 
 
 def main(argv=None) -> int:
