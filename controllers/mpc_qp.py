@@ -153,9 +153,12 @@ class SolverSettings:
 
         name = "osqp" if self.backend == "qpsolvers-osqp" else self.backend
         if name not in qpsolvers.available_solvers:
+            # osqp itself is the direct backend; through qpsolvers it is qpsolvers-osqp
+            accepted = ["osqp"] + ["qpsolvers-osqp" if n == "osqp" else n
+                                   for n in qpsolvers.available_solvers]
             raise ValueError(
-                f"qp_solver = {self.backend!r} is not installed: accepted osqp, "
-                + ", ".join(qpsolvers.available_solvers)
+                f"qp_solver = {self.backend!r} is not installed: accepted "
+                + ", ".join(accepted)
             )
         return name
 

@@ -349,3 +349,17 @@ def test_mr_qp_direct_daqp_matches_clarabel_and_never_pushes_the_motion():
         assert np.all(a.signs * a.torque <= MR_RANGE.extra_yield * (1 + 1e-9))
         braking = a.signs * a.torque > 1e-6 * MR_RANGE.extra_yield
         assert np.all(a.signs[braking] * a.edot[braking] >= -1e-9)
+
+
+def test_a_missing_qpsolvers_backend_names_each_accepted_backend_once():
+    import qpsolvers
+
+    missing = "proxqp-not-a-solver"
+    with pytest.raises(ValueError, match="is not installed: accepted ") as info:
+        SolverSettings(backend=missing).qpsolvers_name()
+    message = str(info.value)
+    assert message.startswith(f"qp_solver = {missing!r}")
+    accepted = message.split("accepted ")[1].split(", ")
+    assert accepted[0] == "osqp" and len(accepted) == len(set(accepted))
+    expected = {"qpsolvers-osqp" if n == "osqp" else n for n in qpsolvers.available_solvers}
+    assert set(accepted[1:]) == expected
