@@ -27,6 +27,7 @@ duty at the same instant. Output ``duty`` is a state port (no feedthrough).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
@@ -67,6 +68,13 @@ class DiscretePid(LeafSystem):
 
     def get_measured_input_port(self):
         return self._measured_port
+
+    @classmethod
+    def of_config(cls, config: Any) -> DiscretePid:
+        """The bench's PID from a scenario's ``pid`` fields (``PidConfig``):
+        its gains, period and the board's duty slew limit (0 = none)."""
+        slew = config.duty_slew_rate if config.duty_slew_rate > 0 else None
+        return cls(config.kp, config.ki, config.kd, config.control_period, slew_rate=slew)
 
     def get_duty_output_port(self):
         return self._duty_port

@@ -266,9 +266,7 @@ def make_testbed_mpc(setup: StrategySetup) -> TestbedMpcController:
                          math.radians(enc.motor_encoder_deg),
                          math.radians(scenario.slack.slack_deg),
                          math.radians(enc.encoder_noise_deg))
-    pid_cfg = scenario.pid
-    pid = DiscretePid(pid_cfg.kp, pid_cfg.ki, pid_cfg.kd, period,
-                      slew_rate=pid_cfg.duty_slew_rate if pid_cfg.duty_slew_rate > 0 else None)
+    pid = DiscretePid.of_config(scenario.pid)  # the replica of the bench's PID
     budget = config.effort_budget if config.effort_budget > 0 else math.inf
     window = EffortWindow(setup.move_start, scenario.simulation.metrics_window, budget)
     p = setup.params

@@ -103,11 +103,7 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
         clock_period=period, frame_phase=chance.servo_frame_phase,
     ))
-    pid_cfg = scenario.pid
-    pid = builder.AddNamedSystem("pid", DiscretePid(
-        pid_cfg.kp, pid_cfg.ki, pid_cfg.kd, period,
-        slew_rate=pid_cfg.duty_slew_rate if pid_cfg.duty_slew_rate > 0 else None,
-    ))
+    pid = builder.AddNamedSystem("pid", DiscretePid.of_config(scenario.pid))
     motion = scenario.move.motion()
     reference = builder.AddNamedSystem("commanded_arm_angle", MotionReference(motion))
     enc = scenario.encoders
