@@ -147,23 +147,22 @@ class TestbedMpcController(LeafSystem):
         grid = t + self._dt * np.arange(self._N + 1)
         return np.interp(grid, self._times, self._angles)
 
-    def _observe(self, context: Context, state: State, t: float, arm: float,
-                 motor: float) -> tuple[np.ndarray, float]:
-        """Advance the observer and the PID replica: (x0 for the plan, duty now)."""
+    def _observe(self, context: Context, state: State, t: float, reference: float,
+                 arm: float, motor: float) -> tuple[np.ndarray, float]:
+        """Advance the observer and the PID replica (``reference``: the
+        commanded arm angle now): (x0 for the plan, duty now)."""
         memory = context.get_discrete_state(self._observer_index).value()
         lever = context.get_discrete_state(self._servo_index).GetAtIndex(0)
         y = np.array([arm, motor])
         if memory[0] < 0.5:  # the first tick: at rest at the readings
             z = np.array([arm, 0.0, motor, 0.0])
-            integral, previous = 0.0, DEG * (float(np.interp(t, self._times, self._angles))
-                                             - arm)
+            integral, previous = 0.0, DEG * (reference - arm)
         else:
             x_prev = memory[1:7]
             r_prev = float(np.interp(t - self._dt, self._times, self._angles))
             x_pred = np.array(self._model.step(x_prev, lever, r_prev, memory[7])[0])
             z = x_pred[:4] + self._gain @ (y - x_pred[[0, 2]])
             integral, previous = memory[5], memory[6]
-        reference = float(np.interp(t, self._times, self._angles))
         error = DEG * (reference - arm)
         new_integral, duty = self._pid.step(error, integral, previous, memory[7])
         x0 = np.concatenate([z, [integral, previous]])
@@ -185,11 +184,11 @@ class TestbedMpcController(LeafSystem):
         t = context.get_time()
         arm = self._arm_port.Eval(context)[0]
         motor = self._motor_port.Eval(context)[0]
-        x0, duty = self._observe(context, state, t, arm, motor)
+        refs = self.references(t)  # refs[0]: the commanded arm angle now
+        x0, duty = self._observe(context, state, t, float(refs[0]), arm, motor)
         servo = context.get_discrete_state(self._servo_index).value()
         lever, queue = float(servo[0]), servo[1:]
         plan = context.get_discrete_state(self._plan_index).value()
-        refs = self.references(t)
         fraction = self._window.fraction(t, self._dt)
         spent = context.get_discrete_state(self._spent_index).GetAtIndex(0)
         if self._window.allows_damping(spent, fraction):
