@@ -61,6 +61,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import solve_discrete_lyapunov
 from seacd_drake.controllers.mpc_qp import (
+    _INF,
     _OSQP_MAX_ITER,
     _OSQP_OK,
     ACCEPT_RESIDUAL,
@@ -76,7 +77,6 @@ from seacd_drake.controllers.testbed_model import (
     TestbedPrediction,
 )
 
-_INF = 1e30
 #: below this lever level the force map is linearized by its secant to it
 SECANT_LEVEL = 0.25
 #: plans closer than this (lever level, every period) count as converged
