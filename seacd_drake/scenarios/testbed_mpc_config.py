@@ -7,9 +7,12 @@ bed's defaults, plus ``servo_aware`` (plan with the servo's lag, or as if
 the lever followed at once: the comparison that shows what the lag costs)
 and ``kick_margin`` (a predicted stuck joint keeps the grip the PID's
 encoder-line kicks need). The damping weight (500 deg²·s per second of full
-lever) was chosen on seeds 0 and 2 among 100, 200, 300, 500, 1000, 2000:
-the largest error after the crossing moves by about 1.5° between them (as
-much as from seed to seed), the effort stays below 0.12 s.
+lever) was chosen on seeds 0 and 2 among 100, 200, 300, 500, 1000, 2000, on
+the bench's calibration before the present one: the largest error after
+the crossing moved by about 1.5° between them (as much as from seed to
+seed), the effort stayed below 0.12 s. On the present defaults it gives
+9.7-11.6° and 0.32-0.36 s of effort over seeds 0-4 (``python
+benchmarks/mpc_targets.py --part testbed``); it was not re-chosen.
 """
 
 
