@@ -9,7 +9,6 @@ change that moves a number regenerates it in a commit of its own, saying why.
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
