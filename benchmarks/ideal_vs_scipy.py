@@ -11,7 +11,7 @@ energy integrated alongside (as the Drake plant does).
 Printed: median wall time of the integration alone over several repeats
 (Drake: ``sim_wall_s``, the ``AdvanceTo`` alone), the ratio, and both
 solutions' accuracy against the exact solution
-(:mod:`seacd_drake.closed_form`), so the comparison is at stated, measured
+(:mod:`seacd_drake.analysis.closed_form`), so the comparison is at stated, measured
 accuracy; then the wall time of ``seacd run`` of one case, import included
 (subprocess, median).
 
@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from seacd_drake.closed_form import solve_scenario
-from seacd_drake.experiment import simulate
+from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 
 
 def scipy_bang_bang(scenario, rtol: float, atol: float):

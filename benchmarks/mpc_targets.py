@@ -24,9 +24,9 @@ import os
 import sys
 import time
 
-from seacd_drake.experiment import simulate
-from seacd_drake.optimal import optimal_schedule
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.studies.optimal import optimal_schedule
 
 
 def _verdict(ok: bool) -> str:

@@ -19,10 +19,10 @@ from collections import Counter
 
 from seacd_drake.controllers.switching import BangBangDamperController
 
-from seacd_drake.crossings import ErrorCrossingDetector
-from seacd_drake.experiment import simulate
-from seacd_drake.plant import SeaPlant
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.crossings import ErrorCrossingDetector
+from seacd_drake.systems.plant import SeaPlant
 
 COUNTS: Counter = Counter()
 

@@ -6,14 +6,14 @@ default 20 s case with ``auto`` (the default), ``runge_kutta5`` and
 ``radau3`` in this process (each with a wall budget, ``--budget``, since
 the explicit method may need millions of steps) and prints the CPU and wall time of the whole
 ``simulate`` (build included), the integrator chosen, the steps, and the
-arm-motor error against the exact solution (:mod:`seacd_drake.closed_form`)
+arm-motor error against the exact solution (:mod:`seacd_drake.analysis.closed_form`)
 at the step ends. CPU time is printed next to wall time because the
 machine may be shared: the 10 s wall target holds if the CPU time is
 well below it on an idle machine.
 
 Then the crossover of ``auto``'s rule: the median wall of runge_kutta5 and
 radau3 for bang-bang over ``b_high`` in 1e3 .. 1e6 (``STIFF_RATE`` in
-:mod:`seacd_drake.stiffness` should sit where they cross).
+:mod:`seacd_drake.simulation.stiffness` should sit where they cross).
 
     python benchmarks/stiff_integrator.py [--b-high 1e6] [--repeats 3] [--budget 60] [--no-sweep]
 """
@@ -27,11 +27,11 @@ import time
 
 import numpy as np
 
-from seacd_drake.closed_form import solve_scenario
-from seacd_drake.experiment import simulate
-from seacd_drake.recording import STEP_END
+from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
-from seacd_drake.stiffness import STIFF_RATE, fastest_rate
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.simulation.stiffness import STIFF_RATE, fastest_rate
+from seacd_drake.systems.recording import STEP_END
 
 STRATEGIES = ("passive", "locked", "bang-bang", "trajectory-aware")
 

@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from seacd_drake.sweep import parse_spec, run_sweep
+from seacd_drake.studies.sweep import parse_spec, run_sweep
 
 
 def spec_of(runs: int):

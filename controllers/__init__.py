@@ -39,8 +39,8 @@ STRATEGIES: dict[str, StrategyFactory] = {
     "bang-bang": make_bang_bang,
     "trajectory-aware": make_trajectory_aware,
     "clipped-lqr": deferred("seacd_drake.controllers.clipped_lqr", "make_clipped_lqr"),
-    # the ideal/mr MPC (controllers/mpc.py), or the test bed's (testbed_mpc.py)
-    "mpc": deferred("seacd_drake.controllers.testbed_mpc", "make_mpc_strategy"),
+    # the ideal/mr MPC (controllers/mpc/controller.py), or the test bed's (testbed_mpc.py)
+    "mpc": deferred("seacd_drake.controllers.mpc.testbed", "make_mpc_strategy"),
 }
 
 __all__ = ["STRATEGIES", "StrategySetup", "make_strategy"]

@@ -2,7 +2,7 @@
 semi-active set (the classic semi-active baseline, e.g. Dyke et al. 1996).
 
 1. Drake ``Linearize`` gives the plant in slip at the released command
-   (:mod:`seacd_drake.analysis`), in the error coordinates ``z = [e, edot]``
+   (:mod:`seacd_drake.analysis.linearization`), in the error coordinates ``z = [e, edot]``
    that the strategy reads (the same ``A`` for a motor at rest); a fully
    active damper torque ``u`` acts on the arm as ``-u``, so ``B = -B_torque``.
 2. Drake ``LinearQuadraticRegulator(A, B, Q, R)`` gives ``u* = -K z``.
@@ -24,10 +24,15 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
-from seacd_drake.analysis import bare_plant, damping_levels, linearize, operating_point
-from seacd_drake.dampers import DamperLaw
+from seacd_drake.analysis.linearization import (
+    bare_plant,
+    damping_levels,
+    linearize,
+    operating_point,
+)
 from seacd_drake.scenarios.lqr_config import LqrConfig
-from seacd_drake.signals import ArmMotorError
+from seacd_drake.systems.dampers import DamperLaw
+from seacd_drake.systems.signals import ArmMotorError
 
 
 def semi_active_command(law: DamperLaw, desired: float, edot: float) -> float:

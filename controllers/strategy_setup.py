@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from seacd_drake.dampers import DamperLaw
-from seacd_drake.motion import PiecewiseLinearMotion
+from seacd_drake.systems.dampers import DamperLaw
+from seacd_drake.systems.motion import PiecewiseLinearMotion
 
 
 @dataclass(frozen=True)

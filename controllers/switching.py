@@ -10,7 +10,7 @@ Trajectory-aware: it knows the planned move, so it also holds the damper
 high from ``pre_step_lead`` before the move until ``post_step_window`` after
 it starts, with control 1's crossing logic running alongside.
 
-Crossings are located by witnesses (:mod:`seacd_drake.crossings`), the end of
+Crossings are located by witnesses (:mod:`seacd_drake.systems.crossings`), the end of
 a window by a witness on time, scheduled windows by timed events: every
 change of the command happens at an event, as an unrestricted update.
 When the builder sets ``StrategySetup.sample_period`` (a digital test bed),
@@ -35,8 +35,8 @@ from pydrake.systems.framework import (
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
-from seacd_drake.crossings import ErrorCrossingDetector
-from seacd_drake.signals import ArmMotorError
+from seacd_drake.systems.crossings import ErrorCrossingDetector
+from seacd_drake.systems.signals import ArmMotorError
 
 _NEVER = 1e12
 #: the window-end witness fires this long after the end, s: only when no
@@ -123,7 +123,7 @@ class BangBangDamperController(LeafSystem):
     def next_stop_time(self, context: Context) -> float:
         """The end of the open window, or the detector's approach to a zero
         if sooner (``inf`` if neither): the simulator should end a step
-        exactly there (see :mod:`seacd_drake.isolation`)."""
+        exactly there (see :mod:`seacd_drake.simulation.isolation`)."""
         end = self._window_end(context)
         end = end if math.isfinite(end) else math.inf
         return min(end, self._detector.next_stop_time(context))

@@ -9,8 +9,8 @@ from typing import Any
 
 from pydrake.systems.framework import Diagram, LeafSystem
 
-from seacd_drake.metrics import MetricsSpec, compute_metrics
-from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
+from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
+from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
 
 
 def metrics_spec(scenario: Any, command_low: float, command_high: float) -> MetricsSpec:
@@ -60,7 +60,7 @@ class BuiltDiagram:
     systems: dict[str, Any] = field(default_factory=dict)
     #: fixed-period logger of sampled signals (digital test beds), or None
     sample_recorder: SampleRecorder | None = None
-    #: metrics of a finished trace; None: :func:`~seacd_drake.metrics.compute_metrics`
+    #: metrics of a finished trace; None: :func:`~seacd_drake.metrics.trace.compute_metrics`
     measure: Callable[[Trace], dict] | None = None
 
     def trace(self) -> Trace:

@@ -18,7 +18,7 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from seacd_drake.diagrams.built import BuiltDiagram
 from seacd_drake.diagrams.prescribed import LoadWiring, build_prescribed
 
-from seacd_drake.contact import CONTACT_COLUMNS, CollisionReflex, ObstacleContact
+from seacd_drake.systems.contact import CONTACT_COLUMNS, CollisionReflex, ObstacleContact
 
 
 def _obstacle_load(builder: DiagramBuilder, plant, motor, scenario: Any,

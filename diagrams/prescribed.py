@@ -25,11 +25,11 @@ from pydrake.systems.primitives import (
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
-from seacd_drake.faults import insert_command_faults
-from seacd_drake.motion import PrescribedMotorMotion
-from seacd_drake.plant import SeaPlant
-from seacd_drake.recording import TraceRecorder
-from seacd_drake.signals import MotorMotion
+from seacd_drake.systems.faults import insert_command_faults
+from seacd_drake.systems.motion import PrescribedMotorMotion
+from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.recording import TraceRecorder
+from seacd_drake.systems.signals import MotorMotion
 
 #: recorded columns of the plant's state port (with energy accounting)
 STATE_COLUMNS = ["e", "wl", "motor_work", "damper_energy", "external_work",

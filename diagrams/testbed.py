@@ -12,7 +12,7 @@
             |                                                         ^
             +--> arm encoder, motor encoder (gearbox output) --measured_error
 
-The plant is :class:`~seacd_drake.plant.SeaPlant` unchanged, in its
+The plant is :class:`~seacd_drake.systems.plant.SeaPlant` unchanged, in its
 two-inertia form: its "motor" is the shaft that carries the springs and
 the rotor, its damper the caliper between shaft and arm. Every controller
 (PID, damper logic) acts every ``control_period`` on quantized encoder
@@ -31,23 +31,23 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.pid import DiscretePid
-from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
-from seacd_drake.encoders import QuantizedEncoder
-from seacd_drake.faults import (
+from seacd_drake.metrics.sampled import sampled_metrics
+from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
+from seacd_drake.systems.encoders import QuantizedEncoder
+from seacd_drake.systems.faults import (
     insert_actuator_faults,
     insert_command_faults,
     insert_driver_fault,
     insert_sensor_fault,
 )
-from seacd_drake.gearmotor import DcGearmotor
-from seacd_drake.metrics import MetricsSpec, compute_metrics
-from seacd_drake.motion import MotionReference
-from seacd_drake.plant import SeaPlant
-from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
-from seacd_drake.sampled_metrics import sampled_metrics
-from seacd_drake.slack import SlackCoupling
+from seacd_drake.systems.gearmotor import DcGearmotor
+from seacd_drake.systems.motion import MotionReference
+from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
+from seacd_drake.systems.servo import CaliperServo, LeverForceMap
+from seacd_drake.systems.slack import SlackCoupling
 
 #: recorded columns of the plant's state port (two-inertia, energy accounting)
 STATE_COLUMNS = ["e", "wl", "thm", "wm", "motor_work", "damper_energy", "external_work",

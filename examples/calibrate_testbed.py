@@ -42,9 +42,9 @@ import sys
 import numpy as np
 from scipy.optimize import minimize
 
-from seacd_drake.experiment import simulate
 from seacd_drake.scenarios import apply_overrides, flat_dict, make_scenario
-from seacd_drake.workers import process_pool
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.studies.workers import process_pool
 
 #: the constants fitted by default (leaf names of the testbed scenario); the
 #: torque constant is left out (with the gear ratio it only enters as the

@@ -33,9 +33,9 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.integrate import trapezoid
 
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.motion import PrescribedMotorMotion, ramp_move
-from seacd_drake.plant import SeaPlant
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.motion import PrescribedMotorMotion, ramp_move
+from seacd_drake.systems.plant import SeaPlant
 
 JL, K, B0, B_HIGH = 5.0, 80.0, 2.0, 50.0
 MOVE, START, RAMP = math.radians(120.0), 1.0, 0.02

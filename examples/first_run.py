@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import sys
 
-from seacd_drake.experiment import simulate
-from seacd_drake.plots import plot_response
+from seacd_drake.report.plots import plot_response
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 
 
 def main(out: str = "first_run.png") -> None:

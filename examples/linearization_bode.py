@@ -13,7 +13,7 @@ ideal scenario's arm (Jl = 5, k = 80) at three damping levels:
     python examples/linearization_bode.py [bode.png]
 
 ``seacd analyze --scenario ideal --plot bode.png`` does the same for any
-scenario (seacd_drake/analysis.py).
+scenario (seacd_drake/analysis/linearization.py).
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import sys
 import numpy as np
 from pydrake.systems.primitives import Linearize
 
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.plant import SeaPlant
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.plant import SeaPlant
 
 JL, K = 5.0, 80.0
 

@@ -22,10 +22,10 @@ import numpy as np
 from pydrake.systems.controllers import LinearQuadraticRegulator
 from pydrake.systems.primitives import Linearize
 
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.experiment import simulate
-from seacd_drake.plant import SeaPlant
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.plant import SeaPlant
 
 
 def lqr_by_hand(Jl: float, k: float, b0: float, q=(1.0, 1.0), r=1e-3) -> np.ndarray:

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from pydrake.symbolic import Variable
 
-from seacd_drake.dampers import MrDamper, ViscousDamper
-from seacd_drake.plant import SeaPlant
+from seacd_drake.systems.dampers import MrDamper, ViscousDamper
+from seacd_drake.systems.plant import SeaPlant
 
 
 def equations(plant, slip_direction=None) -> list:

@@ -11,7 +11,7 @@ from pathlib import Path
 def seacd_command() -> list[str]:
     """``seacd`` next to this interpreter (the venv's), else ``python -m``."""
     exe = shutil.which("seacd", path=str(Path(sys.executable).parent))
-    return [exe] if exe else [sys.executable, "-m", "seacd_drake.cli"]
+    return [exe] if exe else [sys.executable, "-m", "seacd_drake.cli.main"]
 
 
 def run_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:

@@ -10,7 +10,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
-from seacd_drake.analysis import (
+from seacd_drake.analysis.linearization import (
     NotLinearizableError,
     analyze,
     analyze_level,
@@ -18,10 +18,10 @@ from seacd_drake.analysis import (
     linearize,
     operating_point,
 )
-from seacd_drake.cli import main
-from seacd_drake.dampers import DamperLaw, ViscousDamper
-from seacd_drake.plant import SeaPlant
+from seacd_drake.cli.main import main
 from seacd_drake.scenarios import SCENARIOS, make_scenario
+from seacd_drake.systems.dampers import DamperLaw, ViscousDamper
+from seacd_drake.systems.plant import SeaPlant
 
 # Closed forms are exact; the Jacobians are AutoDiff (exact to round-off),
 # so agreement is to a few ulps of the largest entry.

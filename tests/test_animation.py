@@ -8,11 +8,11 @@ import re
 
 import pytest
 
-from seacd_drake import animation
-from seacd_drake.cli import main
-from seacd_drake.experiment import simulate
-from seacd_drake.metrics import DenseTrace
+from seacd_drake.cli.main import main
+from seacd_drake.metrics.trace import DenseTrace
+from seacd_drake.report import animation
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 
 msgpack = pytest.importorskip("msgpack")
 

@@ -10,9 +10,9 @@ import pytest
 from pydrake.systems.framework import BasicVector, LeafSystem
 from seacd_drake.controllers import STRATEGIES
 
-from seacd_drake import bench
-from seacd_drake.cli import main
-from seacd_drake.tables import mark_best
+from seacd_drake.cli.main import main
+from seacd_drake.report.tables import mark_best
+from seacd_drake.studies import bench
 
 TINY = ["--set", "duration=2", "--set", "metrics_window=0.8"]
 
@@ -142,13 +142,13 @@ def test_full_adds_the_offline_optimum_curve_when_its_module_exists(tmp_path, mo
         calls.append(flat_dict(scenario).get("effort_budget"))
         return _Result(calls[-1])
 
-    fake = types.ModuleType("seacd_drake.optimal")
+    fake = types.ModuleType("seacd_drake.studies.optimal")
     fake.optimal_schedule = optimal_schedule
-    monkeypatch.setitem(sys.modules, "seacd_drake.optimal", fake)
+    monkeypatch.setitem(sys.modules, "seacd_drake.studies.optimal", fake)
     # once imported, the real module is also an attribute of the package
-    import seacd_drake
+    import seacd_drake.studies
 
-    monkeypatch.setattr(seacd_drake, "optimal", fake, raising=False)
+    monkeypatch.setattr(seacd_drake.studies, "optimal", fake, raising=False)
     assert bench.optimum_available()
     bench.run_bench(tmp_path, scenarios=["ideal"], strategies=["passive"],
                     overrides=["duration=1.5", "metrics_window=0.4"], full=True, workers=1,

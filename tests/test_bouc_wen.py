@@ -9,11 +9,11 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from scipy.integrate import solve_ivp
 
-from seacd_drake.dampers import BoucWenMrDamper, MrDamper
-from seacd_drake.experiment import simulate
-from seacd_drake.metrics import DenseTrace
-from seacd_drake.plant import SeaPlant
+from seacd_drake.metrics.trace import DenseTrace
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.dampers import BoucWenMrDamper, MrDamper
+from seacd_drake.systems.plant import SeaPlant
 
 
 def test_loading_branch_is_the_closed_form_tanh():

@@ -27,7 +27,7 @@ ISSUE_KEYS = {
 
 def seacd(*args: str, cwd=None) -> subprocess.CompletedProcess:
     exe = shutil.which("seacd", path=str(Path(sys.executable).parent))
-    cmd = [exe] if exe else [sys.executable, "-m", "seacd_drake.cli"]
+    cmd = [exe] if exe else [sys.executable, "-m", "seacd_drake.cli.main"]
     return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
 
 

@@ -10,10 +10,10 @@ import pytest
 from scipy.linalg import solve_continuous_are
 from seacd_drake.controllers.clipped_lqr import lqr_gain, semi_active_command
 
-from seacd_drake.cli import main
-from seacd_drake.dampers import MrDamper, ViscousDamper
+from seacd_drake.cli.main import main
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.scenarios.lqr_config import LqrConfig
+from seacd_drake.systems.dampers import MrDamper, ViscousDamper
 
 
 @pytest.mark.parametrize("kind", ["ideal", "mr"])
@@ -60,7 +60,7 @@ def test_run_keeps_the_command_in_range_and_changes_only_on_ticks(capsys):
                  "--set", "duration=2.0"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "ok" and out["damping_effort_s"] > 0
-    from seacd_drake.experiment import simulate
+    from seacd_drake.simulation.experiment import simulate
 
     run = simulate(make_scenario("ideal", overrides=["duration=1.5"]), "clipped-lqr")
     command, t = run.trace["command"], run.trace.time

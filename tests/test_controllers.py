@@ -19,10 +19,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, Multiplexer
 from seacd_drake.controllers.switching import BangBangDamperController
 
-from seacd_drake.experiment import simulate
-from seacd_drake.isolation import WitnessStepLimiter, stop_sources
-from seacd_drake.recording import TraceRecorder
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.simulation.isolation import WitnessStepLimiter, stop_sources
+from seacd_drake.systems.recording import TraceRecorder
 
 LOW, HIGH = 2.0, 52.0
 ACCURACY = 1e-8

@@ -11,7 +11,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Variable
 from scipy.integrate import quad
 
-from seacd_drake.dampers import CaliperDamper, MrDamper, ViscousDamper
+from seacd_drake.systems.dampers import CaliperDamper, MrDamper, ViscousDamper
 
 # ---- MR damper: the Bingham torque from first principles -------------------
 

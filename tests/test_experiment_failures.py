@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from seacd_drake.experiment import simulate
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 
 
 def test_system_exit_inside_the_simulation_becomes_an_error_status(monkeypatch):

@@ -18,10 +18,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from seacd_cli import run_cli
 
-from seacd_drake.experiment import simulate
-from seacd_drake.faults import CommandFault, EncoderFault, FailingQp
-from seacd_drake.recording import STEP_END
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.faults import CommandFault, EncoderFault, FailingQp
+from seacd_drake.systems.recording import STEP_END
 
 #: a torque recomputed from the same recorded doubles by the same formula
 #: differs by round-off only

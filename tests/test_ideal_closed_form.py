@@ -1,7 +1,7 @@
 """The ideal scenario against its exact solution (independent truth).
 
 Between events the prescribed-motion SEA is an affine linear ODE, solved
-exactly by ``expm`` in :mod:`seacd_drake.closed_form`, with every switch
+exactly by ``expm`` in :mod:`seacd_drake.analysis.closed_form`, with every switch
 (ramp knots, zero crossings with the same hysteresis rule, hold windows)
 located by ``brentq`` on that exact flow. The Drake runs below use the
 scenario defaults (RK5, accuracy 1e-6, 20 s).
@@ -31,10 +31,10 @@ import math
 import numpy as np
 import pytest
 
-from seacd_drake.closed_form import solve_scenario
-from seacd_drake.experiment import simulate
-from seacd_drake.recording import STEP_END
+from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.recording import STEP_END
 
 STRATEGIES = ("passive", "locked", "bang-bang", "trajectory-aware")
 

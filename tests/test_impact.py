@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from seacd_drake.cli import main
-from seacd_drake.experiment import simulate
+from seacd_drake.cli.main import main
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 
 # A free arm (k ~ 0, no damper) knocked by a torque pulse coasts into the
 # obstacle at v = tau*d/Jl: a damped oscillator with x(0) = 0, x'(0) = v

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from seacd_drake.controllers import STRATEGIES
 
-from seacd_drake.impact_study import CASES, EXTRA_ROWS, _section, rows_plan
-from seacd_drake.reproduce import STUDIES
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.studies.reproduce.ideal import STUDIES
+from seacd_drake.studies.reproduce.impact import CASES, EXTRA_ROWS, _section, rows_plan
 
 
 def test_plan_covers_every_case_strategy_and_extra_row():

@@ -16,8 +16,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from seacd_drake.metrics import DenseTrace, MetricsSpec, compute_metrics
-from seacd_drake.recording import INITIAL, STEP_END, STEP_START, Trace
+from seacd_drake.metrics.trace import DenseTrace, MetricsSpec, compute_metrics
+from seacd_drake.systems.recording import INITIAL, STEP_END, STEP_START, Trace
 
 MOVE_START = 1.0
 MOVE = math.radians(120.0)

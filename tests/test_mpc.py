@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 from seacd_drake.controllers import StrategySetup, make_strategy
-from seacd_drake.controllers.mpc_model import (
+from seacd_drake.controllers.mpc.model import (
     DamperRange,
     prescribed_prediction,
     zero_order_hold,
 )
-from seacd_drake.controllers.mpc_qp import DamperTorqueQp, QpWeights, SolverSettings
+from seacd_drake.controllers.mpc.qp import DamperTorqueQp, QpWeights, SolverSettings
 
-from seacd_drake.dampers import MrDamper, ViscousDamper
-from seacd_drake.experiment import simulate
 from seacd_drake.scenarios import IdealScenario, field_index, make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.dampers import MrDamper, ViscousDamper
 
 JL, K, B0, BH, DT, N = 5.0, 80.0, 2.0, 50.0, 1e-3, 40
 LAW = ViscousDamper(B0, BH)

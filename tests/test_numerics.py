@@ -22,19 +22,19 @@ import pytest
 from seacd_cli import run_cli
 from seacd_drake.diagrams import build
 
-from seacd_drake.closed_form import solve_scenario
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.experiment import simulate
-from seacd_drake.plant import SeaPlant
-from seacd_drake.recording import STEP_END
+from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
-from seacd_drake.stiffness import (
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.simulation.stiffness import (
     EXPLICIT,
     IMPLICIT,
     STIFF_RATE,
     fastest_rate,
     resolve_integrator,
 )
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.recording import STEP_END
 
 
 def balance_bound(run) -> float:

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from seacd_drake.controllers.playback import registered_strategy, schedule_factory
 
-from seacd_drake import optimal as opt
-from seacd_drake.experiment import simulate
-from seacd_drake.recording import STEP_START
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.studies import optimal as opt
+from seacd_drake.systems.recording import STEP_START
 
 
 def _scenario(window, budget, b_high=50.0):

@@ -18,8 +18,8 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Variable
 from pydrake.systems.primitives import Linearize
 
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.plant import DamperCommandError, SeaPlant
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.plant import DamperCommandError, SeaPlant
 
 Jl, k, Jm, bm = 5.0, 80.0, 0.7, 0.3
 B0, B_HIGH = 2.0, 50.0

@@ -24,9 +24,9 @@ from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 from seacd_drake.controllers import STRATEGIES
 
-from seacd_drake.experiment import simulate
-from seacd_drake.recording import STEP_END
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.recording import STEP_END
 
 #: derandomized and without a database (the same examples in every run, so
 #: CI is reproducible); no shrinking: a failing run prints its example as

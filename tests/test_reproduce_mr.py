@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seacd_drake.experiment import simulate
-from seacd_drake.metrics import DenseTrace, stick_intervals
-from seacd_drake.reproduce import STUDIES
+from seacd_drake.metrics.trace import DenseTrace, stick_intervals
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.studies.reproduce.ideal import STUDIES
 
 
 @pytest.mark.parametrize("strategy", ["trajectory-aware", "bang-bang", "locked"])

@@ -41,13 +41,13 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 from seacd_drake.controllers.switching import BangBangDamperController
 
-from seacd_drake.dampers import CaliperDamper, DamperLaw, MrDamper
-from seacd_drake.experiment import simulate
-from seacd_drake.metrics import DenseTrace
-from seacd_drake.plant import SLIP, STICK, ZENO_MAX_BURST, DamperCommandError, SeaPlant
-from seacd_drake.recording import INITIAL, STEP_END, TraceRecorder
+from seacd_drake.metrics.trace import DenseTrace
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.scenarios.mr import MrScenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.dampers import CaliperDamper, DamperLaw, MrDamper
+from seacd_drake.systems.plant import SLIP, STICK, ZENO_MAX_BURST, DamperCommandError, SeaPlant
+from seacd_drake.systems.recording import INITIAL, STEP_END, TraceRecorder
 
 ACCURACY = 1e-6
 ISOLATION = 0.01 * ACCURACY * 1.0  # Drake's witness time isolation, s

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from seacd_drake import sweep
-from seacd_drake.cli import main
+from seacd_drake.cli.main import main
 from seacd_drake.scenarios import ConfigError
+from seacd_drake.studies import sweep
 
 TINY = {"duration": 1.6, "metrics_window": 0.5}
 
@@ -95,7 +95,7 @@ def test_a_run_that_raises_becomes_an_error_row(tmp_path, monkeypatch):
     assert report.complete and report.failed == 1
 
     # ... and an exception from inside the simulation
-    import seacd_drake.experiment as experiment
+    import seacd_drake.simulation.experiment as experiment
 
     def boom(scenario, strategy):
         if scenario.damper.b_high > 60:

@@ -18,14 +18,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
-from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
 
-from seacd_drake.encoders import QuantizedEncoder, quantize
-from seacd_drake.motion import MotionReference, PiecewiseLinearMotion
-from seacd_drake.plant import SeaPlant
-from seacd_drake.sampled_metrics import sampled_metrics
+from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.scenarios import ConfigError, make_scenario
-from seacd_drake.slack import SlackCoupling
+from seacd_drake.systems.encoders import QuantizedEncoder, quantize
+from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
+from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.servo import CaliperServo, LeverForceMap
+from seacd_drake.systems.slack import SlackCoupling
 
 T = 0.005
 D = math.radians
@@ -329,7 +329,7 @@ def test_scenario_fields_and_seeded_variation():
 
 
 def test_whole_testbed_diagram_locked_short_run():
-    from seacd_drake.experiment import simulate
+    from seacd_drake.simulation.experiment import simulate
 
     scenario = make_scenario("testbed", overrides=["duration=1.3"])
     run = simulate(scenario, "locked")
@@ -361,7 +361,7 @@ def test_whole_testbed_diagram_locked_short_run():
 
 
 def test_reproduce_summary_mean_and_spread():
-    from seacd_drake.reproduce_testbed import summarize
+    from seacd_drake.studies.reproduce.testbed import summarize
 
     rows = [{"x": 1.0}, {"x": 2.0}, {"x": None}, {"x": 6.0}]
     mean, std, n = summarize(rows, "x")

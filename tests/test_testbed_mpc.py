@@ -12,19 +12,20 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
-from seacd_drake.controllers import StrategySetup, make_strategy, testbed_mpc
-from seacd_drake.controllers.mpc import MpcDamperController
-from seacd_drake.controllers.mpc_qp import SolverSettings
+from seacd_drake.controllers import StrategySetup, make_strategy
+from seacd_drake.controllers.mpc import testbed as testbed_mpc
+from seacd_drake.controllers.mpc.controller import MpcDamperController
+from seacd_drake.controllers.mpc.qp import SolverSettings
+from seacd_drake.controllers.mpc.servo_qp import LeverQp, LeverWeights
+from seacd_drake.controllers.mpc.testbed_model import DEG, ServoLag
+from seacd_drake.controllers.mpc.testbed_model import TestbedPrediction as Prediction
 from seacd_drake.controllers.pid import DiscretePid
-from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
-from seacd_drake.controllers.servo_qp import LeverQp, LeverWeights
-from seacd_drake.controllers.testbed_model import DEG, ServoLag
-from seacd_drake.controllers.testbed_model import TestbedPrediction as Prediction
 
-from seacd_drake.experiment import simulate
-from seacd_drake.motion import MotionReference, PiecewiseLinearMotion, ramp_move
-from seacd_drake.plant import SeaPlant
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
+from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion, ramp_move
+from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.servo import CaliperServo, LeverForceMap
 
 T = 0.005
 #: a step of the commanded arm angle between two ticks, so every tick sees

@@ -16,8 +16,7 @@ from seacd_cli import run_cli
 from seacd_drake.controllers import STRATEGIES
 from seacd_drake.diagrams import build
 
-from seacd_drake.analysis import NotLinearizableError
-from seacd_drake.experiment import simulate
+from seacd_drake.analysis.linearization import NotLinearizableError
 from seacd_drake.scenarios import (
     SCENARIOS,
     ConfigError,
@@ -30,6 +29,7 @@ from seacd_drake.scenarios import (
     scenario_class,
     validate,
 )
+from seacd_drake.simulation.experiment import simulate
 
 # (extra args, the field or name the message must name, the value it must show)
 ISSUE_CASES = [

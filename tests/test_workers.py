@@ -3,7 +3,7 @@ a run that kills its process becomes that item's crash result only."""
 
 from __future__ import annotations
 
-from seacd_drake.workers import resilient_map
+from seacd_drake.studies.workers import resilient_map
 
 #: builtin eval pickles by name, so this works with fork and spawn alike
 KILL = "__import__('os')._exit(3)"

@@ -24,8 +24,8 @@ from typing import Any
 
 import yaml
 
-from seacd_drake.dampers import ViscousDamper
-from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
+from seacd_drake.systems.dampers import ViscousDamper
+from seacd_drake.systems.motion import PiecewiseLinearMotion, ramp_move
 
 
 class ConfigError(ValueError):
@@ -33,7 +33,7 @@ class ConfigError(ValueError):
 
 
 #: ``auto`` picks an explicit or an implicit method from the plant's
-#: stiffness (:mod:`seacd_drake.stiffness`)
+#: stiffness (:mod:`seacd_drake.simulation.stiffness`)
 INTEGRATORS = (
     "auto",
     "runge_kutta2",

@@ -2,7 +2,7 @@
 
 A scenario that supports fault injection holds one of these parts as its
 ``faults`` field; the diagram builder reads it and inserts the matching
-fault systems (:mod:`seacd_drake.faults`). Every fault is off by default,
+fault systems (:mod:`seacd_drake.systems.faults`). Every fault is off by default,
 so a scenario without a selected fault wires exactly the healthy diagram.
 
 * ``command_fault``: the damper strategy breaks at ``command_fault_time``:

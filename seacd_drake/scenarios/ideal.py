@@ -4,7 +4,6 @@
 import dataclasses as dc
 from typing import ClassVar
 
-from seacd_drake.dampers import DamperLaw
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -17,6 +16,7 @@ from seacd_drake.scenarios.config import (
 from seacd_drake.scenarios.faults import CommandFaultsConfig
 from seacd_drake.scenarios.lqr_config import LqrConfig
 from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.systems.dampers import DamperLaw
 
 
 def _ideal_simulation() -> SimulationConfig:

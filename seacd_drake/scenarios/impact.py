@@ -35,7 +35,6 @@ import dataclasses as dc
 import math
 from typing import ClassVar
 
-from seacd_drake.dampers import DamperLaw
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -47,6 +46,7 @@ from seacd_drake.scenarios.config import (
 )
 from seacd_drake.scenarios.lqr_config import LqrConfig
 from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.systems.dampers import DamperLaw
 
 
 @dc.dataclass

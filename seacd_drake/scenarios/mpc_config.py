@@ -23,7 +23,7 @@ TERMINAL_COSTS = ("best-constant", "locked", "passive", "none")
 
 @dc.dataclass
 class MpcConfig:
-    """Receding-horizon QP over the damper torque (see ``controllers/mpc.py``)."""
+    """Receding-horizon QP over the damper torque (see ``controllers/mpc/controller.py``)."""
 
     horizon: int = param(40, "steps", "prediction horizon N", ge=1, le=2000)
     mpc_period: float = param(

@@ -5,7 +5,6 @@ import dataclasses as dc
 import math
 from typing import ClassVar
 
-from seacd_drake.dampers import BoucWenMrDamper, DamperLaw, MrDamper
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -17,6 +16,7 @@ from seacd_drake.scenarios.config import (
 from seacd_drake.scenarios.faults import CommandFaultsConfig
 from seacd_drake.scenarios.lqr_config import LqrConfig
 from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.systems.dampers import BoucWenMrDamper, DamperLaw, MrDamper
 
 #: the fluid's yield-stress range (LORD MRF-140CG, thesis table 5), Pa
 MRF_140CG_MAX_YIELD_STRESS = 60e3

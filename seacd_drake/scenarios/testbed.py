@@ -59,9 +59,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from seacd_drake.dampers import CaliperDamper, DamperLaw
-from seacd_drake.gearmotor import GearmotorParameters
-from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -71,6 +68,9 @@ from seacd_drake.scenarios.config import (
 )
 from seacd_drake.scenarios.faults import TestbedFaultsConfig
 from seacd_drake.scenarios.testbed_mpc_config import TestbedMpcConfig
+from seacd_drake.systems.dampers import CaliperDamper, DamperLaw
+from seacd_drake.systems.gearmotor import GearmotorParameters
+from seacd_drake.systems.motion import PiecewiseLinearMotion, ramp_move
 
 
 @dc.dataclass

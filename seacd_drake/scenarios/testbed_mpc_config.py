@@ -1,6 +1,6 @@
 """Fields of the MPC on the test bed: the shared ``mpc`` part, test-bed defaults.
 
-The test-bed MPC (``controllers/testbed_mpc.py``) runs on the bench's 5 ms
+The test-bed MPC (``controllers/mpc/testbed.py``) runs on the bench's 5 ms
 controller clock and plans the caliper lever; these are the shared
 :class:`~seacd_drake.scenarios.mpc_config.MpcConfig` fields with the test
 bed's defaults, plus ``servo_aware`` (plan with the servo's lag, or as if
@@ -24,7 +24,7 @@ from seacd_drake.scenarios.mpc_config import MpcConfig
 
 @dc.dataclass
 class TestbedMpcConfig(MpcConfig):
-    """The MPC on the test bed (see ``controllers/testbed_mpc.py``)."""
+    """The MPC on the test bed (see ``controllers/mpc/testbed.py``)."""
 
     mpc_period: float = param(
         0.005, "s", "control period (one plan per period; the test bed's "

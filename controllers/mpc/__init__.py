@@ -1,0 +1,1 @@
+"""The model-predictive damper controllers: the ideal/mr MPC and the test bed's."""

@@ -1,0 +1,1 @@
+"""`seacd`, the command line: one module per command."""

@@ -1,0 +1,48 @@
+"""``seacd animate``: a run as a self-contained Meshcat HTML animation.
+
+Simulates the scenario with the strategy, replays the trace into a Meshcat
+recording (loopback only) and writes ``StaticHtml`` (:mod:`seacd_drake.report.animation`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_animate_parser(sub) -> None:
+    from seacd_drake.cli.main import _add_scenario_args
+
+    p = sub.add_parser("animate", help="Meshcat animation of a run as one HTML page")
+    _add_scenario_args(p)
+    p.add_argument("--out", required=True, metavar="FILE.html", help="page to write")
+    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    p.add_argument("--t-start", type=float, default=None,
+                   help="start of the animated window, s (default move_start - 0.3)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help="end of the window, s (default move_start + 4, or the run's end)")
+    p.set_defaults(func=_cmd_animate)
+
+
+def _cmd_animate(args) -> int:
+    from seacd_drake.cli.main import EXIT_OK, EXIT_RUN_FAILED, _check_strategy, _scenario
+
+    if not 1.0 <= args.fps <= 1000.0:
+        raise ValueError(f"--fps = {args.fps:g} is out of range: accepted 1 to 1000")
+    if not args.out.endswith(".html"):
+        raise ValueError(f"--out = {args.out!r} is not accepted: a file name ending in .html")
+    scenario = _scenario(args)
+    _check_strategy(args.strategy)
+    from seacd_drake.report.animation import record_html
+    from seacd_drake.simulation.experiment import simulate
+
+    print(f"running {scenario.kind} / {args.strategy} ...", file=sys.stderr, flush=True)
+    run = simulate(scenario, args.strategy)
+    if run.status != "ok":
+        print(f"seacd: run failed: {run.error}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    path, frames = record_html(run, args.out, fps=args.fps, t_start=args.t_start,
+                               t_end=args.t_end)
+    print(f"wrote {path} ({frames} frames, {path.stat().st_size / 1e6:.1f} MB)",
+          file=sys.stderr)
+    print(path)
+    return EXIT_OK

@@ -1,0 +1,63 @@
+"""``seacd optimal``: the offline optimal damping schedule, measured like a run.
+
+Transcribes the whole metrics window (full knowledge, least ISE within
+``effort_budget``), then simulates the best schedule through the real
+diagram and prints the same keys as ``seacd run`` (see
+:mod:`seacd_drake.studies.optimal`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_optimal_parser(sub) -> None:
+    from seacd_drake.cli.main import _add_scenario_args
+
+    p = sub.add_parser("optimal", help="offline optimal damping schedule (the bound)")
+    _add_scenario_args(p, strategy=False)
+    p.add_argument("--step", type=float, default=2e-3,
+                   help="schedule grid, s (default 0.002)")
+    p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt",
+                   help="nonlinear solver of the transcription")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE.png", help="arm/motor position and error")
+    p.add_argument("--schedule", metavar="FILE.csv", help="write the schedule (t, command)")
+    p.set_defaults(func=_cmd_optimal)
+
+
+def _cmd_optimal(args) -> int:
+    from seacd_drake.cli.main import EXIT_OK, EXIT_RUN_FAILED, _scenario, print_json
+    from seacd_drake.report.tables import METRIC_COLUMNS, markdown
+    from seacd_drake.studies.optimal import optimal_schedule
+
+    if not (args.step > 0):
+        raise ValueError(f"--step = {args.step:g} is out of range: accepted > 0 s")
+    scenario = _scenario(args)
+    print(f"optimal schedule for {scenario.kind}, budget "
+          f"{scenario.mpc.effort_budget:g} s ...", file=sys.stderr, flush=True)
+    result = optimal_schedule(scenario, args.step, args.solver,
+                              progress=lambda m: print(m, file=sys.stderr, flush=True))
+    summary = result.summary()
+    if args.schedule:
+        import numpy as np
+
+        t = scenario.move.move_start + args.step * np.arange(result.best.levels.size)
+        low, high = scenario.command_range()
+        command = low + (high - low) * result.best.levels
+        with open(args.schedule, "w") as f:
+            f.write("t_s,command\n")
+            for ti, ci in zip(t, command, strict=True):
+                f.write(f"{ti:.6f},{ci:.9g}\n")
+        print(f"wrote {args.schedule}", file=sys.stderr)
+    if args.plot:
+        from seacd_drake.report.plots import plot_response
+
+        result.run.label = "optimal"
+        plot_response([result.run], args.plot, f"{scenario.kind}: optimal schedule")
+        print(f"wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print_json(summary)
+    else:
+        print(markdown([summary], [("strategy", "strategy"), *METRIC_COLUMNS]), end="")
+    return EXIT_OK if result.run.status == "ok" else EXIT_RUN_FAILED

@@ -1,0 +1,1 @@
+"""Tables, figures, diagrams, animation and progress: what a person reads."""

@@ -1,0 +1,155 @@
+"""A Meshcat animation of a run: motor hub, spring, arm (and the obstacle).
+
+The run is simulated first (:func:`seacd_drake.simulation.experiment.simulate`); its
+trace is resampled at ``fps`` and replayed into a Meshcat *recording*, which
+``StaticHtml`` exports as one self-contained page (three.js and the frames
+inside; no server needed to view it). Meshcat listens on loopback only
+(``MeshcatParams(host="localhost")``) while it records, and is closed after.
+
+Scene (top view, the joint axis is z): the motor hub is a disc with a marker
+at ``thm``; the spring is a row of coils along the arc from the hub's marker
+to the arm, so it visibly stretches with the arm-motor error; the arm is a
+bar at ``thl``; in the impact scenario the obstacle is a block at its angle,
+with a red
+marker on its face while the arm touches it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+
+from seacd_drake.metrics.trace import DenseTrace
+
+ARM_LENGTH, HUB_RADIUS, SPRING_RADIUS, COILS = 0.5, 0.08, 0.12, 14
+
+
+def _rotation(angle: float) -> RotationMatrix:
+    return RotationMatrix.MakeZRotation(angle)
+
+
+def _polar(angle: float, radius: float, z: float = 0.0) -> list[float]:
+    return [radius * math.cos(angle), radius * math.sin(angle), z]
+
+
+def _frames(run, fps: float, t_start: float, t_end: float) -> dict[str, np.ndarray]:
+    """Signals at ``t_start + i/fps`` up to ``t_end`` (Hermite between steps)."""
+    dense = DenseTrace(run.trace)
+    n = int(math.floor((t_end - t_start) * fps + 1e-9)) + 1
+    t = np.minimum(t_start + np.arange(n) / fps, dense.t_end)
+    frames = {"t": t, "thm": dense.value("thm", t), "thl": dense.value("thl", t)}
+    if "in_contact" in run.trace.columns:
+        frames["in_contact"] = dense.value("in_contact", t)
+    return frames
+
+
+def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
+    meshcat.SetObject("sea/motor/hub", Cylinder(HUB_RADIUS, 0.04), Rgba(0.25, 0.4, 0.8, 1))
+    meshcat.SetObject("sea/motor/marker", Box(0.03, 0.03, 0.05), Rgba(1, 1, 1, 1))
+    meshcat.SetTransform("sea/motor/marker",
+                         RigidTransform(_polar(0.0, HUB_RADIUS * 0.75, 0.01)))
+    for i in range(COILS):
+        meshcat.SetObject(f"sea/spring/coil{i}", Sphere(0.012), Rgba(0.2, 0.7, 0.3, 1))
+    meshcat.SetObject("sea/arm/bar", Box(ARM_LENGTH, 0.03, 0.03), Rgba(0.9, 0.35, 0.2, 1))
+    meshcat.SetTransform("sea/arm/bar", RigidTransform([ARM_LENGTH / 2, 0.0, 0.05]))
+    meshcat.SetObject("sea/arm/tip", Sphere(0.035), Rgba(0.9, 0.35, 0.2, 1))
+    meshcat.SetTransform("sea/arm/tip", RigidTransform([ARM_LENGTH, 0.0, 0.05]))
+    if obstacle_angle is not None:
+        # a block just beyond the arm's tip side, its face at the obstacle angle
+        meshcat.SetObject("sea/obstacle", Box(0.04, 0.25, 0.12), Rgba(0.5, 0.5, 0.5, 1))
+        centre = obstacle_angle + math.atan2(0.02, ARM_LENGTH)
+        meshcat.SetTransform("sea/obstacle", RigidTransform(
+            _rotation(obstacle_angle + math.pi / 2),
+            _polar(centre, ARM_LENGTH * 0.85, 0.05)))
+        meshcat.SetObject("sea/contact", Sphere(0.04), Rgba(0.95, 0.1, 0.1, 1))
+        meshcat.SetTransform("sea/contact", RigidTransform([0.0, 0.0, -50.0]))
+    meshcat.SetProperty("/Background", "visible", False)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    # from above and in front, framing the arm's half circle (y >= 0)
+    meshcat.SetCameraPose(np.array([0.0, -0.45, 1.15]), np.array([0.0, 0.18, 0.0]))
+
+
+def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | None = None,
+                t_end: float | None = None, port: int | None = None) -> tuple[Path, int]:
+    """Write the run's animation as a self-contained HTML page; returns the
+    path and the number of frames."""
+    scenario = run.scenario
+    move_start = scenario.move.move_start
+    t0 = max(0.0, move_start - 0.3) if t_start is None else t_start
+    t1 = min(run.trace.time[-1], move_start + 4.0) if t_end is None else t_end
+    if not t1 > t0:
+        raise ValueError(f"animation window [{t0:g}, {t1:g}] s is empty")
+    frames = _frames(run, fps, t0, t1)
+    obstacle = scenario.obstacle_angle() if hasattr(scenario, "obstacle_angle") else None
+    params = MeshcatParams(host="localhost")
+    if port is not None:
+        params.port = port
+    meshcat = Meshcat(params)
+    try:
+        _scene(meshcat, obstacle)
+        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
+        for i in range(frames["t"].size):
+            # Meshcat files a pose under frame floor(time * fps): a time of
+            # exactly i / fps can round down onto frame i - 1 (and overwrite
+            # it), so aim a quarter frame in
+            ta = (i + 0.25) / fps
+            thm, thl = float(frames["thm"][i]), float(frames["thl"][i])
+            meshcat.SetTransform("sea/motor", RigidTransform(_rotation(thm)), ta)
+            meshcat.SetTransform("sea/arm", RigidTransform(_rotation(thl)), ta)
+            for c in range(COILS):
+                s = (c + 0.5) / COILS
+                angle = thm + s * (thl - thm)
+                meshcat.SetTransform(f"sea/spring/coil{c}", RigidTransform(
+                    _polar(angle, SPRING_RADIUS + 0.015 * math.sin(2 * math.pi * c / 2),
+                           0.03)), ta)
+            if obstacle is not None:
+                # a red flash on the obstacle's face while the arm touches it
+                # (moved out of sight otherwise: transforms animate reliably)
+                touching = frames["in_contact"][i] > 0.5
+                meshcat.SetTransform("sea/contact", RigidTransform(
+                    _polar(obstacle, ARM_LENGTH * 0.9, 0.13) if touching
+                    else [0.0, 0.0, -50.0]), ta)
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        html = meshcat.StaticHtml()
+    finally:
+        del meshcat  # closes the server
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(html)
+    return path, int(frames["t"].size)
+
+
+#: headless Chromium on this kind of machine: no sandbox as root, no GPU, and
+#: no background networking (the network is closed)
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync")
+
+
+def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
+               size: tuple[int, int] = (640, 480)) -> Path | None:
+    """A PNG of the page ``at_seconds`` into its animation, by headless
+    Chromium; None when no ``chromium`` is installed."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        return None
+    png = Path(png)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run(
+            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
+             f"--window-size={size[0]},{size[1]}",
+             f"--virtual-time-budget={int(at_seconds * 1000)}",
+             f"--screenshot={png.resolve()}", Path(html).resolve().as_uri()],
+            check=True, capture_output=True, timeout=180)
+    return png

@@ -1,0 +1,1 @@
+"""The thesis' studies, reproduced from fresh runs (one module per chapter)."""

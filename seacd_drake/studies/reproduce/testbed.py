@@ -1,0 +1,170 @@
+"""``seacd reproduce testbed``: thesis chapter 4, the physical test bed.
+
+Three cases, five runs each as the thesis did (seeds 0 to 4: where the
+gearbox output starts in the free play, the encoders' line phases, the
+servo frame's phase): SEA (caliper open, ``passive``), stiff (clamped from
+the start, ``locked``) and SEA-CD (clamp 0.4 s at each zero crossing of
+the measured error, ``bang-bang`` on the 5 ms controller). Then SEA-CD
+with a larger ``ki`` (``RESONANCE_KI``) against the thesis' 0.01, same
+parameters otherwise, and the SEA at that ``ki``.
+
+The thesis saw a bounded oscillation at a larger ``ki``: the lagging
+caliper clamping at the overshoot peaks. This model does not reproduce
+that mechanism with the calibrated constants (scenario defaults). The
+larger ``ki`` does leave a late oscillation (``late_peak_to_peak_deg``
+12° at ``ki = 6``, seed 0; 4.1-4.2° on every seed at 0.01), but it is
+the integral's slow mode of the whole arm, not the caliper's:
+
+* it does not need the caliper: over seeds 0-4, SEA-CD's late
+  peak-to-peak against the SEA's at the same ``ki`` is 3.5° / 4.9° at
+  ``ki = 2``, 6.3° / 7.2° at 3, 5.1° / 4.7° at 4, 7.2° / 6.9° at 5 and
+  13.4° / 12.1° at 6;
+* its period is seconds (the loop linearized as in the scenario's module
+  doc: a slow pair of about 5 s at ``ki = 4``, 2.8 s at 10) against the
+  spring mode's 0.9 s;
+* the caliper takes hold 11-37 ms after the controller's clamp command,
+  a fraction of the spring mode's 0.22 s quarter period: it clamps near
+  the zero crossing that triggered it, as designed, not at a peak (in the
+  last 5 s of the ``ki = 3`` and ``ki = 6`` runs, seed 0, every clamp
+  holds at ``|e|`` <= 3.1°).
+
+* it is not sustained: over 16 s (``--set duration=16``, seeds 0-2) the
+  SEA-CD rings until 5.7 s at ``ki = 6`` and 8.9 s at ``ki = 10``, and the
+  last 2 s span 4.1-4.3° and 2.8-7.2° (the slack's residue, below); at
+  ``ki = 10`` the SEA alone is unstable (a 144° limit cycle of the
+  error, held by the duty's saturation, 500° of the arm) while the
+  locked joint stays at 2.8°: the switching caliper bounds an unstable
+  loop and lets it die out, it does not drive a stable one.
+
+With ``servo_dead_time = 0.12`` s the clamps do land at about 90 % of
+the error's peaks and keep an oscillation going, but at ``ki = 0.01``
+as well (late peak-to-peak 15°), and SEA-CD loses its calibration
+(58°, ringing 6.8 s): not the thesis' dependence on ``ki`` either.
+``resonance.png`` shows the three runs.
+
+A late peak-to-peak of a few degrees is no resonance: at ``ki = 0.01``
+the PID's quantized duty hunts in the slack, and that residue depends on
+the integration (the SEA's over seeds 0-4: 3.6-4.5° at the default
+accuracy, 3.9-6.0° at 10x tighter; SEA-CD's: 4.1-4.2° and 4.1-5.1°),
+so the 5° line between "removed" and "sustained" has little margin.
+
+Writes ``table.md`` / ``table.csv`` (mean and standard deviation over the
+seeds per case), ``runs.csv`` (every run), one figure per case
+(``sea.png``, ``stiff.png``, ``sea_cd.png``: encoder positions and error,
+five runs overlaid), ``cases.png`` (the three cases, seed 0) and
+``resonance.png``. All figures come from the 5 ms encoder samples.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from seacd_drake.report.tables import markdown, to_csv
+from seacd_drake.report.testbed_plots import plot_encoder_runs
+from seacd_drake.scenarios import apply_overrides, make_scenario
+from seacd_drake.simulation.experiment import RunResult
+from seacd_drake.studies.reproduce.ideal import _run
+
+CASES = (("SEA", "passive", "sea"), ("stiff", "locked", "stiff"),
+         ("SEA-CD", "bang-bang", "sea_cd"))
+SEEDS = (0, 1, 2, 3, 4)
+#: a larger ki that leaves a late oscillation in SEA-CD, the integral's and
+#: not the thesis' clamp-at-the-peaks resonance (see module doc)
+RESONANCE_KI = 6.0
+#: metrics summarized over the seeds, with their headers
+SUMMARY = [
+    ("crossing_time_s", "crossing (s)"),
+    ("max_overshoot_deg", "largest error (deg)"),
+    ("ringing_time_s", "ringing (s)"),
+    ("oscillations", "oscillations"),
+    ("settling_time_s", "settling (s)"),
+    ("ise_deg2s", "ISE (deg²·s)"),
+    ("late_peak_to_peak_deg", "late p-p (deg)"),
+    ("late_tracking_peak_to_peak_deg", "late arm p-p (deg)"),
+    ("damper_energy_j", "damper energy (J)"),
+]
+
+
+def summarize(rows: list[dict], key: str) -> tuple[float | None, float | None, int]:
+    """(mean, sample standard deviation, count) of a metric over runs; None skipped."""
+    values = [r[key] for r in rows if r.get(key) is not None]
+    if not values:
+        return None, None, 0
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return float(np.mean(values)), std, len(values)
+
+
+def _summary_rows(by_case: dict[str, list[dict]]) -> list[dict]:
+    out = []
+    for case, rows in by_case.items():
+        row: dict = {"case": case, "runs": len(rows)}
+        for key, _ in SUMMARY:
+            mean, std, n = summarize(rows, key)
+            row[key] = None if mean is None else f"{mean:.3g} ± {std:.2g}" + (
+                f" ({n}/{len(rows)})" if n < len(rows) else "")
+            row[f"{key}_mean"], row[f"{key}_std"] = mean, std
+        out.append(row)
+    return out
+
+
+def reproduce_testbed(out: Path, overrides: list[str]) -> str:
+    """Thesis chapter 4 (see module doc); returns the Markdown table."""
+    base = make_scenario("testbed", overrides=overrides)
+    out.mkdir(parents=True, exist_ok=True)
+    total = len(CASES) * len(SEEDS) + 2
+    runs: dict[str, list[RunResult]] = {}
+    rows: dict[str, list[dict]] = {}
+    i = 0
+    for case, strategy, _ in CASES:
+        runs[case], rows[case] = [], []
+        for seed in SEEDS:
+            i += 1
+            run = _run(apply_overrides(base, [f"seed={seed}"]), strategy,
+                       f"{case}, seed {seed}", i, total)
+            run.label = f"seed {seed}"
+            runs[case].append(run)
+            rows[case].append({"case": case, "seed": seed, **run.summary()})
+    i += 1
+    resonance = _run(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "bang-bang",
+                     f"SEA-CD, ki {RESONANCE_KI:g}", i, total)
+    resonance.label = f"SEA-CD, ki = {RESONANCE_KI:g}"
+    i += 1
+    # the SEA at the same ki: does the late oscillation need the caliper?
+    no_caliper = _run(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "passive",
+                      f"SEA, ki {RESONANCE_KI:g}", i, total)
+    no_caliper.label = f"SEA, ki = {RESONANCE_KI:g}"
+    thesis_ki = runs["SEA-CD"][0]
+    res_rows = [{"case": f"{case}, ki {RESONANCE_KI:g}", "seed": 0, **run.summary()}
+                for case, run in (("SEA-CD", resonance), ("SEA", no_caliper))]
+
+    t_max = base.simulation.duration
+    for case, _, stem in CASES:
+        plot_encoder_runs(runs[case], out / f"{stem}.png",
+                          f"{case}: five runs (seeds 0-4)", t_max)
+    firsts = []
+    for case, _, _ in CASES:
+        first = runs[case][0]
+        first.label = case
+        firsts.append(first)
+    plot_encoder_runs(firsts, out / "cases.png", "SEA, stiff and SEA-CD (seed 0)",
+                      base.move.move_start + 4.0)
+    thesis_ki.label = f"SEA-CD, ki = {base.pid.ki:g}"
+    plot_encoder_runs([thesis_ki, resonance, no_caliper], out / "resonance.png",
+                      f"ki = {RESONANCE_KI:g} against {base.pid.ki:g}: the late oscillation "
+                      "is the integral's, with or without caliper", t_max)
+
+    every = [r for case in rows.values() for r in case] + res_rows
+    keys = ["case", "seed", *[k for k, _ in SUMMARY], "damping_effort_s", "damper_switches",
+            "status"]
+    (out / "runs.csv").write_text(to_csv(every, keys))
+    summary = _summary_rows(rows)
+    columns = [("case", "case"), ("runs", "runs"), *SUMMARY]
+    table = markdown(summary, columns)
+    table += "\n" + markdown(res_rows, [("case", "case"), *SUMMARY[:4],
+                                         ("late_peak_to_peak_deg", "late p-p (deg)")])
+    (out / "table.md").write_text(table)
+    csv_keys = ["case", "runs"] + [f"{k}_{s}" for k, _ in SUMMARY for s in ("mean", "std")]
+    (out / "table.csv").write_text(to_csv(summary, csv_keys))
+    return table

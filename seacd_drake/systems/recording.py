@@ -1,0 +1,208 @@
+"""`TraceRecorder`: logs a hybrid run without forcing the integrator to stop.
+
+A fixed-period logger makes the simulator stop at every sample, which caps
+the step size. This recorder samples its ``signals`` input at the *start*
+of every integration step (a per-step discrete update, so it sees the
+unrestricted updates of the same instant, e.g. a new damper command or a
+new motor segment) and at the *end* of every step (a per-step publish).
+Each step is thus bracketed by its own two samples, jumps at events appear
+as two samples at the same time, and :mod:`seacd_drake.metrics.trace` rebuilds
+the smooth signals between them by Hermite interpolation.
+
+It also locates the zero crossings of the arm-motor error exactly
+(:class:`~seacd_drake.systems.crossings.ErrorCrossingDetector`), and forces a step
+boundary at ``marker_times`` (the end of the metrics window). A strategy
+that already detects the crossings of the same error with the same
+threshold can share its detector (``shared_detector``): then one witness,
+not two, locates each crossing, and the recorder has no error input.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
+
+from seacd_drake.systems.crossings import ErrorCrossingDetector
+from seacd_drake.systems.signals import ArmMotorError
+
+_NEVER = 1e12
+
+#: sample kinds in :attr:`Trace.kind`
+INITIAL, STEP_START, STEP_END = 0, 1, 2
+
+
+@dataclass
+class Trace:
+    """Recorded samples: ``time[i]``, ``kind[i]`` and one array per column."""
+
+    time: np.ndarray
+    kind: np.ndarray
+    columns: dict[str, np.ndarray]
+    crossing_times: np.ndarray
+    crossing_rising: np.ndarray
+    #: fixed-period samples (``"t"`` plus named signals), e.g. what a
+    #: digital controller saw; empty unless the diagram has a SampleRecorder
+    samples: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+
+class TraceRecorder(LeafSystem):
+    """Records ``signals`` (named ``column_names``) per step; see module doc."""
+
+    def __init__(
+        self,
+        column_names: Sequence[str],
+        crossing_threshold: float,
+        marker_times: Sequence[float] = (),
+        shared_detector: ErrorCrossingDetector | None = None,
+    ) -> None:
+        super().__init__()
+        self._names = tuple(column_names)
+        self._signals_port = self.DeclareVectorInputPort(
+            "signals", BasicVector(len(self._names))
+        )
+        self._error_port = None
+        self._detector = None
+        if shared_detector is not None:
+            if shared_detector.threshold != crossing_threshold:
+                raise ValueError(
+                    f"shared_detector threshold = {shared_detector.threshold} rad differs "
+                    f"from crossing_threshold = {crossing_threshold} rad"
+                )
+            shared_detector.add_listener(self._on_shared_crossing)
+        else:
+            self._error_port = self.DeclareVectorInputPort(
+                "arm_motor_error", BasicVector(ArmMotorError.size)
+            )
+            self._detector = ErrorCrossingDetector(
+                self, self._error_port, crossing_threshold, self._on_crossing
+            )
+        self.DeclareInitializationPublishEvent(self._on_initialize)
+        self.DeclarePerStepDiscreteUpdateEvent(self._on_step_start)
+        self.DeclarePerStepPublishEvent(self._on_step_end)
+        for t in marker_times:
+            if t >= 0:
+                self.DeclarePeriodicPublishEvent(
+                    period_sec=_NEVER, offset_sec=t, publish=self._on_marker
+                )
+        self._reset()
+
+    def get_signals_input_port(self):
+        return self._signals_port
+
+    def get_arm_motor_error_input_port(self):
+        """The error input, or None when the recorder shares a detector."""
+        return self._error_port
+
+    @property
+    def column_names(self) -> tuple[str, ...]:
+        return self._names
+
+    def _reset(self) -> None:
+        self._times: list[float] = []
+        self._kinds: list[int] = []
+        self._rows: list[np.ndarray] = []
+        self._crossings: list[tuple[float, bool]] = []
+
+    def DoGetWitnessFunctions(self, context: Context):
+        return [] if self._detector is None else self._detector.witnesses(context)
+
+    def next_stop_time(self, context: Context) -> float:
+        """Steps approaching a zero of ``e`` land near it (cheap isolation)."""
+        if self._detector is None:
+            return math.inf
+        return self._detector.next_stop_time(context)
+
+    def _sample(self, context: Context, kind: int) -> None:
+        self._times.append(context.get_time())
+        self._kinds.append(kind)
+        self._rows.append(self._signals_port.Eval(context).copy())
+
+    def _on_initialize(self, context: Context) -> None:
+        self._reset()
+        self._sample(context, INITIAL)
+
+    def _on_step_start(self, context: Context, discrete_state) -> EventStatus:
+        self._sample(context, STEP_START)
+        # It changed no state: reporting so keeps Drake from writing the
+        # discrete state back, which would invalidate every cache, including
+        # the derivative RK5 computed at the end of the last step (FSAL).
+        return EventStatus.DidNothing()
+
+    def _on_step_end(self, context: Context) -> None:
+        self._sample(context, STEP_END)
+
+    def _on_marker(self, context: Context) -> None:
+        """Nothing to do: the timed event only makes the integrator stop here."""
+
+    def _on_crossing(self, context: Context, state: State, rising: bool) -> None:
+        self._crossings.append((context.get_time(), rising))
+
+    def _on_shared_crossing(self, t: float, rising: bool) -> None:
+        self._crossings.append((t, rising))
+
+    def trace(self) -> Trace:
+        """Everything recorded since the last initialization."""
+        rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
+        columns = {name: rows[:, i].copy() for i, name in enumerate(self._names)}
+        crossings = np.array(self._crossings, dtype=float).reshape(-1, 2)
+        return Trace(
+            time=np.array(self._times),
+            kind=np.array(self._kinds, dtype=int),
+            columns=columns,
+            crossing_times=crossings[:, 0],
+            crossing_rising=crossings[:, 1].astype(bool),
+        )
+
+
+class SampleRecorder(LeafSystem):
+    """Records ``signals`` every ``period`` from t = 0: a digital logger.
+
+    A periodic publish. Drake publishes a tick at the end of the step that
+    reaches it, *before* the updates of that instant, so a sample at ``t``
+    holds stateless and time-dependent outputs at ``t`` (encoder readings,
+    the commanded angle: what a controller reads at that tick) and
+    state-held outputs as they were just before it (a controller's duty:
+    the one applied over the preceding period). Use it for what sampled
+    instruments saw; the physics trace stays with :class:`TraceRecorder`.
+    """
+
+    def __init__(self, column_names: Sequence[str], period: float) -> None:
+        super().__init__()
+        if not period > 0:
+            raise ValueError(f"period = {period} is out of range: accepted > 0 s")
+        self._names = tuple(column_names)
+        self._signals_port = self.DeclareVectorInputPort(
+            "signals", BasicVector(len(self._names))
+        )
+        self.DeclareInitializationPublishEvent(self._on_initialize)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
+                                         publish=self._on_tick)
+        self._times: list[float] = []
+        self._rows: list[np.ndarray] = []
+
+    def get_signals_input_port(self):
+        return self._signals_port
+
+    def _on_initialize(self, context: Context) -> None:
+        self._times, self._rows = [], []
+
+    def _on_tick(self, context: Context) -> None:
+        t = context.get_time()
+        if self._times and t <= self._times[-1]:
+            return  # the tick at t = 0 may be published twice (initialization)
+        self._times.append(t)
+        self._rows.append(self._signals_port.Eval(context).copy())
+
+    def samples(self) -> dict[str, np.ndarray]:
+        """``{"t": times, name: values, ...}`` since the last initialization."""
+        rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
+        out = {"t": np.array(self._times)}
+        out.update({name: rows[:, i].copy() for i, name in enumerate(self._names)})
+        return out
