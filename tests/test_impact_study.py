@@ -8,7 +8,7 @@ from pathlib import Path
 from seacd_drake.controllers import STRATEGIES
 
 from seacd_drake.scenarios import make_scenario
-from seacd_drake.studies.reproduce.ideal import STUDIES
+from seacd_drake.studies.reproduce import STUDIES
 from seacd_drake.studies.reproduce.impact import CASES, EXTRA_ROWS, _section, rows_plan
 
 

@@ -8,7 +8,7 @@ import pytest
 from seacd_drake.metrics.trace import DenseTrace, stick_intervals
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
-from seacd_drake.studies.reproduce.ideal import STUDIES
+from seacd_drake.studies.reproduce import STUDIES
 
 
 @pytest.mark.parametrize("strategy", ["trajectory-aware", "bang-bang", "locked"])

@@ -71,7 +71,7 @@ from scipy.linalg.lapack import dtrtrs as _trtrs
 from seacd_drake.controllers.mpc.model import DamperRange, LinearPrediction
 
 #: OSQP's infinity; bounds at or beyond it are absent
-_INF = 1e30
+OSQP_INFINITY = 1e30
 #: smallest torque unit of a solve, in units of the torque scale
 MIN_TORQUE_UNIT = 1e-3
 #: largest primal residual (scaled torque units) of an iterate stopped by
@@ -284,7 +284,7 @@ class DamperTorqueQp:
         self._A_shape = A.shape
         self._A_data = dense[rows[perm], cols[perm]]
         m = self._A_shape[0]
-        self._l, self._u = np.full(m, -_INF), np.full(m, _INF)
+        self._l, self._u = np.full(m, -OSQP_INFINITY), np.full(m, OSQP_INFINITY)
         self._q = np.zeros(N)
         # shared read-only vectors: the zero plan, and a cold start
         self._zeros = np.zeros(N)
@@ -312,7 +312,8 @@ class DamperTorqueQp:
         self._osqp = osqp.OSQP()
         self._osqp.setup(
             P=self._P, q=np.zeros(self.N), A=self._A_matrix(self._A_data),
-            l=np.full(m, -_INF), u=np.full(m, _INF), **self.settings.osqp_options(),
+            l=np.full(m, -OSQP_INFINITY), u=np.full(m, OSQP_INFINITY),
+            **self.settings.osqp_options(),
         )
         self._osqp_ext = self._osqp._solver
 
@@ -456,13 +457,13 @@ class DamperTorqueQp:
         """``l``, ``u`` of the piece of ``signs`` (rows: see _build_constraints)."""
         N, l, u = self.N, self._l, self._u
         positive, negative = signs > 0.0, signs < 0.0
-        l[:N] = np.where(negative, -_INF, 0.0)
-        u[:N] = np.where(positive, _INF, 0.0)
-        l[N:2 * N] = np.where(negative, edge_low, -_INF)
-        u[N:2 * N] = np.where(positive, edge_high, _INF)
+        l[:N] = np.where(negative, -OSQP_INFINITY, 0.0)
+        u[:N] = np.where(positive, OSQP_INFINITY, 0.0)
+        l[N:2 * N] = np.where(negative, edge_low, -OSQP_INFINITY)
+        u[N:2 * N] = np.where(positive, edge_high, OSQP_INFINITY)
         if reversal_edge is not None:
-            l[2 * N:3 * N] = np.where(positive, reversal_edge, -_INF)
-            u[2 * N:3 * N] = np.where(negative, reversal_edge, _INF)
+            l[2 * N:3 * N] = np.where(positive, reversal_edge, -OSQP_INFINITY)
+            u[2 * N:3 * N] = np.where(negative, reversal_edge, OSQP_INFINITY)
 
     def _fill_rows(self, signs: np.ndarray, edge_low: np.ndarray, edge_high: np.ndarray,
                    reversal_edge: np.ndarray | None) -> None:
@@ -652,15 +653,15 @@ class DamperTorqueQp:
         # An iterate stopped by the iteration limit is used if it is nearly
         # feasible: the command is clipped to the realizable range anyway.
         ok = bool(np.all(np.isfinite(x))) and (
-            info.status_val in _OSQP_OK
-            or (info.status_val == _OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
+            info.status_val in OSQP_OK_STATUSES
+            or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
         return ok, x.copy(), solver.solution.y.copy(), int(info.iter), info.status, info.obj_val
 
     def _solve_qpsolvers(self, q, l, u):
         import qpsolvers
 
         A = self._A_matrix(self._A_data)
-        has_l, has_u = l > -_INF, u < _INF
+        has_l, has_u = l > -OSQP_INFINITY, u < OSQP_INFINITY
         eq = has_l & has_u & (l == u)
         up = has_u & ~eq
         lo = has_l & ~eq
@@ -733,10 +734,10 @@ def _osqp_ok_statuses() -> set[int]:
         return {1, 2}
 
 
-_OSQP_OK = _osqp_ok_statuses()
+OSQP_OK_STATUSES = _osqp_ok_statuses()
 try:
     from osqp import ext_builtin as _ext
 
-    _OSQP_MAX_ITER = int(_ext.OSQP_MAX_ITER_REACHED)
+    OSQP_MAX_ITER = int(_ext.OSQP_MAX_ITER_REACHED)
 except (ImportError, AttributeError):  # pragma: no cover - older osqp
-    _OSQP_MAX_ITER = -2
+    OSQP_MAX_ITER = -2

@@ -61,10 +61,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import solve_discrete_lyapunov
 from seacd_drake.controllers.mpc.qp import (
-    _INF,
-    _OSQP_MAX_ITER,
-    _OSQP_OK,
     ACCEPT_RESIDUAL,
+    OSQP_INFINITY,
+    OSQP_MAX_ITER,
+    OSQP_OK_STATUSES,
     REGULARIZATION,
     QpSolution,
     SolverSettings,
@@ -167,7 +167,7 @@ class LeverQp:
         m = dense.shape[0]
         self._osqp = osqp.OSQP()
         self._osqp.setup(
-            P=P, q=np.zeros(N), A=A, l=np.full(m, -_INF), u=np.full(m, _INF),
+            P=P, q=np.zeros(N), A=A, l=np.full(m, -OSQP_INFINITY), u=np.full(m, OSQP_INFINITY),
             **s.osqp_options(scaling=0),
         )
         self._m = m
@@ -245,7 +245,7 @@ class LeverQp:
         scale = max(float(np.max(np.diag(H))), float(np.max(np.abs(g))), 1e-12)
         H = H / scale + 2.0 * REGULARIZATION * np.eye(N)
         q = g / scale - H @ lam
-        lo, up = np.full(self._m, -_INF), np.full(self._m, _INF)
+        lo, up = np.full(self._m, -OSQP_INFINITY), np.full(self._m, OSQP_INFINITY)
         lo[:N], up[:N] = 0.0, 1.0
         lo[:d] = up[:d] = lam[:d]  # the servo's pipeline
         step = self.servo.step
@@ -266,9 +266,9 @@ class LeverQp:
         base = rows @ lam
         edot_end = x[1:, 1] - x[1:, 3]
         lo_m = np.where(~stuck & (modes * edot_end >= 0.0),  # friction may stop it only
-                        -modes * edot_end + base, -_INF)
+                        -modes * edot_end + base, -OSQP_INFINITY)
         up_m = np.where(stuck, m.static * roll.force - m.grip_margin - sign * roll.hold + base,
-                        _INF)
+                        OSQP_INFINITY)
         # rows in units of their largest coefficient (OSQP's own scaling is
         # computed once, at setup, on the pattern)
         norm = np.maximum(np.max(np.abs(rows), axis=1), 1e-12)
@@ -287,7 +287,7 @@ class LeverQp:
         """A new problem through ``qpsolvers`` (cross-checks, not speed)."""
         import qpsolvers
 
-        has_l, has_u = lo > -_INF, up < _INF
+        has_l, has_u = lo > -OSQP_INFINITY, up < OSQP_INFINITY
         eq = has_l & has_u & (lo == up)
         G = np.vstack([A[has_u & ~eq], -A[has_l & ~eq]])
         h = np.concatenate([up[has_u & ~eq], -lo[has_l & ~eq]])
@@ -309,8 +309,8 @@ class LeverQp:
         info = result.info
         x = result.x
         ok = x is not None and bool(np.all(np.isfinite(x))) and (
-            info.status_val in _OSQP_OK
-            or (info.status_val == _OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
+            info.status_val in OSQP_OK_STATUSES
+            or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
         return ok, (None if x is None else np.array(x)), int(info.iter), info.status
 
     # ------------------------------------------------------------ the plan

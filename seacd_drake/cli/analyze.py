@@ -9,52 +9,22 @@ from __future__ import annotations
 
 import sys
 
+from seacd_drake.cli.common import EXIT_OK, add_scenario_args, print_json, scenario_from_args
+from seacd_drake.report.modes_table import modes_markdown
+
 
 def add_analyze_parser(sub) -> None:
-    from seacd_drake.cli.main import _add_scenario_args
-
     p = sub.add_parser("analyze", help="linearize the plant: modes and Bode plots")
-    _add_scenario_args(p, strategy=False)
+    add_scenario_args(p, strategy=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="Bode figure of several damping levels")
     p.set_defaults(func=_cmd_analyze)
 
 
-def _fmt_eigen(z: complex) -> str:
-    if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} {'+' if z.imag >= 0 else '-'} {abs(z.imag):.4g}j"
-
-
-def table(analysis) -> str:
-    """Markdown table: one row per Bode level (scenario levels first)."""
-    from seacd_drake.report.tables import markdown
-
-    rows = []
-    for level in analysis.bode:
-        m = level.modes
-        rows.append({
-            "b": m.damping,
-            "eig": ", ".join(_fmt_eigen(z) for z in m.eigenvalues),
-            "wn": m.natural_frequency,
-            "zeta": m.damping_ratio,
-            "ew": level.error_peak.frequency,
-            "eg": level.error_peak.gain,
-            "aw": level.arm_peak.frequency,
-            "ag": level.arm_peak.gain,
-        })
-    return markdown(rows, [
-        ("b", "b (N·m·s/rad)"), ("eig", "eigenvalues (1/s)"), ("wn", "ωn (rad/s)"),
-        ("zeta", "ζ"), ("ew", "error peak ω (rad/s)"), ("eg", "error peak gain"),
-        ("aw", "arm peak ω (rad/s)"), ("ag", "arm peak (rad/N·m)"),
-    ])
-
-
 def _cmd_analyze(args) -> int:
     from seacd_drake.analysis.linearization import analyze
-    from seacd_drake.cli.main import EXIT_OK, _scenario, print_json
 
-    analysis = analyze(_scenario(args))
+    analysis = analyze(scenario_from_args(args))
     if args.plot:
         from seacd_drake.report.frequency_plots import plot_bode
 
@@ -62,5 +32,5 @@ def _cmd_analyze(args) -> int:
     if args.json:
         print_json(analysis.summary())
     else:
-        print(table(analysis), end="")
+        print(modes_markdown(analysis), end="")
     return EXIT_OK

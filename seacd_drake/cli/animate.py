@@ -8,12 +8,19 @@ from __future__ import annotations
 
 import sys
 
+from seacd_drake.cli.common import (
+    EXIT_OK,
+    EXIT_RUN_FAILED,
+    add_scenario_args,
+    check_strategy,
+    scenario_from_args,
+)
+
 
 def add_animate_parser(sub) -> None:
-    from seacd_drake.cli.main import _add_scenario_args
 
     p = sub.add_parser("animate", help="Meshcat animation of a run as one HTML page")
-    _add_scenario_args(p)
+    add_scenario_args(p)
     p.add_argument("--out", required=True, metavar="FILE.html", help="page to write")
     p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
     p.add_argument("--t-start", type=float, default=None,
@@ -24,14 +31,13 @@ def add_animate_parser(sub) -> None:
 
 
 def _cmd_animate(args) -> int:
-    from seacd_drake.cli.main import EXIT_OK, EXIT_RUN_FAILED, _check_strategy, _scenario
 
     if not 1.0 <= args.fps <= 1000.0:
         raise ValueError(f"--fps = {args.fps:g} is out of range: accepted 1 to 1000")
     if not args.out.endswith(".html"):
         raise ValueError(f"--out = {args.out!r} is not accepted: a file name ending in .html")
-    scenario = _scenario(args)
-    _check_strategy(args.strategy)
+    scenario = scenario_from_args(args)
+    check_strategy(args.strategy)
     from seacd_drake.report.animation import record_html
     from seacd_drake.simulation.experiment import simulate
 

@@ -10,12 +10,19 @@ from __future__ import annotations
 
 import sys
 
+from seacd_drake.cli.common import (
+    EXIT_OK,
+    EXIT_RUN_FAILED,
+    add_scenario_args,
+    print_json,
+    scenario_from_args,
+)
+
 
 def add_optimal_parser(sub) -> None:
-    from seacd_drake.cli.main import _add_scenario_args
 
     p = sub.add_parser("optimal", help="offline optimal damping schedule (the bound)")
-    _add_scenario_args(p, strategy=False)
+    add_scenario_args(p, strategy=False)
     p.add_argument("--step", type=float, default=2e-3,
                    help="schedule grid, s (default 0.002)")
     p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt",
@@ -27,13 +34,12 @@ def add_optimal_parser(sub) -> None:
 
 
 def _cmd_optimal(args) -> int:
-    from seacd_drake.cli.main import EXIT_OK, EXIT_RUN_FAILED, _scenario, print_json
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown
     from seacd_drake.studies.optimal import optimal_schedule
 
     if not (args.step > 0):
         raise ValueError(f"--step = {args.step:g} is out of range: accepted > 0 s")
-    scenario = _scenario(args)
+    scenario = scenario_from_args(args)
     print(f"optimal schedule for {scenario.kind}, budget "
           f"{scenario.mpc.effort_budget:g} s ...", file=sys.stderr, flush=True)
     result = optimal_schedule(scenario, args.step, args.solver,

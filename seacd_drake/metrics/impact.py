@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from seacd_drake.metrics.trace import DenseTrace
+from seacd_drake.metrics.dense import DenseTrace
 
 _REFINE = 1e-4  # s: grid of the Hermite peak search within contact steps
 

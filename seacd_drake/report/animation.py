@@ -23,7 +23,7 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from seacd_drake.metrics.trace import DenseTrace
+from seacd_drake.metrics.dense import DenseTrace
 
 ARM_LENGTH, HUB_RADIUS, SPRING_RADIUS, COILS = 0.5, 0.08, 0.12, 14
 

@@ -21,10 +21,15 @@ so a scenario without a selected fault wires exactly the healthy diagram.
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
-
-COMMAND_FAULTS = ("none", "nan", "frozen")
-DAMPER_FAULTS = ("none", "field_loss")
-QP_FAULTS = ("none", "fail")
+from seacd_drake.systems.faults import (
+    COMMAND_FAULTS,
+    DAMPER_FAULTS,
+    DRIVER_FAULTS,
+    ENCODERS,
+    QP_FAULTS,
+    SENSOR_FAULTS,
+    SERVO_FAULTS,
+)
 
 
 @dc.dataclass
@@ -55,10 +60,6 @@ class CommandFaultsConfig:
         return self.command_fault != "none" or self.damper_fault != "none"
 
 
-SENSOR_FAULTS = ("none", "noise", "dropout", "stuck")
-ENCODERS = ("arm", "motor")
-SERVO_FAULTS = ("none", "stuck")
-DRIVER_FAULTS = ("none", "saturation")
 
 
 @dc.dataclass

@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from seacd_drake.report.progress import ProgressBar
-from seacd_drake.studies.workers import resilient_map, terminate_as_interrupt
+from seacd_drake.studies.workers import resilient_map
 
 if TYPE_CHECKING:
     from seacd_drake.systems.recording import Trace
@@ -485,36 +485,3 @@ class _Null:
 
     def flush(self) -> None:
         pass
-
-
-def add_bench_parser(sub) -> None:
-    p = sub.add_parser("bench", help="every strategy on every scenario: table, plots, diagrams")
-    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
-    p.add_argument("--full", action="store_true",
-                   help="also the slow parts: five seeds where a scenario has a seed, "
-                        "the offline optimum's curve on ideal")
-    p.add_argument("--scenario", dest="scenarios", action="append", metavar="KIND",
-                   help="only this scenario (repeatable; default all)")
-    p.add_argument("--strategy", dest="strategies", action="append", metavar="NAME",
-                   help="only this strategy (repeatable; default all)")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE",
-                   help="set a field in every scenario that has it (e.g. duration=8)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes (default: one per core; 1 runs in-process)")
-    p.set_defaults(func=_cmd_bench)
-
-
-def _cmd_bench(args) -> int:
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers = {args.workers} is out of range: accepted >= 1")
-    terminate_as_interrupt()
-    report = run_bench(args.out, scenarios=args.scenarios, strategies=args.strategies,
-                       overrides=args.overrides, full=args.full, workers=args.workers)
-    print(report.table, end="")
-    counts = {s: sum(o.status == s for o in report.outcomes) for s in ("ok", "skipped", "error")}
-    print(f"bench: {counts['ok']} runs ok, {counts['skipped']} skipped, "
-          f"{counts['error']} failed in {report.wall_s:.1f} s; wrote {args.out}/results.md, "
-          f"results.csv, figures/, diagrams/", file=sys.stderr)
-    return 0 if counts["error"] == 0 else 3
-

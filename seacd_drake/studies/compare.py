@@ -8,7 +8,6 @@ the same ``--set`` fields, and writes ``compare.md``, ``compare.csv`` and
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 #: the strategies compared, in table order
@@ -20,18 +19,6 @@ EXTRA_COLUMNS = [
     ("mpc_fallbacks", "MPC fallbacks"),
     ("sim_wall_s", "wall (s)"),
 ]
-
-
-def add_compare_parser(sub) -> None:
-    from seacd_drake.cli.main import _add_scenario_args
-
-    p = sub.add_parser("compare", help="all strategies on one scenario: table and plot")
-    _add_scenario_args(p, strategy=False)
-    p.add_argument("--out", default=None, help="output folder (default results/compare-NAME)")
-    p.add_argument("--no-optimal", action="store_true", help="skip the offline optimum")
-    p.add_argument("--optimal-step", type=float, default=2e-3,
-                   help="grid of the optimal schedule, s")
-    p.set_defaults(func=_cmd_compare)
 
 
 def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
@@ -64,16 +51,15 @@ def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
     return runs
 
 
-def _cmd_compare(args) -> int:
-    from seacd_drake.cli.main import EXIT_OK, _scenario
+def write_compare(scenario, out: Path, with_optimal: bool = True,
+                  optimal_step: float = 2e-3, progress=None) -> str:
+    """Run :func:`compare` and write ``compare.md``, ``compare.csv`` and
+    ``compare.png`` into ``out``; returns the Markdown table."""
     from seacd_drake.report.plots import plot_response
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 
-    scenario = _scenario(args)
-    out = Path(args.out or Path("results") / f"compare-{scenario.kind}")
-    runs = compare(scenario, with_optimal=not args.no_optimal,
-                   optimal_step=args.optimal_step,
-                   progress=lambda m: print(m, file=sys.stderr, flush=True))
+    runs = compare(scenario, with_optimal=with_optimal, optimal_step=optimal_step,
+                   progress=progress)
     rows = []
     for run in runs:
         row = run.summary()
@@ -88,6 +74,4 @@ def _cmd_compare(args) -> int:
     t_max = scenario.move.move_start + scenario.simulation.metrics_window + 1.0
     plot_response(runs, out / "compare.png", f"{scenario.kind}: strategies compared",
                   min(t_max, scenario.simulation.duration))
-    print(table, end="")
-    print(f"wrote {out}/compare.md, compare.csv and compare.png", file=sys.stderr)
-    return EXIT_OK
+    return table

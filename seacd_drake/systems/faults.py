@@ -28,12 +28,14 @@ from pydrake.systems.framework import (
     State,
 )
 
-from seacd_drake.scenarios.faults import (
-    COMMAND_FAULTS,
-    DAMPER_FAULTS,
-    DRIVER_FAULTS,
-    SENSOR_FAULTS,
-)
+#: the faults each signal path can take (the scenario's fault fields choose one)
+COMMAND_FAULTS = ("none", "nan", "frozen")
+DAMPER_FAULTS = ("none", "field_loss")
+QP_FAULTS = ("none", "fail")
+SENSOR_FAULTS = ("none", "noise", "dropout", "stuck")
+ENCODERS = ("arm", "motor")
+SERVO_FAULTS = ("none", "stuck")
+DRIVER_FAULTS = ("none", "saturation")
 
 _NEVER = 1e12  # period of one-shot timed events, s
 

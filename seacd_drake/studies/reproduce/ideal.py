@@ -8,38 +8,14 @@ comparison figures into the output folder.
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
 from pathlib import Path
 
 from seacd_drake.report.plots import plot_pairs, plot_response
-from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 from seacd_drake.scenarios import apply_overrides, make_scenario
-from seacd_drake.simulation.experiment import RunResult, simulate
-from seacd_drake.studies.reproduce.impact import reproduce_impact
+from seacd_drake.simulation.experiment import RunResult
+from seacd_drake.studies.reproduce.cases import run_case, write_tables
 
 IDEAL_B_HIGH = (10.0, 20.0, 50.0, 100.0, 200.0)
-
-
-def _progress(i: int, n: int, text: str) -> None:
-    print(f"[{i}/{n}] {text}", file=sys.stderr, flush=True)
-
-
-def _run(scenario, strategy: str, label: str, i: int, n: int) -> RunResult:
-    _progress(i, n, label)
-    run = simulate(scenario, strategy)
-    run.label = label
-    if run.status != "ok":
-        print(f"  {label}: {run.error}", file=sys.stderr)
-    return run
-
-
-def _write_tables(out: Path, rows: list[dict], lead: list[tuple[str, str]]) -> str:
-    columns = lead + METRIC_COLUMNS
-    table = markdown(rows, columns)
-    (out / "table.md").write_text(table)
-    (out / "table.csv").write_text(to_csv(rows, [k for k, _ in columns]))
-    return table
 
 
 def reproduce_ideal(out: Path, overrides: list[str]) -> str:
@@ -53,7 +29,7 @@ def reproduce_ideal(out: Path, overrides: list[str]) -> str:
     for i, (strategy, name, b_high) in enumerate(cases, start=1):
         scenario = apply_overrides(base, [f"b_high={b_high}"])
         label = "passive SEA" if strategy == "passive" else f"{name}, b_high {b_high:g}"
-        run = _run(scenario, strategy, label, i, len(cases))
+        run = run_case(scenario, strategy, label, i, len(cases))
         runs.append(run)
         rows.append({"case": label, "b_high": None if strategy == "passive" else b_high,
                      **run.summary()})
@@ -70,24 +46,4 @@ def reproduce_ideal(out: Path, overrides: list[str]) -> str:
     plot_pairs([(f"b_high = {b:g}", [c1, c2])
                 for b, c1, c2 in zip(IDEAL_B_HIGH, control1, control2, strict=True)],
                out / "control1_vs_control2.png", t_max)
-    return _write_tables(out, rows, [("case", "case")])
-
-
-def _reproduce_mr(out: Path, overrides: list[str]) -> str:
-    from seacd_drake.studies.reproduce.mr import reproduce_mr  # its own module
-
-    return reproduce_mr(out, overrides)
-
-
-def _reproduce_testbed(out: Path, overrides: list[str]) -> str:
-    from seacd_drake.studies.reproduce.testbed import reproduce_testbed  # its own module
-
-    return reproduce_testbed(out, overrides)
-
-
-STUDIES: dict[str, Callable[[Path, list[str]], str]] = {
-    "ideal": reproduce_ideal,
-    "mr": _reproduce_mr,
-    "impact": reproduce_impact,
-    "testbed": _reproduce_testbed,
-}
+    return write_tables(out, rows, [("case", "case")])

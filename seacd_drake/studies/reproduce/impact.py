@@ -269,8 +269,8 @@ def _section(rows, modal_table: str, out: Path, still: bool = False) -> str:
 def reproduce_impact(out: Path, overrides: list[str]) -> str:
     """The study (see module doc); returns the Markdown impact table."""
     from seacd_drake.analysis.linearization import analyze
-    from seacd_drake.cli.analyze import table as modal_markdown
     from seacd_drake.report.frequency_plots import plot_bode
+    from seacd_drake.report.modes_table import modes_markdown as modal_markdown
     from seacd_drake.scenarios import make_scenario
 
     out = Path(out)

@@ -24,7 +24,7 @@ from seacd_drake.report.plots import plot_response
 from seacd_drake.report.tables import markdown
 from seacd_drake.scenarios import apply_overrides, make_scenario
 from seacd_drake.simulation.experiment import RunResult
-from seacd_drake.studies.reproduce.ideal import _progress, _run, _write_tables
+from seacd_drake.studies.reproduce.cases import report_progress, run_case, write_tables
 
 #: on-state yield stresses of the thesis' chapter 5 figures, Pa
 MR_YIELD_STRESSES = (5e3, 10e3)
@@ -61,11 +61,11 @@ def reproduce_mr(out: Path, overrides: list[str]) -> str:
     for i, (stress, strategy, name) in enumerate(cases, start=1):
         scenario = apply_overrides(base, [f"yield_stress_on={stress}"])
         label = f"{name}, {_kpa(stress)}"
-        run = _run(scenario, strategy, label, i, len(cases))
+        run = run_case(scenario, strategy, label, i, len(cases))
         runs.append(run)
         rows.append({"case": label, "yield_stress_kpa": stress / 1e3, **run.summary()})
     out.mkdir(parents=True, exist_ok=True)
-    _progress(len(cases), len(cases), f"figures into {out}")
+    report_progress(len(cases), len(cases), f"figures into {out}")
     t_move = base.move.move_start
     t_max = t_move + 6.0
     passive = runs[0]
@@ -79,7 +79,7 @@ def reproduce_mr(out: Path, overrides: list[str]) -> str:
                   "MR damper, control 1 (bang-bang)", t_max)
     plot_response([passive, *control2], out / "responses_control2.png",
                   "MR damper, control 2 (trajectory-aware)", t_max)
-    table = _write_tables(
+    table = write_tables(
         out, rows, [("case", "case"), ("stick_time_s", "stick (s)"),
                     ("mode_switches", "mode switches")],
     )

@@ -65,7 +65,7 @@ from seacd_drake.report.tables import markdown, to_csv
 from seacd_drake.report.testbed_plots import plot_encoder_runs
 from seacd_drake.scenarios import apply_overrides, make_scenario
 from seacd_drake.simulation.experiment import RunResult
-from seacd_drake.studies.reproduce.ideal import _run
+from seacd_drake.studies.reproduce.cases import run_case
 
 CASES = (("SEA", "passive", "sea"), ("stiff", "locked", "stiff"),
          ("SEA-CD", "bang-bang", "sea_cd"))
@@ -121,18 +121,18 @@ def reproduce_testbed(out: Path, overrides: list[str]) -> str:
         runs[case], rows[case] = [], []
         for seed in SEEDS:
             i += 1
-            run = _run(apply_overrides(base, [f"seed={seed}"]), strategy,
+            run = run_case(apply_overrides(base, [f"seed={seed}"]), strategy,
                        f"{case}, seed {seed}", i, total)
             run.label = f"seed {seed}"
             runs[case].append(run)
             rows[case].append({"case": case, "seed": seed, **run.summary()})
     i += 1
-    resonance = _run(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "bang-bang",
+    resonance = run_case(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "bang-bang",
                      f"SEA-CD, ki {RESONANCE_KI:g}", i, total)
     resonance.label = f"SEA-CD, ki = {RESONANCE_KI:g}"
     i += 1
     # the SEA at the same ki: does the late oscillation need the caliper?
-    no_caliper = _run(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "passive",
+    no_caliper = run_case(apply_overrides(base, [f"ki={RESONANCE_KI}"]), "passive",
                       f"SEA, ki {RESONANCE_KI:g}", i, total)
     no_caliper.label = f"SEA, ki = {RESONANCE_KI:g}"
     thesis_ki = runs["SEA-CD"][0]

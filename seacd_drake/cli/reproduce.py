@@ -1,0 +1,30 @@
+"""``seacd reproduce STUDY``: one of the thesis' studies from fresh runs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from seacd_drake.cli.common import EXIT_OK
+
+
+def add_reproduce_parser(sub) -> None:
+    p = sub.add_parser("reproduce", help="the thesis' study of a scenario")
+    p.add_argument("study", help="which study (ideal, ...)")
+    p.add_argument("--out", default=None, help="output folder (default results/STUDY)")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a field for every case")
+    p.set_defaults(func=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from seacd_drake.studies.reproduce import STUDIES
+
+    if args.study not in STUDIES:
+        raise ValueError(f"study = {args.study!r} is unknown: accepted {', '.join(STUDIES)}")
+    out = Path(args.out or Path("results") / args.study)
+    table = STUDIES[args.study](out, args.overrides)
+    print(table, end="")
+    print(f"wrote {out}/table.md, table.csv and figures", file=sys.stderr)
+    return EXIT_OK
