@@ -2,22 +2,29 @@
 
 from __future__ import annotations
 
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
 
-class ConstantDamperCommand(LeafSystem):
-    """Outputs one fixed ``damper_command`` (N·m·s/rad, Pa or N)."""
+class ConstantDamperCommand(Diagram):
+    """Outputs one fixed ``damper_command`` (N·m·s/rad, Pa or N).
+
+    A C++ ``ConstantVectorSource`` under the strategy's port name: no state and
+    no Python on the hot path, and it converts to AutoDiffXd and Expression, so
+    a diagram driven by it can be differentiated and written symbolically.
+    """
 
     def __init__(self, command: float) -> None:
         super().__init__()
-        self._command_index = self.DeclareDiscreteState([float(command)])
-        self._damper_command_port = self.DeclareStateOutputPort(
-            "damper_command", self._command_index
-        )
+        builder = DiagramBuilder()
+        source = builder.AddNamedSystem("command", ConstantVectorSource([float(command)]))
+        self._damper_command_index = builder.ExportOutput(
+            source.get_output_port(), "damper_command")
+        builder.BuildInto(self)
 
-    def get_damper_command_output_port(self):
-        return self._damper_command_port
+    def get_damper_command_output_port(self) -> OutputPort:
+        return self.get_output_port(self._damper_command_index)
 
 
 def make_passive(setup: StrategySetup) -> ConstantDamperCommand:

@@ -26,7 +26,20 @@ __all__ = ["BUILDERS", "BuiltDiagram", "build"]
 
 
 def build(scenario: Any, strategy_name: str) -> BuiltDiagram:
-    """Wire ``scenario`` with the strategy called ``strategy_name``."""
+    """Wire ``scenario`` with the strategy called ``strategy_name``.
+
+    Simulate it with :func:`seacd_drake.simulation.experiment.make_simulator`:
+    a plain ``Simulator`` also needs ``context.SetAccuracy(...)`` on its root
+    context, since the diagram locates its events with witness functions.
+
+    ``diagram.ToAutoDiffXd()`` and ``ToSymbolic()`` work where every system
+    converts: the ``ideal`` and ``mr`` scenarios with ``passive`` or ``locked``
+    (a constant command). They raise for the other strategies, which keep
+    Python state in float (crossing detectors, hold timers, QP solvers,
+    schedules), and for the ``impact`` and ``testbed`` diagrams (contact
+    reflex, encoders, PID, servo and free play are float-only systems).
+    The plant alone converts in every scenario.
+    """
     try:
         builder = BUILDERS[scenario.kind]
     except KeyError:

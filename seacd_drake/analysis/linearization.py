@@ -360,3 +360,21 @@ def bode_curves(level: LevelAnalysis, w: np.ndarray) -> dict[str, np.ndarray]:
         "arm_gain": np.abs(arm),
         "arm_phase_deg": np.degrees(np.unwrap(np.angle(arm))),
     }
+
+
+def linearize_diagram(diagram, context) -> np.ndarray:
+    """``A = d(xdot)/dx`` of a whole diagram's continuous state at ``context``.
+
+    Through the diagram's AutoDiffXd conversion, with its discrete and
+    abstract state (the motion's segment, a damper's stick/slip mode) held at
+    their values in ``context``: Drake's ``Linearize`` refuses a diagram that
+    mixes continuous and discrete state. Raises RuntimeError naming the system
+    when one of the diagram's systems does not convert (see
+    :func:`seacd_drake.diagrams.build`).
+    """
+    ad = diagram.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    ctx.SetTimeStateAndParametersFrom(context)
+    x0 = context.get_continuous_state_vector().CopyToVector()
+    ctx.SetContinuousState(InitializeAutoDiff(x0)[:, 0])
+    return ExtractGradient(ad.EvalTimeDerivatives(ctx).CopyToVector())

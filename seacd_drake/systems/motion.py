@@ -12,12 +12,23 @@ polynomial.
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
+from pydrake.systems.framework import (
+    Context,
+    Diagram,
+    DiagramBuilder,
+    LeafSystem,
+    LeafSystem_,
+    State,
+)
 from pydrake.systems.primitives import Demultiplexer, Integrator, Multiplexer
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from seacd_drake.systems.templates import fast_template_scope
 
 _NEVER = 1e12  # period of one-shot timed events, s
 
@@ -92,32 +103,49 @@ def ramp_move(amplitude: float, start: float, ramp_time: float) -> PiecewiseLine
     )
 
 
-class MotorVelocitySchedule(LeafSystem):
-    """``[omega_m, alpha_m]`` of the current segment, as discrete state.
+_restore_template_scope = fast_template_scope()
 
-    Switched by timed unrestricted events at the knots (unrestricted, so a
-    plant's per-step mode check, a discrete update, sees the new segment at
-    the same instant). The output is a C++ state port: free to evaluate.
-    """
 
-    def __init__(self, motion: PiecewiseLinearMotion) -> None:
-        super().__init__()
-        self._motion = motion
-        _, w0, a0 = motion.evaluate(0.0)
-        self._rates_index = self.DeclareDiscreteState([w0, a0])
-        for t in motion.breaks:
-            if t >= 0.0:
-                self.DeclarePeriodicUnrestrictedUpdateEvent(
-                    period_sec=_NEVER, offset_sec=t, update=self._on_knot
-                )
-        self._rates_port = self.DeclareStateOutputPort("rates", self._rates_index)
+@TemplateSystem.define("MotorVelocitySchedule_")
+def MotorVelocitySchedule_(T):  # noqa: N802 (Drake template naming)
+    class Impl(LeafSystem_[T]):
+        """``[omega_m, alpha_m]`` of the current segment, as discrete state.
 
-    def get_rates_output_port(self):
-        return self._rates_port
+        Switched by timed unrestricted events at the knots (unrestricted, so a
+        plant's per-step mode check, a discrete update, sees the new segment at
+        the same instant). The output is a C++ state port: free to evaluate.
+        Each knot's rates are computed once, here, so every scalar type
+        (float, AutoDiffXd, Expression) switches to the same values.
+        """
 
-    def _on_knot(self, context: Context, state: State) -> None:
-        _, w, a = self._motion.evaluate(context.get_time())
-        state.get_mutable_discrete_state(self._rates_index).SetFromVector([w, a])
+        def _construct(self, motion: PiecewiseLinearMotion, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter=converter)
+            self._motion = motion
+            _, w0, a0 = motion.evaluate(0.0)
+            self._rates_index = self.DeclareDiscreteState([w0, a0])
+            for t in motion.breaks:
+                if t >= 0.0:
+                    _, w, a = motion.evaluate(t)
+                    self.DeclarePeriodicUnrestrictedUpdateEvent(
+                        period_sec=_NEVER, offset_sec=t,
+                        update=functools.partial(self._on_knot, rates=[T(w), T(a)]),
+                    )
+            self._rates_port = self.DeclareStateOutputPort("rates", self._rates_index)
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, other._motion, converter=converter)
+
+        def get_rates_output_port(self):
+            return self._rates_port
+
+        def _on_knot(self, context: Context, state: State, rates: list) -> None:
+            state.get_mutable_discrete_state(self._rates_index).SetFromVector(rates)
+
+    return Impl
+
+
+#: the float instantiation
+MotorVelocitySchedule = MotorVelocitySchedule_[None]
 
 
 class PrescribedMotorMotion(Diagram):
@@ -190,3 +218,6 @@ class MotionReference(LeafSystem):
 
     def _calc_reference(self, context: Context, output) -> None:
         output.SetAtIndex(0, self._motion.evaluate(context.get_time())[0])
+
+
+_restore_template_scope()

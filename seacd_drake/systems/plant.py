@@ -66,6 +66,7 @@ from seacd_drake.systems.signals import (
     PowerFlows,
     StoredEnergy,
 )
+from seacd_drake.systems.templates import fast_template_scope
 
 SLIP, STICK = 1.0, 0.0
 #: relative speed below which a stuck damper counts as still stuck, rad/s
@@ -103,29 +104,7 @@ def _sign(value: float) -> float:
     return 1.0 if value > 0 else (-1.0 if value < 0 else 0.0)
 
 
-def _fast_template_scope():
-    """Make pydrake's templates find their module from the frame's globals.
-
-    pydrake finds the module that defines a template with ``inspect.stack()``,
-    which walks every frame and every loaded module: ~0.3 s of importing this
-    module on the ``seacd run`` path. Returns the function that restores it.
-    """
-    import pydrake.common.cpp_template as cpp_template
-
-    original = cpp_template._get_module_from_stack
-
-    def from_frame(frame=2):
-        return sys.modules[sys._getframe(frame).f_globals["__name__"]]
-
-    cpp_template._get_module_from_stack = from_frame
-
-    def restore():
-        cpp_template._get_module_from_stack = original
-
-    return restore
-
-
-_restore_template_scope = _fast_template_scope()
+_restore_template_scope = fast_template_scope()
 
 
 @TemplateSystem.define("SeaPlant_", scope=sys.modules[__name__])

@@ -24,10 +24,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    EventStatus,
+    LeafSystem,
+    LeafSystem_,
+    State,
+)
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from seacd_drake.systems.crossings import ErrorCrossingDetector
 from seacd_drake.systems.signals import ArmMotorError
+from seacd_drake.systems.templates import fast_template_scope
 
 _NEVER = 1e12
 
@@ -52,113 +61,141 @@ class Trace:
         return self.columns[name]
 
 
-class TraceRecorder(LeafSystem):
-    """Records ``signals`` (named ``column_names``) per step; see module doc."""
+_restore_template_scope = fast_template_scope()
 
-    def __init__(
-        self,
-        column_names: Sequence[str],
-        crossing_threshold: float,
-        marker_times: Sequence[float] = (),
-        shared_detector: ErrorCrossingDetector | None = None,
-    ) -> None:
-        super().__init__()
-        self._names = tuple(column_names)
-        self._signals_port = self.DeclareVectorInputPort(
-            "signals", BasicVector(len(self._names))
-        )
-        self._error_port = None
-        self._detector = None
-        if shared_detector is not None:
-            if shared_detector.threshold != crossing_threshold:
-                raise ValueError(
-                    f"shared_detector threshold = {shared_detector.threshold} rad differs "
-                    f"from crossing_threshold = {crossing_threshold} rad"
+
+@TemplateSystem.define("TraceRecorder_")
+def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
+    class Impl(LeafSystem_[T]):
+        """Records ``signals`` (named ``column_names``) per step; see module doc.
+
+        Only the float instantiation records. Converted to AutoDiffXd or
+        Expression (``diagram.ToAutoDiffXd()``) it keeps its input ports and
+        records nothing: a differentiated or symbolic diagram has no run to log.
+        """
+
+        def _construct(
+            self,
+            column_names: Sequence[str],
+            crossing_threshold: float,
+            marker_times: Sequence[float] = (),
+            shared_detector: ErrorCrossingDetector | None = None,
+            converter=None,
+        ) -> None:
+            LeafSystem_[T].__init__(self, converter=converter)
+            self._names = tuple(column_names)
+            self._args = (self._names, crossing_threshold, tuple(marker_times), shared_detector)
+            self._signals_port = self.DeclareVectorInputPort("signals", len(self._names))
+            self._error_port = None
+            self._detector = None
+            self._reset()
+            if T is not float:
+                # the float recorder's layout: Drake gives its per-step
+                # discrete update one discrete group
+                self.DeclareDiscreteState(1)
+                if shared_detector is None:
+                    self._error_port = self.DeclareVectorInputPort(
+                        "arm_motor_error", ArmMotorError.size
+                    )
+                return
+            if shared_detector is not None:
+                if shared_detector.threshold != crossing_threshold:
+                    raise ValueError(
+                        f"shared_detector threshold = {shared_detector.threshold} rad differs "
+                        f"from crossing_threshold = {crossing_threshold} rad"
+                    )
+                shared_detector.add_listener(self._on_shared_crossing)
+            else:
+                self._error_port = self.DeclareVectorInputPort(
+                    "arm_motor_error", BasicVector(ArmMotorError.size)
                 )
-            shared_detector.add_listener(self._on_shared_crossing)
-        else:
-            self._error_port = self.DeclareVectorInputPort(
-                "arm_motor_error", BasicVector(ArmMotorError.size)
-            )
-            self._detector = ErrorCrossingDetector(
-                self, self._error_port, crossing_threshold, self._on_crossing
-            )
-        self.DeclareInitializationPublishEvent(self._on_initialize)
-        self.DeclarePerStepDiscreteUpdateEvent(self._on_step_start)
-        self.DeclarePerStepPublishEvent(self._on_step_end)
-        for t in marker_times:
-            if t >= 0:
-                self.DeclarePeriodicPublishEvent(
-                    period_sec=_NEVER, offset_sec=t, publish=self._on_marker
+                self._detector = ErrorCrossingDetector(
+                    self, self._error_port, crossing_threshold, self._on_crossing
                 )
-        self._reset()
+            self.DeclareInitializationPublishEvent(self._on_initialize)
+            self.DeclarePerStepDiscreteUpdateEvent(self._on_step_start)
+            self.DeclarePerStepPublishEvent(self._on_step_end)
+            for t in marker_times:
+                if t >= 0:
+                    self.DeclarePeriodicPublishEvent(
+                        period_sec=_NEVER, offset_sec=t, publish=self._on_marker
+                    )
 
-    def get_signals_input_port(self):
-        return self._signals_port
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, *other._args, converter=converter)
 
-    def get_arm_motor_error_input_port(self):
-        """The error input, or None when the recorder shares a detector."""
-        return self._error_port
+        def get_signals_input_port(self):
+            return self._signals_port
 
-    @property
-    def column_names(self) -> tuple[str, ...]:
-        return self._names
+        def get_arm_motor_error_input_port(self):
+            """The error input, or None when the recorder shares a detector."""
+            return self._error_port
 
-    def _reset(self) -> None:
-        self._times: list[float] = []
-        self._kinds: list[int] = []
-        self._rows: list[np.ndarray] = []
-        self._crossings: list[tuple[float, bool]] = []
+        @property
+        def column_names(self) -> tuple[str, ...]:
+            return self._names
 
-    def DoGetWitnessFunctions(self, context: Context):
-        return [] if self._detector is None else self._detector.witnesses(context)
+        def _reset(self) -> None:
+            self._times: list[float] = []
+            self._kinds: list[int] = []
+            self._rows: list[np.ndarray] = []
+            self._crossings: list[tuple[float, bool]] = []
 
-    def next_stop_time(self, context: Context) -> float:
-        """Steps approaching a zero of ``e`` land near it (cheap isolation)."""
-        if self._detector is None:
-            return math.inf
-        return self._detector.next_stop_time(context)
+        def DoGetWitnessFunctions(self, context: Context):
+            return [] if self._detector is None else self._detector.witnesses(context)
 
-    def _sample(self, context: Context, kind: int) -> None:
-        self._times.append(context.get_time())
-        self._kinds.append(kind)
-        self._rows.append(self._signals_port.Eval(context).copy())
+        def next_stop_time(self, context: Context) -> float:
+            """Steps approaching a zero of ``e`` land near it (cheap isolation)."""
+            if self._detector is None:
+                return math.inf
+            return self._detector.next_stop_time(context)
 
-    def _on_initialize(self, context: Context) -> None:
-        self._reset()
-        self._sample(context, INITIAL)
+        def _sample(self, context: Context, kind: int) -> None:
+            self._times.append(context.get_time())
+            self._kinds.append(kind)
+            self._rows.append(self._signals_port.Eval(context).copy())
 
-    def _on_step_start(self, context: Context, discrete_state) -> EventStatus:
-        self._sample(context, STEP_START)
-        # It changed no state: reporting so keeps Drake from writing the
-        # discrete state back, which would invalidate every cache, including
-        # the derivative RK5 computed at the end of the last step (FSAL).
-        return EventStatus.DidNothing()
+        def _on_initialize(self, context: Context) -> None:
+            self._reset()
+            self._sample(context, INITIAL)
 
-    def _on_step_end(self, context: Context) -> None:
-        self._sample(context, STEP_END)
+        def _on_step_start(self, context: Context, discrete_state) -> EventStatus:
+            self._sample(context, STEP_START)
+            # It changed no state: reporting so keeps Drake from writing the
+            # discrete state back, which would invalidate every cache, including
+            # the derivative RK5 computed at the end of the last step (FSAL).
+            return EventStatus.DidNothing()
 
-    def _on_marker(self, context: Context) -> None:
-        """Nothing to do: the timed event only makes the integrator stop here."""
+        def _on_step_end(self, context: Context) -> None:
+            self._sample(context, STEP_END)
 
-    def _on_crossing(self, context: Context, state: State, rising: bool) -> None:
-        self._crossings.append((context.get_time(), rising))
+        def _on_marker(self, context: Context) -> None:
+            """Nothing to do: the timed event only makes the integrator stop here."""
 
-    def _on_shared_crossing(self, t: float, rising: bool) -> None:
-        self._crossings.append((t, rising))
+        def _on_crossing(self, context: Context, state: State, rising: bool) -> None:
+            self._crossings.append((context.get_time(), rising))
 
-    def trace(self) -> Trace:
-        """Everything recorded since the last initialization."""
-        rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
-        columns = {name: rows[:, i].copy() for i, name in enumerate(self._names)}
-        crossings = np.array(self._crossings, dtype=float).reshape(-1, 2)
-        return Trace(
-            time=np.array(self._times),
-            kind=np.array(self._kinds, dtype=int),
-            columns=columns,
-            crossing_times=crossings[:, 0],
-            crossing_rising=crossings[:, 1].astype(bool),
-        )
+        def _on_shared_crossing(self, t: float, rising: bool) -> None:
+            self._crossings.append((t, rising))
+
+        def trace(self) -> Trace:
+            """Everything recorded since the last initialization."""
+            rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
+            columns = {name: rows[:, i].copy() for i, name in enumerate(self._names)}
+            crossings = np.array(self._crossings, dtype=float).reshape(-1, 2)
+            return Trace(
+                time=np.array(self._times),
+                kind=np.array(self._kinds, dtype=int),
+                columns=columns,
+                crossing_times=crossings[:, 0],
+                crossing_rising=crossings[:, 1].astype(bool),
+            )
+
+    return Impl
+
+
+#: the float instantiation: the recorder of a simulation
+TraceRecorder = TraceRecorder_[None]
 
 
 class SampleRecorder(LeafSystem):
@@ -178,12 +215,9 @@ class SampleRecorder(LeafSystem):
         if not period > 0:
             raise ValueError(f"period = {period} is out of range: accepted > 0 s")
         self._names = tuple(column_names)
-        self._signals_port = self.DeclareVectorInputPort(
-            "signals", BasicVector(len(self._names))
-        )
+        self._signals_port = self.DeclareVectorInputPort("signals", BasicVector(len(self._names)))
         self.DeclareInitializationPublishEvent(self._on_initialize)
-        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
-                                         publish=self._on_tick)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0, publish=self._on_tick)
         self._times: list[float] = []
         self._rows: list[np.ndarray] = []
 
@@ -206,3 +240,6 @@ class SampleRecorder(LeafSystem):
         out = {"t": np.array(self._times)}
         out.update({name: rows[:, i].copy() for i, name in enumerate(self._names)})
         return out
+
+
+_restore_template_scope()
