@@ -1,6 +1,6 @@
 """The test bed's discrete PID: arm position error to PWM duty, every 5 ms.
 
-Exactly the thesis' controller (MODEL.md, testbed scenario). At each tick
+Exactly the thesis' controller (docs/model.md §5.4). At each tick
 ``k`` (period ``T``), with the error in degrees
 ``e_k = reference - measured``::
 

@@ -3,7 +3,7 @@
 The thesis gives neither the gear ratio nor the motor constants, the spring
 rate, the arm inertia, the pad force or the lever map. This script fits
 them (in log space, Nelder-Mead) so that the Drake model of the bench
-reproduces what the thesis measured (MODEL.md, testbed), as the mean over
+reproduces what the thesis measured (docs/model.md §5.7, docs/testbed_evidence.md §2), as the mean over
 the thesis' five runs (seeds 0 to 4):
 
 * SEA (caliper open): 3 to 4 oscillations, largest arm-motor error after
@@ -52,7 +52,7 @@ from seacd_drake.studies.workers import process_pool
 #: the spring rate (k, Jl and 1/R scaled together leave the loop unchanged)
 FITTED = ("Jl", "gear_ratio", "armature_resistance", "lever_exponent", "Fn_max")
 
-#: (case, strategy, metric, measured value, tolerance): MODEL.md, testbed
+#: (case, strategy, metric, measured value, tolerance): docs/testbed_evidence.md §2
 TARGETS = (
     ("SEA", "passive", "max_overshoot_deg", 65.0, 10.0),
     ("SEA", "passive", "ringing_time_s", 4.0, 1.0),

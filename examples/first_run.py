@@ -17,7 +17,7 @@ from seacd_drake.simulation.experiment import simulate
 
 
 def main(out: str = "first_run.png") -> None:
-    # Defaults from MODEL.md; any leaf field can be overridden by name.
+    # Defaults: docs/model.md §8; any leaf field can be overridden by name.
     scenario = make_scenario("ideal", overrides=["b_high=50", "duration=8"])
     runs = [simulate(scenario, name) for name in ("passive", "bang-bang")]
     keys = ["crossing_time_s", "max_overshoot_deg", "ringing_time_s", "ise_deg2s",

@@ -5,7 +5,7 @@ only continuous state, so ``pydrake.systems.primitives.Linearize`` applies
 directly. Both forms are linearized at rest around an interior damper
 command ``b`` (inside ``[b0, b0 + b_high]``, where the clip is smooth), one
 input port at a time with the others fixed, and compared with the
-Jacobians of MODEL.md section 1 written out by hand.
+Jacobians of docs/model.md §2 written out by hand.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def test_symbolic_equations_are_model_md_section_1():
 
 
 def test_two_inertia_symbolic_motor_equation_has_the_correct_friction_sign():
-    """MODEL.md: the thesis writes +b*wm for the motor's own damping; the
+    """docs/model.md §2: the thesis writes +b*wm for the motor's own damping; the
     plant uses the physical sign, Jm*dwm/dt = tau_m - bm*wm + k*e + tau_d."""
     plant = two_inertia_plant().ToSymbolic()
     context = plant.CreateDefaultContext()

@@ -742,7 +742,7 @@ def test_plant_with_a_stick_mode_converts_to_symbolic_and_autodiff():
 @dc.dataclass(frozen=True)
 class ClutchRuleDamper(DamperLaw):
     """MR damper with the thesis' clutch rule as its breakaway limit: below
-    the sliding torque, so it can neither stick nor slip (MODEL.md 2)."""
+    the sliding torque, so it can neither stick nor slip (docs/model.md §3.2, §4.1)."""
 
     law: MrDamper = dc.field(default_factory=MrDamper)
     command_name = "yield_stress"

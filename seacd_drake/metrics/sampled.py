@@ -4,7 +4,7 @@ On the real bench the thesis measured everything from the two encoders,
 logged every 5 ms: the arm-motor error is ``arm reading - motor reading``
 (the motor encoder sits at the gearbox output, so the error includes the
 slack), the tracking error ``arm reading - commanded angle``. These
-functions compute MODEL.md section 5's figures from such samples, so the
+functions compute the figures of docs/model.md §9.2 from such samples, so the
 model is judged the way the thesis judged the bench:
 
 * crossing: first sample after the move starts where the error goes from

@@ -1,4 +1,4 @@
-"""The thesis' metrics (MODEL.md section 5), from a recorded trace.
+"""The thesis' metrics (docs/model.md §9.1), from a recorded trace.
 
 Pure functions of arrays: nothing here knows a Drake system. The trace has
 two samples per integration step (its start and its end, see
@@ -109,7 +109,7 @@ def first_rising_crossing(trace: Trace, t_from: float, sign: float) -> float | N
 
 
 def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | None]:
-    """The metrics of MODEL.md section 5 plus ISE, effort and energies."""
+    """The metrics of docs/model.md §9.1 plus ISE, effort and energies."""
     dense = DenseTrace(trace)
     sign = 1.0 if spec.move >= 0 else -1.0
     t_move = spec.move_start

@@ -7,8 +7,8 @@ moved by a hobby servo, brakes the rotor against the arm. Encoders on the
 gearbox output and the arm, read every 5 ms, are all the controllers see.
 The arm swings in a horizontal plane (no gravity).
 
-Every constant says where it comes from: *thesis* (given in the thesis, via
-MODEL.md), *plausible* (a documented value for a part of this kind, not
+Every constant says where it comes from: *thesis* (given in the thesis; docs/model.md
+§5.7, §8.4), *plausible* (a documented value for a part of this kind, not
 measured), or *calibrated* (chosen so that the model reproduces the
 thesis' measured chapter 4 behaviour; ``examples/calibrate_testbed.py``
 prints the residuals of these defaults against it and can refine them).

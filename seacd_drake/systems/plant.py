@@ -596,8 +596,8 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             Slip accelerates ``edot`` in ``direction`` only if the holding
             torque exceeds the sliding torque; a law whose static limit lies
             below its sliding torque leaves a gap where the damper can
-            neither stick nor slip and would chatter forever (MODEL.md
-            section 2): stop the run there with a clear message.
+            neither stick nor slip and would chatter forever (docs/model.md
+            §3.2): stop the run there with a clear message.
             """
             sliding = to_float(self.damper.yield_torque(self._command(context)))
             limit = to_float(self._static_limit(context))
