@@ -3,8 +3,8 @@
 The thesis gives neither the gear ratio nor the motor constants, the spring
 rate, the arm inertia, the pad force or the lever map. This script fits
 them (in log space, Nelder-Mead) so that the Drake model of the bench
-reproduces what the thesis measured (docs/model.md §5.7, docs/testbed_evidence.md §2), as the mean over
-the thesis' five runs (seeds 0 to 4):
+reproduces what the thesis measured (docs/model.md §5.7,
+docs/testbed_evidence.md §2), as the mean over the thesis' five runs (seeds 0 to 4):
 
 * SEA (caliper open): 3 to 4 oscillations, largest arm-motor error after
   the first crossing about 65°, ringing about 4 s;

@@ -46,7 +46,11 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0+unknown"
 
-__all__ = sorted([*_EXPORTS, "__version__"])
+__all__ = [
+    "STRATEGIES", "BuiltDiagram", "ConfigError", "RunResult", "SeaPlant", "StrategySetup",
+    "__version__", "build", "make_scenario", "make_simulator", "simulate",
+]
+assert set(__all__) == {*_EXPORTS, "__version__"}
 
 
 def __getattr__(name: str) -> Any:
