@@ -20,6 +20,8 @@ periodic unrestricted updates, as every strategy's must.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from seacd_drake.controllers.strategy_setup import StrategySetup
@@ -52,8 +54,17 @@ def semi_active_command(law: DamperLaw, desired: float, edot: float) -> float:
     return low + level * (high - low)
 
 
-def lqr_gain(scenario, cfg: LqrConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(K, A, B) of the active-damper LQR on ``scenario``'s linearized plant."""
+class LqrDesign(NamedTuple):
+    """The active-damper LQR: gain ``K`` on ``z = [e, edot]``, and the
+    linearized ``A``, ``B`` (damper torque in) it was designed on."""
+
+    K: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+
+
+def lqr_gain(scenario, cfg: LqrConfig) -> LqrDesign:
+    """The :class:`LqrDesign` on ``scenario``'s linearized plant."""
     plant = bare_plant(scenario)
     context = operating_point(plant, damping_levels(scenario)[0])
     motion = linearize(plant, context, plant.get_motor_motion_input_port(),
@@ -67,7 +78,7 @@ def lqr_gain(scenario, cfg: LqrConfig) -> tuple[np.ndarray, np.ndarray, np.ndarr
     from pydrake.systems.controllers import LinearQuadraticRegulator
 
     K, _ = LinearQuadraticRegulator(A, B, Q, np.array([[cfg.lqr_torque_weight]]))
-    return K, A, B
+    return LqrDesign(K, A, B)
 
 
 class ClippedLqrDamperController(LeafSystem):
@@ -102,6 +113,6 @@ class ClippedLqrDamperController(LeafSystem):
 
 def make_clipped_lqr(setup: StrategySetup) -> ClippedLqrDamperController:
     """The clipped-LQR baseline (fields from the scenario's ``lqr`` part)."""
-    cfg = getattr(setup.scenario, "lqr", None) or LqrConfig()
-    K, _, _ = lqr_gain(setup.scenario, cfg)
+    cfg = setup.scenario.lqr or LqrConfig()
+    K = lqr_gain(setup.scenario, cfg).K
     return ClippedLqrDamperController(setup.damper, K, cfg.lqr_period)

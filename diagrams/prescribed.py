@@ -120,11 +120,11 @@ def build_prescribed(scenario: Any, strategy_name: str,
     # Faults (if the scenario selects any) act on the command the strategy
     # (and a load's reflex) sends; the field lag, part of the damper, follows.
     command_port_to_damper = insert_command_faults(
-        builder, wiring.damper_command, getattr(scenario, "faults", None), low
+        builder, wiring.damper_command, scenario.faults, low
     )
     # A damper whose field lags its command (MR coil L/R): a first-order
     # low-pass, a continuous state, between the strategy and the plant.
-    lag = scenario.damper_lag() if hasattr(scenario, "damper_lag") else 0.0
+    lag = scenario.damper_lag()
     field_port = command_port_to_damper
     if lag > 0.0:
         field = builder.AddNamedSystem("damper_field", FirstOrderLowPassFilter(lag, 1))
@@ -140,7 +140,7 @@ def build_prescribed(scenario: Any, strategy_name: str,
     connect_by_name(builder, strategy, signals, scenario.kind)
 
     # a damper law with its own state (hysteresis) records it after the energies
-    state_columns = STATE_COLUMNS + list(getattr(damper, "state_names", ()))
+    state_columns = STATE_COLUMNS + list(damper.state_names)
     groups = [
         (plant.get_state_output_port(), state_columns),
         (motor.get_motor_motion_output_port(), MOTION_COLUMNS),

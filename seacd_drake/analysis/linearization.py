@@ -121,29 +121,26 @@ class LevelAnalysis:
 def linearization_obstacle(scenario: Any) -> str | None:
     """Why ``scenario`` cannot be linearized in slip, or None if it can.
 
-    A scenario may say it itself through a ``linearization_obstacle()``
-    method (e.g. a test bed with free play); otherwise the damper law and the
-    plant form decide.
+    The scenario may say it itself (:meth:`Scenario.linearization_obstacle`);
+    otherwise its free play, damper law and plant form decide.
     """
-    own = getattr(scenario, "linearization_obstacle", None)
-    if callable(own):
-        reason = own()
-        if reason:
-            return reason
+    reason = scenario.linearization_obstacle()
+    if reason:
+        return reason
     for fname in ("slack", "slack_deg", "backlash", "backlash_deg", "free_play_deg"):
         value = _find_field(scenario, fname)
         if value is not None and value > 0:
             return (f"free play ({fname} = {value:g}) has no derivative where the "
                     "gear meets the shaft")
-    law = scenario.damper_law() if hasattr(scenario, "damper_law") else None
-    if law is not None and law.can_stick and all(
+    law = scenario.damper_law()
+    if law.can_stick and all(
             float(law.viscous_coefficient(c)) == 0.0 for c in law.command_range):
         return ("Coulomb friction (the damper has a yield torque and no viscous "
                 "part) has no derivative at zero relative velocity")
     for name in ("Jl", "k", "damper_law"):
         if not hasattr(scenario, name):
             return f"scenario {scenario.kind!r} has no SEA plant parameters ({name})"
-    if getattr(scenario, "Jm", None) is not None:
+    if scenario.Jm is not None:
         return ("the analysis linearizes the prescribed-motor plant; scenario "
                 f"{scenario.kind!r} integrates the motor too")
     return None

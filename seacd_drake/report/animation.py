@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, Rgba, Sphere
@@ -74,8 +75,15 @@ def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
     meshcat.SetCameraPose(np.array([0.0, -0.45, 1.15]), np.array([0.0, 0.18, 0.0]))
 
 
+class AnimationFile(NamedTuple):
+    """A written animation page and how many frames it holds."""
+
+    path: Path
+    frames: int
+
+
 def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | None = None,
-                t_end: float | None = None, port: int | None = None) -> tuple[Path, int]:
+                t_end: float | None = None, port: int | None = None) -> AnimationFile:
     """Write the run's animation as a self-contained HTML page; returns the
     path and the number of frames."""
     scenario = run.scenario
@@ -85,7 +93,7 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
     if not t1 > t0:
         raise ValueError(f"animation window [{t0:g}, {t1:g}] s is empty")
     frames = _frames(run, fps, t0, t1)
-    obstacle = scenario.obstacle_angle() if hasattr(scenario, "obstacle_angle") else None
+    obstacle = scenario.obstacle_angle()
     params = MeshcatParams(host="localhost")
     if port is not None:
         params.port = port

@@ -13,6 +13,7 @@ from seacd_drake.scenarios import (
     mr,  # noqa: F401  (registers "mr")
     testbed,  # noqa: F401  (registers "testbed")
 )
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import (
     SCENARIOS,
     ConfigError,
@@ -38,7 +39,7 @@ from seacd_drake.scenarios.ideal import IdealScenario
 from seacd_drake.scenarios.testbed import TestbedScenario
 
 __all__ = [
-    "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
+    "SCENARIOS", "ConfigError", "Scenario", "ControlConfig", "IdealScenario", "MoveConfig",
     "SimulationConfig", "TestbedScenario", "ViscousDamperConfig", "apply_overrides",
     "describe_range", "field_index", "flat_dict", "leaf_fields", "load_yaml",
     "make_scenario", "param", "parse_yaml",

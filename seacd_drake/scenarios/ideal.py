@@ -4,6 +4,7 @@
 import dataclasses as dc
 from typing import ClassVar
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -29,7 +30,7 @@ def _ideal_simulation() -> SimulationConfig:
 
 @register
 @dc.dataclass
-class IdealScenario:
+class IdealScenario(Scenario):
     """Thesis chapter 2: prescribed motor motion, switchable viscous damper.
 
     The thesis writes its parameters per degree; the equation is linear and

@@ -35,6 +35,7 @@ import dataclasses as dc
 import math
 from typing import ClassVar
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -83,7 +84,7 @@ def _impact_simulation() -> SimulationConfig:
 
 @register
 @dc.dataclass
-class ImpactScenario:
+class ImpactScenario(Scenario):
     """The ideal SEA-CD meeting an obstacle (see module doc for the defaults)."""
 
     kind: ClassVar[str] = "impact"

@@ -5,6 +5,7 @@ import dataclasses as dc
 import math
 from typing import ClassVar
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -71,7 +72,7 @@ def _chapter5_mpc() -> MpcConfig:
 
 @register
 @dc.dataclass
-class MrScenario:
+class MrScenario(Scenario):
     """Thesis chapter 5: prescribed motor motion, rotary MR damper.
 
     The damper command is the yield stress (Pa): released = field off (0),

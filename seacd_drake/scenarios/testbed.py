@@ -59,6 +59,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import (
     ConfigError,
     ControlConfig,
@@ -248,7 +249,7 @@ def _testbed_simulation() -> SimulationConfig:
 
 @register
 @dc.dataclass
-class TestbedScenario:
+class TestbedScenario(Scenario):
     """Thesis chapters 3-4: the physical test bed (see module doc)."""
 
     kind: ClassVar[str] = "testbed"

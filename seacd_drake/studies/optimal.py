@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.solvers import (
@@ -165,9 +166,20 @@ def _starts(p: _Problem, hold_window: float) -> dict[str, np.ndarray]:
     return {name: _fit_budget(p, lv) for name, lv in starts.items()}
 
 
+class Transcription(NamedTuple):
+    """One start's solve: the damping levels, their ISE (deg²·s), whether the
+    solver succeeded, its status text and its wall time, s."""
+
+    levels: np.ndarray
+    ise: float
+    success: bool
+    status: str
+    wall_s: float
+
+
 def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipopt",
-               max_iter: int = 3000) -> tuple[np.ndarray, float, bool, str, float]:
-    """Solve the transcription from one start: (levels, ISE, success, status, s)."""
+               max_iter: int = 3000) -> Transcription:
+    """Solve the transcription from one start."""
     n, h = p.n, p.step
     prog = MathematicalProgram()
     e = prog.NewContinuousVariables(n + 1, "e")
@@ -220,7 +232,7 @@ def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipop
     levels = _fit_budget(p, levels)
     ise = _ise(p, _simulate_levels(p, levels)[:, 0])
     status = str(result.get_solution_result()).rsplit(".", 1)[-1]
-    return levels, ise, bool(result.is_success()), status, elapsed
+    return Transcription(levels, ise, bool(result.is_success()), status, elapsed)
 
 
 def optimal_schedule(scenario, step: float = 2e-3, solver_name: str = "ipopt",

@@ -81,6 +81,28 @@ class DamperLaw(ABC):
             self.viscous_coefficient(command) * edot
         )
 
+    # A law with its own continuous state (hysteresis) overrides the four
+    # members below; the plant integrates ``num_states`` more states, starting
+    # at ``initial_state()``, and then takes its torque from
+    # ``hysteretic_torque`` instead of ``slip_torque``.
+
+    #: continuous states the plant integrates for this law
+    num_states: int = 0
+    #: names of those states (recorded columns)
+    state_names: tuple[str, ...] = ()
+
+    def initial_state(self) -> list[float]:
+        """The law's own states at rest (``num_states`` values)."""
+        return [0.0] * self.num_states
+
+    def hysteretic_torque(self, edot: Scalar, command: Scalar, state) -> Scalar:
+        """Torque against ``edot`` given the law's own ``state`` (stateful laws)."""
+        raise NotImplementedError(f"{type(self).__name__} has no hysteretic state")
+
+    def state_derivatives(self, edot: Scalar, command: Scalar, state) -> list:
+        """Time derivatives of the law's own ``state`` (stateful laws)."""
+        raise NotImplementedError(f"{type(self).__name__} has no hysteretic state")
+
     def torque_bounds(self, edot: float) -> tuple[float, float]:
         """Smallest and largest |torque| it can make at relative velocity ``edot``.
 
@@ -282,7 +304,6 @@ class BoucWenMrDamper(DamperLaw):
     gamma_share: float = 0.5
     command_name = "yield_stress"
     command_unit = "Pa"
-    #: continuous states the plant integrates for this law
     num_states = 1
     state_names = ("hysteresis_z",)
 

@@ -144,7 +144,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 PowerFlows.size if energy_accounting else 0
             )
             # A law with its own state (hysteresis) adds it last.
-            self.num_damper_states = int(getattr(damper, "num_states", 0))
+            self.num_damper_states = int(damper.num_states)
             if self.num_damper_states and damper.can_stick:
                 raise ValueError("a damper law with its own state cannot also stick")
             self._damper_state_offset = num_states

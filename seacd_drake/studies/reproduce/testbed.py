@@ -58,6 +58,7 @@ five runs overlaid), ``cases.png`` (the three cases, seed 0) and
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -87,13 +88,21 @@ SUMMARY = [
 ]
 
 
-def summarize(rows: list[dict], key: str) -> tuple[float | None, float | None, int]:
-    """(mean, sample standard deviation, count) of a metric over runs; None skipped."""
+class Spread(NamedTuple):
+    """A metric over the runs of a case: mean, sample standard deviation, count."""
+
+    mean: float | None
+    std: float | None
+    count: int
+
+
+def summarize(rows: list[dict], key: str) -> Spread:
+    """The :class:`Spread` of a metric over runs; runs without it are skipped."""
     values = [r[key] for r in rows if r.get(key) is not None]
     if not values:
-        return None, None, 0
+        return Spread(None, None, 0)
     std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
-    return float(np.mean(values)), std, len(values)
+    return Spread(float(np.mean(values)), std, len(values))
 
 
 def _summary_rows(by_case: dict[str, list[dict]]) -> list[dict]:
