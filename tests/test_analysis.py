@@ -19,7 +19,7 @@ from seacd_drake.analysis.linearization import (
     operating_point,
 )
 from seacd_drake.cli.main import main
-from seacd_drake.scenarios import SCENARIOS, make_scenario
+from seacd_drake.scenarios import SCENARIOS, Scenario, make_scenario
 from seacd_drake.systems.dampers import DamperLaw, ViscousDamper
 from seacd_drake.systems.plant import SeaPlant
 
@@ -137,7 +137,7 @@ class BinghamLike(DamperLaw):
 
 
 @dc.dataclass
-class _FakeScenario:
+class _FakeScenario(Scenario):  # an outside scenario subclasses the base, as the built-ins do
     kind: ClassVar[str] = "fake"
     Jl: float = 1.0
     k: float = 2.0
