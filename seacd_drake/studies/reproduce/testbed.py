@@ -3,50 +3,11 @@
 Three cases, five runs each as the thesis did (seeds 0 to 4: where the
 gearbox output starts in the free play, the encoders' line phases, the
 servo frame's phase): SEA (caliper open, ``passive``), stiff (clamped from
-the start, ``locked``) and SEA-CD (clamp 0.4 s at each zero crossing of
-the measured error, ``bang-bang`` on the 5 ms controller). Then SEA-CD
-with a larger ``ki`` (``RESONANCE_KI``) against the thesis' 0.01, same
-parameters otherwise, and the SEA at that ``ki``.
-
-The thesis saw a bounded oscillation at a larger ``ki``: the lagging
-caliper clamping at the overshoot peaks. This model does not reproduce
-that mechanism with the calibrated constants (scenario defaults). The
-larger ``ki`` does leave a late oscillation (``late_peak_to_peak_deg``
-12° at ``ki = 6``, seed 0; 4.1-4.2° on every seed at 0.01), but it is
-the integral's slow mode of the whole arm, not the caliper's:
-
-* it does not need the caliper: over seeds 0-4, SEA-CD's late
-  peak-to-peak against the SEA's at the same ``ki`` is 3.5° / 4.9° at
-  ``ki = 2``, 6.3° / 7.2° at 3, 5.1° / 4.7° at 4, 7.2° / 6.9° at 5 and
-  13.4° / 12.1° at 6;
-* its period is seconds (the loop linearized as in the scenario's module
-  doc: a slow pair of about 5 s at ``ki = 4``, 2.8 s at 10) against the
-  spring mode's 0.9 s;
-* the caliper takes hold 11-37 ms after the controller's clamp command,
-  a fraction of the spring mode's 0.22 s quarter period: it clamps near
-  the zero crossing that triggered it, as designed, not at a peak (in the
-  last 5 s of the ``ki = 3`` and ``ki = 6`` runs, seed 0, every clamp
-  holds at ``|e|`` <= 3.1°).
-
-* it is not sustained: over 16 s (``--set duration=16``, seeds 0-2) the
-  SEA-CD rings until 5.7 s at ``ki = 6`` and 8.9 s at ``ki = 10``, and the
-  last 2 s span 4.1-4.3° and 2.8-7.2° (the slack's residue, below); at
-  ``ki = 10`` the SEA alone is unstable (a 144° limit cycle of the
-  error, held by the duty's saturation, 500° of the arm) while the
-  locked joint stays at 2.8°: the switching caliper bounds an unstable
-  loop and lets it die out, it does not drive a stable one.
-
-With ``servo_dead_time = 0.12`` s the clamps do land at about 90 % of
-the error's peaks and keep an oscillation going, but at ``ki = 0.01``
-as well (late peak-to-peak 15°), and SEA-CD loses its calibration
-(58°, ringing 6.8 s): not the thesis' dependence on ``ki`` either.
-``resonance.png`` shows the three runs.
-
-A late peak-to-peak of a few degrees is no resonance: at ``ki = 0.01``
-the PID's quantized duty hunts in the slack, and that residue depends on
-the integration (the SEA's over seeds 0-4: 3.6-4.5° at the default
-accuracy, 3.9-6.0° at 10x tighter; SEA-CD's: 4.1-4.2° and 4.1-5.1°),
-so the 5° line between "removed" and "sustained" has little margin.
+the start, ``locked``) and SEA-CD (clamp 0.4 s at each zero crossing of the
+measured error, ``bang-bang`` on the 5 ms controller). Then SEA-CD and the
+SEA with a larger ``ki`` (``RESONANCE_KI``), the thesis' resonance test.
+What this reproduces and what it does not (the clamps at the overshoot
+peaks), with the evidence: ``docs/testbed_evidence.md`` §3-4.
 
 Writes ``table.md`` / ``table.csv`` (mean and standard deviation over the
 seeds per case), ``runs.csv`` (every run), one figure per case
