@@ -200,6 +200,29 @@ class SimulationConfig:
         300.0, "s", "stop the run with status error after this much wall time (0: none)",
         ge=0.0, le=1e6,
     )
+    max_steps: int = param(
+        2_000_000, "", "stop the run with status error past this many integration steps "
+        "(the trace holds two samples per step, ~0.3 kB each)", gt=0, le=10**9,
+    )
+    max_samples: int = param(
+        10_000_000, "", "largest duration / sample_period accepted (resampled traces, "
+        "8 bytes a sample per signal)", gt=0, le=10**10,
+    )
+
+    def check_resources(self) -> None:
+        """Refuse, before anything runs, a run that must exceed its memory caps."""
+        samples = self.duration / self.sample_period
+        if samples > self.max_samples:
+            raise ConfigError(
+                f"duration / sample_period = {self.duration:g} / {self.sample_period:g} = "
+                f"{samples:.3g} samples is over max_samples = {self.max_samples:g}: "
+                "raise sample_period, shorten duration, or raise max_samples")
+        fewest_steps = self.duration / self.max_step
+        if fewest_steps > self.max_steps:
+            raise ConfigError(
+                f"duration / max_step = {self.duration:g} / {self.max_step:g} = "
+                f"{fewest_steps:.3g} steps at the least is over max_steps = "
+                f"{self.max_steps:g}: raise max_step, shorten duration, or raise max_steps")
 
 
 # ---------------------------------------------------------------- access
@@ -252,6 +275,7 @@ def validate(scenario: Any) -> Any:
         value = get_value(scenario, path)
         _check_type(name, value, tp, f.metadata)
         _check_field(name, value, f.metadata)
+    scenario.simulation.check_resources()
     scenario.check()
     return scenario
 

@@ -32,7 +32,7 @@ from seacd_drake.simulation.isolation import (
     stop_sources,
 )
 from seacd_drake.simulation.stiffness import resolve_integrator
-from seacd_drake.simulation.watchdog import WallClockWatchdog
+from seacd_drake.simulation.watchdog import StepBudget, WallClockWatchdog
 from seacd_drake.systems.recording import Trace
 
 
@@ -104,7 +104,9 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
     if scenario.simulation.wall_time_limit > 0:
         watchdog = WallClockWatchdog(built.diagram, scenario.simulation.wall_time_limit,
                                      scenario.simulation.duration)
-    simulator = make_simulator(built, scenario, [watchdog] if watchdog else [])
+    monitors = [StepBudget(built.diagram, scenario.simulation.max_steps),
+                *([watchdog] if watchdog else [])]
+    simulator = make_simulator(built, scenario, monitors)
     status, error = "ok", None
     wall = 0.0
     try:

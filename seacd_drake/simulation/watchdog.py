@@ -43,3 +43,30 @@ class WallClockWatchdog:
             f"wall-clock budget of {self._budget:g} s spent at t = {t:.6g} s of "
             f"{self._end_time:g} s (stalled: stiff, chattering or Zeno; see wall_time_limit)",
         )
+
+
+class StepBudget:
+    """Stop ``system``'s simulation after ``max_steps`` integration steps.
+
+    The trace grows by two samples a step; this bounds its memory where the
+    step count cannot be known before the run (error control, events). A
+    simulator monitor, called after every step.
+    """
+
+    def __init__(self, system: System, max_steps: int) -> None:
+        if not max_steps > 0:
+            raise ValueError(f"max_steps = {max_steps} is out of range: accepted > 0")
+        self._system = system
+        self._max_steps = int(max_steps)
+        self.steps = 0
+
+    def __call__(self, root_context: Context) -> EventStatus:
+        self.steps += 1
+        if self.steps <= self._max_steps:
+            return EventStatus.DidNothing()
+        return EventStatus.ReachedTermination(
+            self._system,
+            f"max_steps = {self._max_steps} integration steps reached at "
+            f"t = {root_context.get_time():.6g} s (the trace's memory cap; raise max_steps "
+            "or max_step)",
+        )
