@@ -172,6 +172,26 @@ def test_ise_matches_exact_integral(case):
     assert case.run.metrics["ise_deg2s"] == pytest.approx(exact, abs=tol)
 
 
+#: the window the README and the thesis' tables state: ISE and damping effort
+#: over the 4 s after the move starts (a literal, so that a changed default
+#: metrics_window is caught, not followed)
+STATED_WINDOW_S = 4.0
+
+
+def test_ise_and_effort_span_the_stated_four_seconds(case):
+    t0 = case.move_start
+    t1 = t0 + STATED_WINDOW_S
+    exact = math.degrees(1.0) ** 2 * case.exact.ise(t0, t1)
+    abs_e = case.exact.integrate(lambda t, e, wl, wm, b: abs(e), t0, t1)
+    tol = math.degrees(1.0) ** 2 * 2 * (case.state_tolerance() + _hermite_bound(case)) * abs_e
+    assert case.run.metrics["ise_deg2s"] == pytest.approx(exact, abs=tol)
+    # time at full damping inside the window, from the exact solution's segments
+    full = case.scenario.damper.b0 + case.scenario.damper.b_high
+    high = sum(max(0.0, min(seg.t1, t1) - max(seg.t0, t0))
+               for seg in case.exact.segments if seg.b == full)
+    assert case.run.metrics["damping_effort_s"] == pytest.approx(high, abs=1e-5)
+
+
 def test_energy_balance_closes(case):
     """Motor work = arm kinetic + spring + dissipated, to 1e-6 relative."""
     tr = case.trace

@@ -35,8 +35,10 @@ class MetricsSpec:
     command_low: float
     command_high: float
     spring_rate: float
-    window: float = 4.0
-    sample_period: float = 1e-3
+    #: ISE and damping effort span this long after the move starts, s (the
+    #: scenario's ``metrics_window``: no default here, so there is one source)
+    window: float
+    sample_period: float
     ringing_fraction: float = 0.05
     settling_fraction: float = 0.02
 
