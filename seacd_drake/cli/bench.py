@@ -17,7 +17,8 @@ def add_bench_parser(sub) -> None:
     p.add_argument("--scenario", dest="scenarios", action="append", metavar="KIND",
                    help="only this scenario (repeatable; default all)")
     p.add_argument("--strategy", dest="strategies", action="append", metavar="NAME",
-                   help="only this strategy (repeatable; default all)")
+                   help="only this strategy: a name, FILE.py:FACTORY or module:FACTORY "
+                        "(repeatable; default all)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE",
                    help="set a field in every scenario that has it (e.g. duration=8)")

@@ -43,7 +43,8 @@ def add_scenario_args(p: argparse.ArgumentParser, strategy: bool = True) -> None
     and ``--set``."""
     p.add_argument("--scenario", default="ideal", help="scenario kind (ideal, ...)")
     if strategy:
-        p.add_argument("--strategy", default="bang-bang", help="damper strategy name")
+        p.add_argument("--strategy", default="bang-bang",
+                       help="damper strategy: a name, FILE.py:FACTORY or module:FACTORY")
     p.add_argument("--config", help="YAML file of scenario fields over the defaults")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE",
@@ -59,8 +60,9 @@ def scenario_from_args(args: argparse.Namespace) -> Any:
 
 
 def check_strategy(name: str) -> None:
-    """ValueError naming the accepted strategies unless ``name`` is one."""
-    from seacd_drake.controllers import STRATEGIES
+    """ValueError naming the accepted strategies unless ``name`` is one, or a
+    ``FILE.py:FACTORY`` / ``module:FACTORY`` spec that loads (it is then
+    registered under the factory's name)."""
+    from seacd_drake.controllers import resolve_strategy
 
-    if name not in STRATEGIES:
-        raise ValueError(f"strategy = {name!r} is unknown: accepted {', '.join(STRATEGIES)}")
+    resolve_strategy(name)

@@ -13,6 +13,9 @@ def add_compare_parser(sub) -> None:
     p = sub.add_parser("compare", help="all strategies on one scenario: table and plot")
     add_scenario_args(p, strategy=False)
     p.add_argument("--out", default=None, help="output folder (default results/compare-NAME)")
+    p.add_argument("--strategy", dest="strategies", action="append", metavar="NAME",
+                   help="only this strategy: a name, FILE.py:FACTORY or module:FACTORY "
+                        "(repeatable; default passive, locked, bang-bang, trajectory-aware, mpc)")
     p.add_argument("--no-optimal", action="store_true", help="skip the offline optimum")
     p.add_argument("--optimal-step", type=float, default=2e-3,
                    help="grid of the optimal schedule, s")
@@ -20,12 +23,13 @@ def add_compare_parser(sub) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from seacd_drake.studies.compare import write_compare
+    from seacd_drake.studies.compare import COMPARED, write_compare
 
     scenario = scenario_from_args(args)
     out = Path(args.out or Path("results") / f"compare-{scenario.kind}")
     table = write_compare(scenario, out, with_optimal=not args.no_optimal,
                           optimal_step=args.optimal_step,
+                          strategies=args.strategies or COMPARED,
                           progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(table, end="")
     print(f"wrote {out}/compare.md, compare.csv and compare.png", file=sys.stderr)

@@ -23,6 +23,7 @@ from pydrake.systems.analysis import (
     SimulatorStatus,
 )
 
+from seacd_drake.controllers import resolve_strategy
 from seacd_drake.diagrams import BuiltDiagram, build
 from seacd_drake.scenarios import validate
 from seacd_drake.simulation.isolation import (
@@ -99,6 +100,7 @@ def simulate(scenario: Any, strategy: str) -> RunResult:
     ``ValueError``) before anything is built. A run longer than the
     scenario's ``wall_time_limit`` stops with status ``error``."""
     validate(scenario)
+    strategy = resolve_strategy(strategy)  # a FILE.py:FACTORY spec: the factory's name
     built = build(scenario, strategy)
     watchdog = None
     if scenario.simulation.wall_time_limit > 0:

@@ -126,14 +126,12 @@ def _scenario_kinds(names: Sequence[str] | None) -> list[str]:
 
 
 def _strategy_names(names: Sequence[str] | None) -> list[str]:
-    from seacd_drake.controllers import STRATEGIES
+    from seacd_drake.controllers import STRATEGIES, resolve_strategy
 
     if not names:
         return list(STRATEGIES)
-    for name in names:
-        if name not in STRATEGIES:
-            raise ValueError(f"strategy = {name!r} is unknown: accepted {', '.join(STRATEGIES)}")
-    return list(names)
+    # a FILE.py:FACTORY spec becomes the factory's name; a bad one a ValueError
+    return [resolve_strategy(name) for name in names]
 
 
 def overrides_for(kind: str, overrides: Sequence[str]) -> tuple[str, ...]:
@@ -191,6 +189,7 @@ def run_case(case: BenchCase) -> CaseOutcome:
     from building the diagram (the builder's rejection of the pair, with its
     reason): the case is *skipped*. Any other exception is an *error*.
     """
+    from seacd_drake.controllers import StrategySpecError
     from seacd_drake.scenarios import make_scenario
     from seacd_drake.simulation.experiment import simulate
 
@@ -200,6 +199,9 @@ def run_case(case: BenchCase) -> CaseOutcome:
     try:
         scenario = make_scenario(case.scenario, overrides=case.overrides)
         run = simulate(scenario, case.strategy)
+    except StrategySpecError as err:  # a plugin's factory failed: not a rejection
+        row.update(status="error", error=_one_line(err))
+        return CaseOutcome(case, row)
     except ValueError as err:
         row.update(status="skipped", error=_one_line(err))
         return CaseOutcome(case, row)

@@ -24,17 +24,20 @@ EXTRA_COLUMNS = [
 def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
             optimal_step: float = 2e-3, progress=None) -> list:
     """The runs of every strategy (then the optimum, if any) on ``scenario``."""
-    from seacd_drake.controllers import STRATEGIES
+    from seacd_drake.controllers import StrategySpecError, resolve_strategy
     from seacd_drake.simulation.experiment import simulate
     from seacd_drake.studies.optimal import SUPPORTED, optimal_schedule
 
     runs = []
-    names = [s for s in strategies if s in STRATEGIES]
+    # a FILE.py:FACTORY spec becomes the factory's name; a bad one a ValueError
+    names = [resolve_strategy(s) for s in strategies]
     for i, name in enumerate(names, start=1):
         if progress:
             progress(f"[{i}/{len(names)}] {name}")
         try:
             run = simulate(scenario, name)
+        except StrategySpecError:  # a broken plugin is bad input, not a rejection
+            raise
         except ValueError as err:  # e.g. a strategy not offered by this scenario
             if progress:
                 progress(f"  {name}: skipped ({str(err).splitlines()[0]})")
@@ -52,13 +55,13 @@ def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
 
 
 def write_compare(scenario, out: Path, with_optimal: bool = True,
-                  optimal_step: float = 2e-3, progress=None) -> str:
+                  optimal_step: float = 2e-3, progress=None, strategies=COMPARED) -> str:
     """Run :func:`compare` and write ``compare.md``, ``compare.csv`` and
     ``compare.png`` into ``out``; returns the Markdown table."""
     from seacd_drake.report.plots import plot_response
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 
-    runs = compare(scenario, with_optimal=with_optimal, optimal_step=optimal_step,
+    runs = compare(scenario, strategies, with_optimal=with_optimal, optimal_step=optimal_step,
                    progress=progress)
     rows = []
     for run in runs:

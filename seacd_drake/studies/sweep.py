@@ -161,7 +161,7 @@ def _distribution(source: str, name: str, entry: Any) -> Distribution:
 
 
 def _strategies(source: str, value: Any) -> tuple[str, ...]:
-    from seacd_drake.controllers import STRATEGIES
+    from seacd_drake.controllers import STRATEGIES, resolve_strategy
 
     if value == "all":
         return tuple(STRATEGIES)
@@ -169,10 +169,10 @@ def _strategies(source: str, value: Any) -> tuple[str, ...]:
         value = [value]
     if not isinstance(value, list) or not value:
         raise _fail(source, "strategies must be a non-empty list of names, or all")
-    for name in value:
-        if name not in STRATEGIES:
-            raise _fail(source, f"strategy = {name!r} is unknown: accepted "
-                                f"{', '.join(STRATEGIES)}")
+    try:  # a FILE.py:FACTORY spec becomes the factory's name
+        value = [resolve_strategy(name) for name in value]
+    except ValueError as err:
+        raise _fail(source, str(err)) from None
     if len(set(value)) != len(value):
         raise _fail(source, "strategies lists a name twice")
     return tuple(value)
@@ -328,6 +328,7 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     rejects the pair (a ``ValueError`` from building, e.g. a strategy that
     needs a linearizable plant on the test bed), as ``seacd bench`` does.
     """
+    from seacd_drake.controllers import StrategySpecError
     from seacd_drake.simulation.experiment import simulate
 
     start = time.perf_counter()
@@ -341,6 +342,8 @@ def run_task(task: SweepTask) -> dict[str, Any]:
         scenario = make_scenario(task.scenario, overrides=task.overrides)
         try:
             summary = simulate(scenario, task.strategy).summary()
+        except StrategySpecError as err:  # a plugin's factory failed: not a rejection
+            summary = {"status": "error", "error": _error_text(err)}
         except ValueError as err:
             summary = {"status": "skipped", "error": _error_text(err)}
         for key in ("scenario", "strategy"):
