@@ -4,9 +4,8 @@ Third-party strategies, damper laws and scenarios register through Python
 entry points (``[project.entry-points."seacd_drake.strategies"]`` and so on
 in their ``pyproject.toml``). The installed metadata is scanned once per
 process (8 ms, median of 5 fresh processes, against 0.63 s to import the
-simulation layer); each
-registry takes its group from here. This module imports nothing of the
-package, so every layer may use it.
+simulation layer); each registry takes its group from here. This module
+imports nothing of the package, so every layer may use it.
 """
 
 from __future__ import annotations
