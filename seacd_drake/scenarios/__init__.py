@@ -35,10 +35,14 @@ from seacd_drake.scenarios.config import (
     validate,
 )
 from seacd_drake.scenarios.ideal import IdealScenario
+from seacd_drake.scenarios.plugins import load_scenario_plugins
 from seacd_drake.scenarios.testbed import TestbedScenario
 
+#: the kinds of installed plugins (entry points of group seacd_drake.scenarios)
+PLUGIN_SCENARIOS = tuple(load_scenario_plugins())
+
 __all__ = [
-    "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
+    "PLUGIN_SCENARIOS", "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
     "SimulationConfig", "TestbedScenario", "ViscousDamperConfig", "apply_overrides",
     "describe_range", "field_index", "flat_dict", "leaf_fields", "load_yaml",
     "make_scenario", "param", "parse_yaml",

@@ -258,6 +258,8 @@ def validate(scenario: Any) -> Any:
 
 #: scenario kind -> dataclass; each scenario module registers itself
 SCENARIOS: dict[str, type] = {}
+#: plugin scenario kind -> why it could not be loaded (seacd_drake.scenarios.plugins)
+FAILED_PLUGINS: dict[str, str] = {}
 
 
 def register(cls: type) -> type:
@@ -270,6 +272,8 @@ def scenario_class(kind: str) -> type:
     try:
         return SCENARIOS[kind]
     except (KeyError, TypeError):
+        if isinstance(kind, str) and kind in FAILED_PLUGINS:
+            raise ConfigError(FAILED_PLUGINS[kind]) from None
         known = ", ".join(SCENARIOS)
         raise ConfigError(f"scenario = {shown(kind)} is unknown: accepted {known}") from None
 
