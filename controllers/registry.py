@@ -84,7 +84,7 @@ BUILTIN_STRATEGIES: dict[str, StrategyFactory] = {
 }
 
 
-def _entry_point_factory(ep: EntryPoint) -> StrategyFactory:
+def entry_point_factory(ep: EntryPoint) -> StrategyFactory:
     """The factory behind ``ep``, loaded when first called."""
 
     def make(setup: StrategySetup) -> LeafSystem:
@@ -111,7 +111,7 @@ def load_entry_point(ep: EntryPoint) -> StrategyFactory:
 #: every known strategy, by name: built-ins, entry points, resolved specs
 STRATEGIES: dict[str, StrategyFactory] = dict(BUILTIN_STRATEGIES)
 for _ep in plugin_entry_points(ENTRY_POINT_GROUP):
-    STRATEGIES.setdefault(_ep.name, _entry_point_factory(_ep))
+    STRATEGIES.setdefault(_ep.name, entry_point_factory(_ep))
 #: name -> the spec it was resolved from (``FILE.py:FACTORY``, ``module:FACTORY``)
 RESOLVED_SPECS: dict[str, str] = {}
 

@@ -323,3 +323,59 @@ def test_a_factory_that_raises_is_an_error_row_in_bench_and_exit_2_in_compare(
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == (f"seacd: error: strategy = {spec!r}: its factory raised "
                        "RuntimeError: boom")
+
+
+def _entry_point(name: str, value: str, group: str):
+    from importlib.metadata import EntryPoint
+
+    return EntryPoint(name=name, value=value, group=group)
+
+
+def test_a_broken_strategy_entry_point_is_one_line_naming_it(capsys):
+    ep = _entry_point("broken-plugin", "no_such_module_xyz:make", registry.ENTRY_POINT_GROUP)
+    STRATEGIES["broken-plugin"] = registry.entry_point_factory(ep)
+    assert main(["run", "--scenario", "ideal", "--strategy", "broken-plugin"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["seacd: error: strategy = 'broken-plugin' (entry point "
+                   "no_such_module_xyz:make) cannot be loaded: ModuleNotFoundError: "
+                   "No module named 'no_such_module_xyz'"]
+
+
+def test_plugin_scenarios_register_as_builtins_and_a_broken_one_says_why(monkeypatch, example):
+    from seacd_drake.scenarios import ConfigError, config, plugins, scenario_class
+
+    group = plugins.ENTRY_POINT_GROUP
+    eps = [_entry_point("eddy", "seacd_plugin_example.scenario:EddyScenario", group),
+           _entry_point("ideal", "no_such_module_xyz:Cls", group),  # a built-in's name
+           _entry_point("gone", "no_such_module_xyz:Cls", group),
+           _entry_point("misnamed", "seacd_plugin_example.scenario:EddyScenario", group)]
+    monkeypatch.setattr(plugins, "plugin_entry_points", lambda g: eps if g == group else [])
+    monkeypatch.setattr(config, "FAILED_PLUGINS", {})
+    monkeypatch.setattr(plugins, "FAILED_PLUGINS", config.FAILED_PLUGINS)
+    assert plugins.load_scenario_plugins() == ["eddy"]
+    assert scenario_class("eddy").__name__ == "EddyScenario"
+    assert scenario_class("ideal").__name__ == "IdealScenario"  # the built-in stays
+    with pytest.raises(ConfigError, match=r"^scenario = 'gone' \(entry point "
+                       r"no_such_module_xyz:Cls\) cannot be loaded: ModuleNotFoundError"):
+        scenario_class("gone")
+    with pytest.raises(ConfigError, match="is not a scenario class whose kind is 'misnamed'"):
+        scenario_class("misnamed")
+
+
+def test_damper_laws_by_name_and_a_broken_entry_point(monkeypatch):
+    from seacd_drake.systems import damper_laws
+    from seacd_drake.systems.dampers import ViscousDamper
+
+    law = damper_laws.make_damper_law("viscous", b0=1.0, b_high=4.0)
+    assert isinstance(law, ViscousDamper) and law.command_range == (1.0, 5.0)
+    monkeypatch.setitem(damper_laws.DAMPER_LAWS, "gone", _entry_point(
+        "gone", "no_such_module_xyz:Law", damper_laws.ENTRY_POINT_GROUP))
+    with pytest.raises(ValueError, match=r"damper law = 'gone' \(entry point "
+                       r"no_such_module_xyz:Law\) cannot be loaded"):
+        damper_laws.damper_law_class("gone")
+    with pytest.raises(ValueError, match="damper law = 'nope' is unknown: accepted viscous, "
+                       "mr-bingham, mr-bouc-wen, caliper"):
+        damper_laws.damper_law_class("nope")
+    monkeypatch.setitem(damper_laws.DAMPER_LAWS, "not-a-law", lambda: 3.0)
+    with pytest.raises(ValueError, match="made a float, not a DamperLaw"):
+        damper_laws.make_damper_law("not-a-law")
