@@ -33,6 +33,7 @@ from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import EntryPoint
 from pathlib import Path
+from types import ModuleType
 from typing import Protocol
 
 from pydrake.systems.framework import LeafSystem, System
@@ -122,7 +123,7 @@ def is_spec(text: str) -> bool:
     return bool(sep and source and attr)
 
 
-def _load_source(spec: str, source: str) -> object:
+def _load_source(spec: str, source: str) -> ModuleType:
     """The module a spec's ``source`` names: a ``.py`` file or a module path."""
     if source.endswith(".py") or "/" in source or os.sep in source:
         path = Path(source).expanduser()

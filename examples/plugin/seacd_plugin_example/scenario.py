@@ -44,4 +44,7 @@ class EddyScenario(IdealScenario):
 
     kind: ClassVar[str] = "eddy"
     diagram_kind: ClassVar[str] = "ideal"
-    damper: EddyDamperConfig = dc.field(default_factory=EddyDamperConfig)
+    # a new damper config in place of the ideal one's (the diagram reads only
+    # damper_law() and command_range(), which the base class derives from it)
+    damper: EddyDamperConfig = dc.field(  # type: ignore[assignment]
+        default_factory=EddyDamperConfig)

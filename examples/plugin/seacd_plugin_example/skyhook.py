@@ -49,9 +49,9 @@ class SkyhookDamperController(LeafSystem):
         return self._high if wl * (wl - wm) > 0.0 else self._low
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        _, wl, _, wm = self._joint_state.Eval(context)
+        joints = self._joint_state.Eval(context)  # [thl, wl, thm, wm]
         discrete_state.get_mutable_vector(self._command).SetAtIndex(
-            0, self.command_for(float(wl), float(wm)))
+            0, self.command_for(float(joints[1]), float(joints[3])))
 
 
 def make_skyhook(setup: StrategySetup) -> SkyhookDamperController:
