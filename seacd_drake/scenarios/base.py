@@ -21,6 +21,9 @@ class Scenario:
 
     #: the scenario's name on the command line and in tables
     kind: ClassVar[str]
+    #: the built-in diagram a scenario without a builder of its own uses
+    #: (e.g. a plugin scenario wired like ``ideal``), or None
+    diagram_kind: ClassVar[str | None] = None
     #: arm (load) inertia, kg·m², and spring rate, N·m/rad
     Jl: float
     k: float
