@@ -30,6 +30,7 @@ import itertools
 import json
 import math
 import os
+import re
 import socket
 import sys
 import time
@@ -42,7 +43,7 @@ import yaml
 
 from seacd_drake.progress import ProgressBar
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
-from seacd_drake.scenarios.config import get_value
+from seacd_drake.scenarios.config import get_value, shown
 from seacd_drake.workers import resilient_map, terminate_as_interrupt
 
 #: columns that say where and how long a run took: they differ between
@@ -130,32 +131,46 @@ def _as_text(value: Any) -> str:
     return str(value)
 
 
+#: the values a spec may give a field: YAML scalars (a list or mapping is no
+#: field's value, and an alias bomb is one)
+SCALARS = (bool, int, float, str)
+
+
+def _scalar(source: str, where: str, value: Any) -> Any:
+    if value is None or not isinstance(value, SCALARS):
+        raise _fail(source, f"{where} = {shown(value)} is not accepted: a number, "
+                            f"true/false or a name")
+    return value
+
+
 def _number_pair(source: str, name: str, kind: str, value: Any) -> tuple[float, float]:
     ok = (isinstance(value, list | tuple) and len(value) == 2
           and all(isinstance(v, int | float) and not isinstance(v, bool)
                   and math.isfinite(v) for v in value))
     if not ok or value[0] > value[1]:
-        raise _fail(source, f"random field {name}: {kind} = {value!r} is not accepted: "
-                            f"[low, high] with low <= high")
+        raise _fail(source, f"random field {name}: {kind} = {shown(value)} is not "
+                            f"accepted: [low, high] with low <= high")
     if kind == "log_range" and value[0] <= 0:
-        raise _fail(source, f"random field {name}: log_range = {value!r} is not accepted: "
-                            f"0 < low <= high")
+        raise _fail(source, f"random field {name}: log_range = {shown(value)} is not "
+                            f"accepted: 0 < low <= high")
     return float(value[0]), float(value[1])
 
 
 def _distribution(source: str, name: str, entry: Any) -> Distribution:
     if not isinstance(entry, dict) or len(entry) != 1 or next(iter(entry)) not in DISTRIBUTIONS:
-        raise _fail(source, f"random field {name} = {entry!r} is not accepted: a mapping with "
-                            f"one of {', '.join(DISTRIBUTIONS)}")
+        raise _fail(source, f"random field {name} = {shown(entry)} is not accepted: a mapping "
+                            f"with one of {', '.join(DISTRIBUTIONS)}")
     kind, value = next(iter(entry.items()))
     if kind == "choices":
         if not isinstance(value, list) or not value:
             raise _fail(source, f"random field {name}: choices must be a non-empty list")
-        return Distribution(kind, tuple(value))
+        return Distribution(kind, tuple(_scalar(source, f"random field {name}: choice", v)
+                                        for v in value))
     lo, hi = _number_pair(source, name, kind, value)
     if kind == "integers":
         if lo != int(lo) or hi != int(hi):
-            raise _fail(source, f"random field {name}: integers = {value!r} must be integers")
+            raise _fail(source, f"random field {name}: integers = {shown(value)} must be "
+                                f"integers")
         return Distribution(kind, (int(lo), int(hi)))
     return Distribution(kind, (lo, hi))
 
@@ -170,8 +185,8 @@ def _strategies(source: str, value: Any) -> tuple[str, ...]:
     if not isinstance(value, list) or not value:
         raise _fail(source, "strategies must be a non-empty list of names, or all")
     for name in value:
-        if name not in STRATEGIES:
-            raise _fail(source, f"strategy = {name!r} is unknown: accepted "
+        if not isinstance(name, str) or name not in STRATEGIES:
+            raise _fail(source, f"strategy = {shown(name)} is unknown: accepted "
                                 f"{', '.join(STRATEGIES)}")
     if len(set(value)) != len(value):
         raise _fail(source, "strategies lists a name twice")
@@ -182,29 +197,33 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
     """Check a loaded spec mapping; ``ConfigError`` names what is wrong."""
     if not isinstance(data, dict):
         raise _fail(source, "must be a mapping (scenario, strategies, set, grid, random)")
-    unknown = set(data) - {"scenario", "strategies", "set", "grid", "random", "description"}
+    unknown = [k for k in data
+               if k not in ("scenario", "strategies", "set", "grid", "random", "description")]
     if unknown:
-        raise _fail(source, f"unknown keys {sorted(unknown)}: accepted scenario, strategies, "
-                            f"set, grid, random, description")
+        raise _fail(source, f"unknown keys {shown(sorted(map(str, unknown)))}: accepted "
+                            f"scenario, strategies, set, grid, random, description")
     if "scenario" not in data:
         raise _fail(source, "needs a scenario")
-    kind = str(data["scenario"])
+    if not isinstance(data["scenario"], str):
+        raise _fail(source, f"scenario = {shown(data['scenario'])} is not accepted: a name")
+    kind = data["scenario"]
     try:
         index = field_index(scenario_class(kind))
     except ConfigError as err:
         raise _fail(source, str(err)) from None
     strategies = _strategies(source, data.get("strategies", "all"))
 
-    def check_field(name: str, where: str) -> str:
-        if name not in index:
-            raise _fail(source, f"{where} field {name!r} is unknown for scenario {kind!r}: "
-                                f"accepted {', '.join(sorted(index))}")
+    def check_field(name: Any, where: str) -> str:
+        if not isinstance(name, str) or name not in index:
+            raise _fail(source, f"{where} field {shown(name)} is unknown for scenario "
+                                f"{kind!r}: accepted {', '.join(sorted(index))}")
         return name
 
     fixed = data.get("set") or {}
     if not isinstance(fixed, dict):
         raise _fail(source, "set must be a mapping of field: value")
-    fixed_items = tuple((check_field(k, "set"), v) for k, v in fixed.items())
+    fixed_items = tuple((check_field(k, "set"), _scalar(source, f"set field {k}", v))
+                        for k, v in fixed.items())
     grid = data.get("grid") or {}
     if not isinstance(grid, dict):
         raise _fail(source, "grid must be a mapping of field: list of values")
@@ -213,7 +232,8 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
         check_field(name, "grid")
         if not isinstance(values, list) or not values:
             raise _fail(source, f"grid field {name} must be a non-empty list of values")
-        grid_items.append((name, tuple(values)))
+        grid_items.append((name, tuple(_scalar(source, f"grid field {name}: value", v)
+                                       for v in values)))
     random_fields: list[tuple[str, Distribution]] = []
     count, seed = 0, 0
     if "random" in data:
@@ -222,10 +242,11 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
             raise _fail(source, "random must be a mapping with count, seed and fields")
         count, seed = rnd.get("count"), rnd.get("seed", 0)
         if not isinstance(count, int) or isinstance(count, bool) or not 1 <= count <= 10**6:
-            raise _fail(source, f"random count = {count!r} is out of range: accepted an "
-                                f"integer from 1 to 1000000")
+            raise _fail(source, f"random count = {shown(count)} is out of range: accepted "
+                                f"an integer from 1 to 1000000")
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-            raise _fail(source, f"random seed = {seed!r} is not accepted: an integer >= 0")
+            raise _fail(source, f"random seed = {shown(seed)} is not accepted: an integer "
+                                f">= 0")
         fields = rnd.get("fields")
         if not isinstance(fields, dict) or not fields:
             raise _fail(source, "random needs fields: a mapping of field: distribution")
@@ -245,16 +266,23 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and check a YAML spec file."""
     path = Path(path)
+    where = repr(str(path))
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"sweep spec {where} is not UTF-8 text (byte {err.start} is "
+                          f"{err.object[err.start]:#04x})") from None
     except OSError as err:
-        raise ConfigError(f"sweep spec {str(path)!r} cannot be read: {err.strerror}") from None
+        raise ConfigError(f"sweep spec {where} cannot be read: {err.strerror or err}") from None
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        first = str(err).splitlines()[0]
-        raise ConfigError(f"sweep spec {str(path)!r} is not valid YAML: {first}") from None
-    return parse_spec(data, repr(str(path)))
+    except RecursionError:
+        raise ConfigError(f"sweep spec {where} is not valid YAML: nested too deeply") from None
+    except Exception as err:  # YAMLError, and ValueError from bad timestamps
+        lines = str(err).strip().splitlines() or [type(err).__name__]
+        raise ConfigError(f"sweep spec {where} is not valid YAML: "
+                          f"{shown(lines[0])[1:-1]}") from None
+    return parse_spec(data, where)
 
 
 # ---------------------------------------------------------------- tasks
@@ -269,8 +297,38 @@ def _width(n: int, least: int) -> int:
     return max(least, len(str(max(n - 1, 0))))
 
 
-def expand(spec: SweepSpec) -> list[SweepTask]:
-    """Every run of the spec, in run-id order.
+#: runs a spec may expand to unless ``max_runs`` (``--max-runs``) says more:
+#: the run list is held in memory (about 1 kB a run), and 100,000 runs of
+#: 0.3 s are some 8 hours on one core
+MAX_RUNS = 100_000
+
+
+def count_runs(spec: SweepSpec) -> int:
+    """How many runs ``spec`` expands to: grid points x samples x strategies
+    (an exact integer, computed without building anything)."""
+    return math.prod(len(v) for _, v in spec.grid) * max(spec.count, 1) * len(spec.strategies)
+
+
+def check_size(spec: SweepSpec, max_runs: int | None = None) -> int:
+    """The run count of ``spec``, or ``ConfigError`` naming the fields and the
+    figure when it is over ``max_runs`` (default :data:`MAX_RUNS`)."""
+    cap = MAX_RUNS if max_runs is None else max_runs
+    runs = count_runs(spec)
+    if runs > cap:
+        parts = [f"{name} ({len(values)} values)" for name, values in spec.grid]
+        if spec.has_random:
+            parts.append(f"random count {spec.count}")
+        parts.append(f"{len(spec.strategies)} strategies")
+        figure = f"{runs:,}" if runs < 10**15 else f"{runs:.3e}"
+        raise ConfigError(f"sweep spec: {' x '.join(parts)} = {figure} runs, over the cap of "
+                          f"{cap:,}: narrow the spec, or raise the cap with --max-runs")
+    return runs
+
+
+def expand(spec: SweepSpec, max_runs: int | None = None) -> list[SweepTask]:
+    """Every run of the spec, in run-id order; a spec of more than
+    ``max_runs`` runs (default :data:`MAX_RUNS`) is refused before the list
+    is built (:func:`check_size`).
 
     Grid points are the product of the grid lists in spec order. Random
     samples come from one ``numpy`` PCG64 generator seeded with ``seed``: one
@@ -279,6 +337,7 @@ def expand(spec: SweepSpec) -> list[SweepTask]:
     the strategies or on the grid. ``scale`` multiplies the field's value
     at the grid point (else its fixed or default value).
     """
+    check_size(spec, max_runs)
     fixed = [f"{k}={_as_text(v)}" for k, v in spec.fixed]
     grid_names = [name for name, _ in spec.grid]
     grid_points = list(itertools.product(*(values for _, values in spec.grid))) or [()]
@@ -357,11 +416,20 @@ def run_task(task: SweepTask) -> dict[str, Any]:
 
 # ---------------------------------------------------------------- storage
 
+#: columns read back as text whatever they hold: a ``params_hash`` of all
+#: digits, or digits with one ``e``, is not a number
+TEXT_COLUMNS = ("run_id", "params_hash", "scenario", "strategy", "status", "error", "worker")
+#: the values of ``status``
+STATUSES = ("ok", "error", "skipped")
 
-def _cell(text: str) -> Any:
-    """A CSV cell back to a value: "" is None, numbers are numbers."""
+
+def _cell(text: str, column: str = "") -> Any:
+    """A CSV cell back to a value: "" is None, text columns stay text,
+    numbers are numbers."""
     if text == "":
         return None
+    if column in TEXT_COLUMNS:
+        return text
     for kind in (int, float):
         try:
             return kind(text)
@@ -379,96 +447,228 @@ def _columns(rows: Iterable[dict]) -> list[str]:
     return keys + list(TIMING_COLUMNS)
 
 
-def _write_csv_atomic(path: Path, rows: Sequence[dict], keys: Sequence[str]) -> None:
+def _not_ours(path: Path, why: str) -> ConfigError:
+    return ConfigError(f"--out {repr(str(path))} is not a sweep file of this project ({why}): "
+                       f"it is left as it is; use another --out")
+
+
+def _check_row(path: Path, where: str, row: Any) -> str:
+    """The run id of a stored row; a row without one is not ours."""
+    if not isinstance(row, dict):
+        raise _not_ours(path, f"{where} is not a row")
+    for key in ("run_id", "params_hash"):
+        if not isinstance(row.get(key), str) or not row[key]:
+            raise _not_ours(path, f"{where} has no {key}")
+    if row.get("status") not in STATUSES:
+        raise _not_ours(path, f"{where} has status {shown(row.get('status'))}, "
+                              f"not one of {', '.join(STATUSES)}")
+    return row["run_id"]
+
+
+def _csv_text(value: Any) -> Any:
+    """A value as a CSV cell on one line (every row is one line, so a torn
+    write is a torn last line)."""
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value.replace("\r", " ").replace("\n", " ")
+    return value
+
+
+def _write_csv_atomic(path: Path, rows: Iterable[dict], keys: Sequence[str]) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+    with open(tmp, "w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, fieldnames=list(keys), lineterminator="\n")
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: "" if row.get(k) is None else row.get(k) for k in keys})
+            writer.writerow({k: _csv_text(row.get(k)) for k in keys})
     os.replace(tmp, path)
 
 
-def _read_csv(path: Path) -> list[dict]:
-    """Complete rows of a CSV file; a torn last line (an interrupted write)
-    is cut off the file, so the run is redone."""
-    if not path.exists():
-        return []
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        cut = data.rfind(b"\n") + 1
-        with open(path, "r+b") as f:
-            f.truncate(cut)
-        data = data[:cut]
-    lines = data.decode().splitlines()
+def _split_lines(data: bytes) -> tuple[list[bytes], int]:
+    """Complete lines of ``data`` and the length of the part they cover
+    (a torn last line, without its newline, lies beyond it)."""
+    end = data.rfind(b"\n") + 1
+    return data[:end].split(b"\n")[:-1], end
+
+
+def _csv_line(line: bytes, width: int) -> list[str]:
+    """One CSV line's cells; ``ValueError`` says why it is not a row of
+    ``width`` cells."""
+    try:
+        text = line.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError("not UTF-8 text") from None
+    try:
+        cells = next(csv.reader([text]), [])
+    except csv.Error as err:
+        raise ValueError(str(err)) from None
+    if len(cells) != width:
+        raise ValueError(f"{len(cells)} cells where its header has {width}")
+    return cells
+
+
+def _parse_csv(path: Path) -> tuple[dict[str, dict], list[str], int]:
+    """The rows of a sweep CSV (the latest per run id), its header, and the
+    byte length of its trustworthy part.
+
+    A torn last line (an interrupted write) or a last line that is not a
+    row (garbage, NUL bytes) lies beyond that length, so its run is redone.
+    Anything else that is not this project's sweep file is refused, never
+    overwritten: no header of its columns, an earlier line that is not a
+    row, a header with no rows. An empty file is a new one.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise ConfigError(f"--out {repr(str(path))} cannot be read: {err.strerror}") from None
+    if not data:
+        return {}, [], 0
+    lines, end = _split_lines(data)
     if not lines:
-        return []
-    reader = csv.reader(lines)
-    header = next(reader)
-    rows = []
-    for cells in reader:
-        if len(cells) == len(header):
-            rows.append({k: _cell(v) for k, v in zip(header, cells, strict=True)})
-    return rows
+        raise _not_ours(path, "no complete header line")
+    try:
+        header = next(csv.reader([lines[0].decode("utf-8")]), [])
+    except UnicodeDecodeError:
+        raise _not_ours(path, "line 1 is not UTF-8 text") from None
+    except csv.Error as err:
+        raise _not_ours(path, f"line 1 is not a CSV header: {err}") from None
+    n_id, n_time = len(ID_COLUMNS), len(TIMING_COLUMNS)
+    if (tuple(header[:n_id]) != ID_COLUMNS or tuple(header[-n_time:]) != TIMING_COLUMNS
+            or len(set(header)) != len(header)):
+        raise _not_ours(path, "its header is not run_id, params_hash, ... worker")
+    if len(lines) == 1:
+        raise _not_ours(path, "a header with no rows")
+    rows: dict[str, dict] = {}
+    for number, line in enumerate(lines[1:], start=2):
+        last = number == len(lines)
+        try:
+            cells = _csv_line(line, len(header))
+            row = {k: _cell(v, k) for k, v in zip(header, cells, strict=True)}
+            run_id = _check_row(path, f"line {number}", row)
+        except (ValueError, ConfigError) as err:
+            if last:  # garbled by an interruption: dropped, its run redone
+                end -= len(line) + 1
+                break
+            if isinstance(err, ConfigError):
+                raise
+            raise _not_ours(path, f"line {number}: {repr(str(err))[1:-1]}") from None
+        rows.pop(run_id, None)
+        rows[run_id] = row
+    return rows, header, end
 
 
 class CsvRows:
     """Rows in a CSV file, appended as they finish. A row with a column the
     header lacks (a strategy with extra metrics) rewrites the file once with
-    the wider header, atomically."""
+    the wider header, atomically. ``rows`` holds the latest row per run id."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self.rows = _read_csv(path)
-        self.keys = _columns(self.rows) if self.rows else []
+        self.rows, header, end = _parse_csv(path) if path.exists() else ({}, [], 0)
+        if path.exists() and end < path.stat().st_size:
+            with open(path, "r+b") as f:
+                f.truncate(end)
+        self.keys = header if self.rows else []
 
     def add(self, row: dict) -> None:
-        self.rows.append(row)
+        self.rows.pop(row["run_id"], None)
+        self.rows[row["run_id"]] = row
         if not self.keys or set(row) - set(self.keys):
-            self.keys = _columns(self.rows)
-            _write_csv_atomic(self.path, self.rows, self.keys)
+            self.keys = _columns(self.rows.values())
+            _write_csv_atomic(self.path, self.rows.values(), self.keys)
             return
-        with open(self.path, "a", newline="") as f:
+        with open(self.path, "a", newline="", encoding="utf-8") as f:
             csv.DictWriter(f, fieldnames=self.keys, lineterminator="\n").writerow(
-                {k: "" if row.get(k) is None else row.get(k) for k in self.keys})
+                {k: _csv_text(row.get(k)) for k in self.keys})
 
     def finish(self, rows: Sequence[dict]) -> None:
         _write_csv_atomic(self.path, rows, _columns(rows))
 
 
+def _read_journal(path: Path, journal: Path) -> tuple[dict[str, dict], int]:
+    """Rows of a Parquet sweep's JSON-lines journal (latest per run id) and
+    the byte length of its trustworthy part (see :func:`_parse_csv`)."""
+    try:
+        data = journal.read_bytes()
+    except OSError as err:
+        raise ConfigError(f"--out {repr(str(path))}: its journal cannot be read: "
+                          f"{err.strerror}") from None
+    lines, end = _split_lines(data)
+    rows: dict[str, dict] = {}
+    for number, line in enumerate(lines, start=1):
+        where = f"journal {journal.name} line {number}"
+        try:
+            try:
+                row = json.loads(line)
+            except RecursionError:
+                raise ValueError("nested too deeply") from None
+            run_id = _check_row(path, where, row)
+        except (ValueError, ConfigError) as err:
+            if number == len(lines):
+                end -= len(line) + 1
+                break
+            if isinstance(err, ConfigError):
+                raise
+            raise _not_ours(path, f"{where} is not JSON: "
+                                  f"{shown(str(err).splitlines()[0])[1:-1]}") from None
+        rows.pop(run_id, None)
+        rows[run_id] = row
+    return rows, end
+
+
+def _read_parquet(path: Path) -> dict[str, dict]:
+    """Rows of a finished Parquet sweep file; another file is refused."""
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except Exception as err:  # ArrowInvalid, OSError: not Parquet, or unreadable
+        raise _not_ours(path, f"not readable as Parquet: "
+                              f"{shown(str(err).splitlines()[0] if str(err) else '')[1:-1]}"
+                        ) from None
+    names = table.column_names
+    n_id, n_time = len(ID_COLUMNS), len(TIMING_COLUMNS)
+    if tuple(names[:n_id]) != ID_COLUMNS or tuple(names[-n_time:]) != TIMING_COLUMNS:
+        raise _not_ours(path, "its columns are not run_id, params_hash, ... worker")
+    rows: dict[str, dict] = {}
+    for number, row in enumerate(table.to_pylist(), start=1):
+        run_id = _check_row(path, f"row {number}", row)
+        rows.pop(run_id, None)
+        rows[run_id] = row
+    return rows
+
+
 class ParquetRows:
     """Rows in a Parquet file. Parquet cannot be appended to, so finished rows
     go to a JSON-lines journal beside it (``FILE.parquet.partial.jsonl``),
-    and the Parquet file is written when the sweep is complete."""
+    and the Parquet file is written when the sweep is complete. A journal
+    row overrides the Parquet file's row of the same run id."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, repair: bool = True) -> None:
         try:
             import pyarrow  # noqa: F401
         except ImportError:
             raise ConfigError(f"writing Parquet needs pyarrow: {MISSING_EXTRA} "
                               f"(or use a .csv output)") from None
         self.path = path
-        self.journal = path.with_name(path.name + ".partial.jsonl")
-        self.rows: list[dict] = []
-        if path.exists():
-            import pyarrow.parquet as pq
-
-            self.rows = pq.read_table(path).to_pylist()
+        self.journal = journal_path(path)
+        self.rows: dict[str, dict] = {}
+        if path.exists() and path.stat().st_size > 0:
+            self.rows = _read_parquet(path)
         if self.journal.exists():
-            data = self.journal.read_bytes()
-            complete = data[: data.rfind(b"\n") + 1]
-            if len(complete) != len(data):
+            journal_rows, end = _read_journal(path, self.journal)
+            if repair and end < self.journal.stat().st_size:
                 with open(self.journal, "r+b") as f:
-                    f.truncate(len(complete))
-            seen = {r["run_id"] for r in self.rows}
-            for line in complete.decode().splitlines():
-                row = json.loads(line)
-                if row["run_id"] not in seen:
-                    self.rows.append(row)
+                    f.truncate(end)
+            for run_id, row in journal_rows.items():
+                self.rows.pop(run_id, None)
+                self.rows[run_id] = row
 
     def add(self, row: dict) -> None:
-        self.rows.append(row)
-        with open(self.journal, "a") as f:
+        self.rows.pop(row["run_id"], None)
+        self.rows[row["run_id"]] = row
+        with open(self.journal, "a", encoding="utf-8") as f:
             f.write(json.dumps(_json_safe(row)) + "\n")
 
     def finish(self, rows: Sequence[dict]) -> None:
@@ -483,6 +683,11 @@ class ParquetRows:
         self.journal.unlink(missing_ok=True)
 
 
+def journal_path(path: Path) -> Path:
+    """Where a Parquet sweep journals its rows until it completes."""
+    return path.with_name(path.name + ".partial.jsonl")
+
+
 def _json_safe(value: Any) -> Any:
     if isinstance(value, dict):
         return {k: _json_safe(v) for k, v in value.items()}
@@ -493,20 +698,111 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def open_rows(path: str | Path) -> CsvRows | ParquetRows:
-    """The row store for ``path`` by its suffix (.csv or .parquet)."""
+def _check_out(path: Path) -> None:
+    if path.suffix not in (".csv", ".parquet", ".pq"):
+        raise ConfigError(f"--out {repr(str(path))} is not accepted: a .csv or .parquet file")
+    if path.is_dir():
+        raise ConfigError(f"--out {repr(str(path))} is a directory: a .csv or .parquet file")
+
+
+def open_rows(path: str | Path, repair: bool = True) -> CsvRows | ParquetRows:
+    """The row store for ``path`` by its suffix (.csv or .parquet); with
+    ``repair`` a torn or garbled last line is cut off the file (hold the
+    :class:`OutputLock` for that)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    _check_out(path)
     if path.suffix == ".csv":
+        if not repair:
+            rows, _, _ = _parse_csv(path) if path.exists() else ({}, [], 0)
+            store = CsvRows.__new__(CsvRows)
+            store.path, store.rows, store.keys = path, rows, []
+            return store
         return CsvRows(path)
-    if path.suffix in (".parquet", ".pq"):
-        return ParquetRows(path)
-    raise ConfigError(f"--out {str(path)!r} is not accepted: a .csv or .parquet file")
+    return ParquetRows(path, repair)
 
 
 def read_rows(path: str | Path) -> list[dict]:
-    """The rows of a finished (or partial) sweep file, typed."""
-    return list(open_rows(path).rows)
+    """The rows of a finished (or partial) sweep file, typed, in run order;
+    the file is not changed (a sweep may be writing it)."""
+    rows = open_rows(path, repair=False).rows
+    return [rows[k] for k in sorted(rows)]
+
+
+class OutputLock:
+    """An exclusive lock on a sweep's output: ``OUT.lock`` beside it, holding
+    the holder's pid and host, locked with ``fcntl.lockf``. The kernel drops
+    the lock when its process ends however it ends, so a dead holder blocks
+    nobody (its stale file is taken over); a POSIX lock is not inherited by
+    forked workers."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.path = out.with_name(out.name + ".lock")
+        self.fd: int | None = None
+
+    def holder(self) -> str:
+        """What the lock file says of its holder."""
+        try:
+            text = self.path.read_text(encoding="utf-8", errors="replace").strip()
+        except OSError:
+            text = ""
+        return text or "a process that has not written its pid yet"
+
+    def acquire(self) -> None:
+        """Take the lock, or raise ``ConfigError`` naming its holder."""
+        import fcntl
+
+        where = repr(str(self.out))
+        try:
+            self.out.parent.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:
+            raise ConfigError(f"--out {where} cannot be written: a part of its folder is "
+                              f"a file, not a directory") from None
+        except OSError as err:
+            raise ConfigError(f"--out {where} cannot be written: "
+                              f"{err.strerror or err}") from None
+        try:
+            while True:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+                try:
+                    fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    os.close(fd)
+                    raise ConfigError(
+                        f"--out {where} is in use by another sweep ({self.holder()}, lock "
+                        f"file {repr(str(self.path))}): wait for it or use another --out"
+                    ) from None
+                try:  # the holder may have removed the file between open and lock
+                    same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+                except FileNotFoundError:
+                    same = False
+                if same:
+                    break
+                os.close(fd)
+            os.ftruncate(fd, 0)
+            os.write(fd, f"pid {os.getpid()} on host {socket.gethostname()}\n".encode())
+        except OSError as err:
+            raise ConfigError(f"--out {where} cannot be written: "
+                              f"{err.strerror or err}") from None
+        self.fd = fd
+
+    def release(self) -> None:
+        """Remove the lock file and drop the lock."""
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+
+    def __enter__(self) -> OutputLock:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
 
 
 # ---------------------------------------------------------------- summary
@@ -593,15 +889,61 @@ def _dask():
     return distributed
 
 
-def _check_scheduler(scheduler: str) -> None:
-    if scheduler != "local" and not scheduler.startswith(("tcp://", "tls://")):
-        raise ConfigError(f"--scheduler = {scheduler!r} is not accepted: local, "
-                          f"tcp://HOST:PORT or tls://HOST:PORT")
+#: seconds each network step of ``--scheduler`` (connect, handshake, first
+#: reply) may take before the sweep gives up with one line
+SCHEDULER_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
+
+
+def check_scheduler(scheduler: str) -> None:
+    """Refuse an address this command cannot use, before anything runs:
+    ``local`` or ``tcp://HOST:PORT`` (``tls://`` needs certificates and keys
+    that ``seacd sweep`` does not take: tunnel the scheduler's port instead)."""
+    if scheduler.startswith("tls://"):
+        raise ConfigError(f"--scheduler = {shown(scheduler)} is not accepted: tls:// needs "
+                          f"TLS certificates this command does not take; use local or "
+                          f"tcp://HOST:PORT (e.g. through an SSH tunnel)")
+    match = _ADDRESS.fullmatch(scheduler)
+    if scheduler != "local" and (match is None or not 1 <= int(match[2]) <= 65535):
+        raise ConfigError(f"--scheduler = {shown(scheduler)} is not accepted: local or "
+                          f"tcp://HOST:PORT with a port from 1 to 65535")
     _dask()
 
 
+def probe_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
+    """Connect to ``address``, do Dask's handshake and ask its identity, the
+    whole within ``timeout_s``; else ``ConfigError`` naming the address.
+
+    ``distributed.Client``'s own timeout covers the TCP connect only: a port
+    that accepts and never speaks Dask (an HTTP server, a silent socket)
+    held it for minutes.
+    """
+    import asyncio
+
+    from distributed.core import rpc
+
+    async def identity() -> Any:
+        async with rpc(address, timeout=timeout_s) as remote:
+            return await remote.identity()
+
+    try:
+        reply = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+    except (TimeoutError, asyncio.TimeoutError):
+        raise ConfigError(f"--scheduler {address}: no Dask reply within {timeout_s:g} s "
+                          f"(is a Dask scheduler listening there?)") from None
+    except Exception as err:  # OSError, a comm or protocol error: one line
+        text = str(err).strip().splitlines()
+        raise ConfigError(f"--scheduler {address}: cannot connect "
+                          f"({text[0] if text else type(err).__name__})") from None
+    kind = reply.get("type") if isinstance(reply, dict) else None
+    if kind != "Scheduler":
+        raise ConfigError(f"--scheduler {address}: the reply is not a Dask scheduler's "
+                          f"(type {shown(kind)})")
+
+
 def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
-              on_row: Callable[[dict], None]) -> None:
+              on_row: Callable[[dict], None],
+              timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
     distributed = _dask()
     cluster = None
     if scheduler == "local":
@@ -612,8 +954,9 @@ def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
             dashboard_address=None, silence_logs=logging.ERROR)
         client = distributed.Client(cluster)
     else:
+        probe_scheduler(scheduler, timeout_s)
         try:
-            client = distributed.Client(scheduler, timeout="10s")
+            client = distributed.Client(scheduler, timeout=f"{timeout_s}s")
         except OSError as err:
             raise ConfigError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     try:
@@ -635,7 +978,9 @@ def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
 
 @dc.dataclass
 class SweepReport:
-    """What a sweep did: runs in the spec, resumed, run now, failed."""
+    """What a sweep did: ``ran`` and ``failed`` count this call's runs,
+    ``resumed`` the rows it kept from the file (``retried`` error rows it
+    ran again), ``rows`` what the file holds at the end (one per run id)."""
 
     path: Path
     total: int
@@ -644,67 +989,87 @@ class SweepReport:
     failed: int
     wall_s: float
     rows: list[dict]
+    retried: int = 0
+
+    @property
+    def held(self) -> int:
+        """Rows in the file: one per run id."""
+        return len(self.rows)
+
+    @property
+    def errors(self) -> int:
+        """Rows in the file with status ``error`` (this call's and kept ones)."""
+        return sum(r.get("status") == "error" for r in self.rows)
 
     @property
     def complete(self) -> bool:
-        return self.resumed + self.ran == self.total
+        return self.held == self.total
 
     @property
     def runs_per_s(self) -> float:
         return self.ran / self.wall_s if self.wall_s > 0 else math.nan
 
 
-def _check_resumable(existing: Sequence[dict], planned: dict[str, SweepTask],
+def _check_resumable(existing: Iterable[dict], planned: dict[str, SweepTask],
                      path: Path) -> None:
     for row in existing:
         task = planned.get(str(row.get("run_id")))
         if task is None or str(row.get("params_hash")) != task.params_hash:
             raise ConfigError(
-                f"--out {str(path)!r} holds rows of another spec (run {row.get('run_id')!r} "
-                f"differs from this spec's): use another --out or remove the file")
+                f"--out {repr(str(path))} holds rows of another spec (run "
+                f"{shown(row.get('run_id'))} differs from this spec's): use another --out "
+                f"or remove the file")
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, retry_errors: bool = False,
-              progress: bool = True) -> SweepReport:
-    """Run every task of ``spec`` not yet in ``out``; see the module doc."""
+              progress: bool = True, max_runs: int | None = None,
+              scheduler_timeout_s: float = SCHEDULER_TIMEOUT_S) -> SweepReport:
+    """Run every task of ``spec`` not yet in ``out``; see the module doc.
+
+    The output is locked (:class:`OutputLock`) from before it is read until
+    it is rewritten in run order at the end, so two sweeps never share it.
+    """
     start = time.perf_counter()
     if scheduler:
-        _check_scheduler(scheduler)
-    tasks = expand(spec)
+        check_scheduler(scheduler)
+    out = Path(out)
+    _check_out(out)
+    tasks = expand(spec, max_runs=max_runs)
     planned = {t.run_id: t for t in tasks}
-    store = open_rows(out)
-    _check_resumable(store.rows, planned, store.path)
-    if retry_errors:
-        store.rows = [r for r in store.rows if r.get("status") != "error"]
-    done = {str(r["run_id"]) for r in store.rows}
-    todo = [t for t in tasks if t.run_id not in done]
-    workers = workers or os.cpu_count() or 1
-    bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null())
-    failed = 0
+    with OutputLock(out):
+        store = open_rows(out)
+        _check_resumable(store.rows.values(), planned, store.path)
+        retry = {k for k, r in store.rows.items() if retry_errors and r.get("status") == "error"}
+        done = set(store.rows) - retry
+        todo = [t for t in tasks if t.run_id not in done]
+        workers = workers or os.cpu_count() or 1
+        bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null())
+        ran = failed = 0
 
-    def on_row(row: dict) -> None:
-        nonlocal failed
-        store.add(row)
-        failed += row["status"] == "error"
-        bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok" else f" ({row['status']})"))
+        def on_row(row: dict) -> None:
+            nonlocal ran, failed
+            store.add(row)
+            ran += 1
+            failed += row["status"] == "error"
+            bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok"
+                                              else f" ({row['status']})"))
 
-    try:
-        if not todo:
-            pass
-        elif scheduler:
-            _run_dask(todo, scheduler, workers, on_row)
-        elif workers <= 1 or len(todo) == 1:
-            _run_local(todo, on_row)
-        else:
-            _run_processes(todo, min(workers, len(todo)), on_row)
-    finally:
-        bar.close()
-    wall = time.perf_counter() - start
-    rows = sorted(store.rows, key=lambda r: str(r["run_id"]))
-    report = SweepReport(store.path, len(tasks), len(done), len(store.rows) - len(done),
-                         failed, wall, rows)
-    if report.complete:
+        try:
+            if not todo:
+                pass
+            elif scheduler:
+                _run_dask(todo, scheduler, workers, on_row, scheduler_timeout_s)
+            elif workers <= 1 or len(todo) == 1:
+                _run_local(todo, on_row)
+            else:
+                _run_processes(todo, min(workers, len(todo)), on_row)
+        finally:
+            bar.close()
+        order = {run_id: i for i, run_id in enumerate(planned)}
+        rows = sorted(store.rows.values(), key=lambda r: order[r["run_id"]])
+        report = SweepReport(store.path, len(tasks), len(done), ran, failed,
+                             time.perf_counter() - start, rows, len(retry))
         store.finish(rows)
     return report
 
@@ -728,6 +1093,8 @@ def add_sweep_parser(sub) -> None:
                    help="run on Dask: tcp://HOST:PORT, or local for an embedded LocalCluster")
     p.add_argument("--retry-errors", action="store_true",
                    help="rerun the rows whose run failed instead of keeping them")
+    p.add_argument("--max-runs", type=int, default=None, metavar="N",
+                   help=f"refuse a spec of more than N runs (default {MAX_RUNS:,})")
     p.add_argument("--plot", metavar="FILE.png",
                    help="box plots of overshoot, ringing and ISE per strategy")
     p.set_defaults(func=_cmd_sweep)
@@ -736,17 +1103,20 @@ def add_sweep_parser(sub) -> None:
 def _cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers = {args.workers} is out of range: accepted >= 1")
+    if args.max_runs is not None and args.max_runs < 1:
+        raise ConfigError(f"--max-runs = {args.max_runs} is out of range: accepted >= 1")
     terminate_as_interrupt()
     spec = load_spec(args.spec)
     out = Path(args.out or Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv")
     report = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
-                       retry_errors=args.retry_errors)
+                       retry_errors=args.retry_errors, max_runs=args.max_runs)
     where = f"Dask {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count() or 1} worker(s)"
     skipped = sorted({r["strategy"] for r in report.rows if r.get("status") == "skipped"})
     print(f"sweep: {report.ran} runs in {report.wall_s:.1f} s ({report.runs_per_s:.2f} runs/s "
-          f"on {where}); {report.resumed} already done; {report.failed} failed; "
-          f"{report.total} in the spec", file=sys.stderr)
+          f"on {where}), {report.failed} failed; {report.resumed} already done; the file "
+          f"holds {report.held} of the {report.total} runs in the spec, {report.errors} "
+          f"with errors", file=sys.stderr)
     if skipped:
         print(f"sweep: the {spec.scenario} builder rejects {', '.join(skipped)} "
               f"(rows with status skipped)", file=sys.stderr)

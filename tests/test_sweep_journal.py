@@ -1,0 +1,288 @@
+"""The sweep file as a journal: ids and hashes read back as text, a file
+that is not a sweep file refused and left as it is, one sweep at a time per
+file (a lock), one row per run id, the file rewritten in run order.
+
+Most tests replace ``run_task`` by a pure function of the task, so they
+cost no simulation; the hash test runs the real one once."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from seacd_drake import sweep
+from seacd_drake.cli import main
+from seacd_drake.scenarios import ConfigError
+
+TINY = {"duration": 1.6, "metrics_window": 0.5}
+
+
+def _spec(grid=None, strategies=("passive", "bang-bang")):
+    return sweep.parse_spec({"scenario": "ideal", "strategies": list(strategies),
+                             "set": dict(TINY), "grid": grid or {"b_high": [10, 40, 160]}})
+
+
+def fake_run(task: sweep.SweepTask) -> dict:
+    """A row as ``run_task`` makes one, from the task alone: ``b_high`` < 0
+    is an error row, the metric a function of the parameters."""
+    params = dict(task.params)
+    bad = params.get("b_high", 0) < 0
+    return {"run_id": task.run_id, "params_hash": task.params_hash,
+            "grid_point": task.grid_point, "sample": task.sample,
+            "scenario": task.scenario, "strategy": task.strategy,
+            "status": "error" if bad else "ok",
+            "error": "ConfigError: b_high = -1 is not accepted" if bad else None,
+            **params, "ise_deg2s": None if bad else 1.5 * params.get("b_high", 1) + len(
+                task.strategy), "run_wall_s": 0.01, "worker": f"host:{os.getpid()}"}
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    monkeypatch.setattr(sweep, "run_task", fake_run)
+
+
+def _reproducible(rows):
+    return [{k: v for k, v in r.items() if k not in sweep.TIMING_COLUMNS} for r in rows]
+
+
+def _numeric_looking_hash_value() -> tuple[int, str]:
+    """A b_high whose run has a ``params_hash`` that a reader could take for
+    a number: all digits, or digits with one ``e`` (1 in about 100)."""
+    values = list(range(1, 3001))
+    for task in sweep.expand(_spec(grid={"b_high": values}, strategies=("passive",))):
+        h = task.params_hash
+        if h.isdigit() or (h.count("e") == 1 and h.replace("e", "").isdigit()
+                           and not h.startswith("e")):
+            return dict(task.params)["b_high"], h
+    raise AssertionError("no numeric-looking hash among 3000 runs")
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_hash_of_digits_reads_back_as_text_and_the_sweep_resumes(tmp_path, suffix):
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    value, digits = _numeric_looking_hash_value()
+    spec = _spec(grid={"b_high": [value]}, strategies=("passive",))
+    out = tmp_path / f"rows{suffix}"
+    first = sweep.run_sweep(spec, out, workers=1, progress=False)  # the real run_task
+    assert first.ran == 1 and first.rows[0]["status"] == "ok"
+    rows = sweep.read_rows(out)
+    assert rows[0]["params_hash"] == digits and isinstance(rows[0]["run_id"], str)
+    again = sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert (again.resumed, again.ran, again.held) == (1, 0, 1)
+
+
+HEADER = ",".join(sweep.ID_COLUMNS + ("b_high",) + sweep.TIMING_COLUMNS) + "\n"
+ROW = "g000-passive,{h},0,,ideal,passive,ok,,10,0.1,0.1,h:1\n"
+
+
+@pytest.mark.parametrize("content, why", [
+    (b"time,angle\n0.0,1.0\n0.1,1.1\n0.2,1.2\n", "its header is not"),
+    (b"a,b,c\n1,2\n3,4,5,6\n7\n", "its header is not"),
+    (HEADER.encode(), "a header with no rows"),
+    (b"run_id,params_hash", "no complete header line"),
+    ((HEADER + "garbage\n" + ROW).encode(), "line 2"),
+    ((HEADER + "g000-passive,,0,,ideal,passive,ok,,10,0.1,0.1,h:1\n" + ROW).encode(),
+     "line 2 has no params_hash"),
+    ((HEADER + "g000-passive,abc,0,,ideal,passive,done,,10,0.1,0.1,h:1\n" + ROW).encode(),
+     "line 2 has status 'done'"),
+    (HEADER.encode() + b"\xff\xfe,1\n" + ROW.encode(), "line 2: not UTF-8 text"),
+    (b"\xff\xfe\x00r\x00u\x00n\n" + ROW.encode(), "line 1 is not UTF-8 text"),
+])
+def test_a_file_that_is_not_a_sweep_file_is_refused_and_left_as_it_is(
+        tmp_path, fake, content, why):
+    out = tmp_path / "rows.csv"
+    out.write_bytes(content)
+    with pytest.raises(ConfigError, match="is not a sweep file of this project") as err:
+        sweep.run_sweep(_spec(), out, workers=1, progress=False)
+    assert why in str(err.value) and "\n" not in str(err.value)
+    assert out.read_bytes() == content
+    assert not (tmp_path / "rows.csv.lock").exists()
+
+
+def test_the_cli_refuses_a_foreign_out_with_one_line(tmp_path, capsys):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
+    out = tmp_path / "data.csv"
+    out.write_text("time,angle\n0.0,1.0\n")
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a sweep file" in err[0] and str(out) in err[0]
+    assert out.read_text() == "time,angle\n0.0,1.0\n"
+
+
+@pytest.mark.parametrize("content, why", [
+    (b"not parquet at all\n", "not readable as Parquet"),
+])
+def test_a_parquet_out_that_is_not_ours_is_refused(tmp_path, fake, content, why):
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "rows.parquet"
+    out.write_bytes(content)
+    with pytest.raises(ConfigError, match=why):
+        sweep.run_sweep(_spec(), out, workers=1, progress=False)
+    assert out.read_bytes() == content
+
+
+@pytest.mark.parametrize("bad, why", [
+    (b'{"run_id": "g000-passive"', "is not JSON"),
+    (b'{"params_hash": "x", "status": "ok"}', "has no run_id"),
+    (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+    (b'["a row?"]', "is not a row"),
+])
+def test_a_parquet_journal_with_a_bad_inner_line_is_refused(tmp_path, fake, bad, why):
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "rows.parquet"
+    spec = _spec()
+    sweep.run_sweep(spec, out, workers=1, progress=False)
+    import json
+
+    good = json.dumps(fake_run(sweep.expand(spec)[0])).encode() + b"\n"
+    journal = sweep.journal_path(out)
+    journal.write_bytes(good + bad + b"\n" + good)
+    before = (out.read_bytes(), journal.read_bytes())
+    with pytest.raises(ConfigError, match=why):
+        sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert (out.read_bytes(), journal.read_bytes()) == before
+    # the same bad line last is what an interruption leaves: cut, run redone
+    journal.write_bytes(good + bad + b"\n")
+    report = sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert report.complete and report.ran == 0 and not journal.exists()
+
+
+def test_csv_rows_beyond_the_csv_modules_field_limit_are_one_line(tmp_path, fake):
+    out = tmp_path / "rows.csv"
+    spec = _spec()
+    sweep.run_sweep(spec, out, workers=1, progress=False)
+    lines = out.read_text().splitlines(keepends=True)
+    huge = lines[1].replace(",ok,,", ",ok," + "x" * 200_000 + ",", 1)
+    out.write_text(lines[0] + huge + "".join(lines[2:]))
+    with pytest.raises(ConfigError, match="line 2: field larger than field limit"):
+        sweep.run_sweep(spec, out, workers=1, progress=False)
+
+
+def _hold_lock(out: Path) -> subprocess.Popen:
+    code = ("import sys, time; from pathlib import Path; from seacd_drake.sweep import "
+            "OutputLock; lock = OutputLock(Path(sys.argv[1])); lock.acquire(); "
+            "print('held', flush=True); time.sleep(60)")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_a_second_sweep_on_a_locked_file_exits_2_naming_the_holder(tmp_path, fake, capsys):
+    out = tmp_path / "rows.csv"
+    holder = _hold_lock(out)
+    try:
+        with pytest.raises(ConfigError, match=f"in use by another sweep \\(pid {holder.pid} "
+                                              f"on host "):
+            sweep.run_sweep(_spec(), out, workers=1, progress=False)
+        assert not out.exists()
+        spec = tmp_path / "spec.yaml"
+        spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
+        assert main(["sweep", str(spec), "--out", str(out), "--workers", "1"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"pid {holder.pid}" in err[0]
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    # the holder died without a word: its stale lock file blocks nobody
+    assert (tmp_path / "rows.csv.lock").exists()
+    report = sweep.run_sweep(_spec(), out, workers=1, progress=False)
+    assert report.complete and not (tmp_path / "rows.csv.lock").exists()
+
+
+def test_an_unwritable_out_is_one_line(tmp_path, fake):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ConfigError, match="cannot be written: a part of its folder is a file"):
+        sweep.run_sweep(_spec(), tmp_path / "file" / "rows.csv", workers=1, progress=False)
+    with pytest.raises(ConfigError, match="cannot be written: "):
+        sweep.run_sweep(_spec(), Path("/proc/seacd/rows.csv"), workers=1, progress=False)
+    (tmp_path / "dir.csv").mkdir()
+    with pytest.raises(ConfigError, match="is a directory"):
+        sweep.run_sweep(_spec(), tmp_path / "dir.csv", workers=1, progress=False)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_an_interrupted_retry_keeps_one_row_per_run_the_latest(tmp_path, monkeypatch, suffix):
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    spec = _spec(grid={"b_high": [10, -1, -1.5]}, strategies=("passive",))
+    out = tmp_path / f"rows{suffix}"
+    monkeypatch.setattr(sweep, "run_task", fake_run)
+    first = sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert (first.ran, first.failed, first.errors, first.held) == (3, 2, 2, 3)
+
+    calls = []
+
+    def fixed_then_interrupted(task):  # the cause is fixed: the retry succeeds
+        calls.append(task.run_id)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return {**fake_run(task), "status": "ok", "error": None, "ise_deg2s": 7.0}
+
+    monkeypatch.setattr(sweep, "run_task", fixed_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(spec, out, workers=1, progress=False, retry_errors=True)
+    rows = sweep.read_rows(out)
+    assert [(r["run_id"], r["status"]) for r in rows] == [
+        ("g000-passive", "ok"), ("g001-passive", "ok"), ("g002-passive", "error")]
+    if suffix == ".csv":  # the old error row is still in the file, before the new one
+        assert out.read_text().count("g001-passive") == 2
+
+    calls.clear()
+    resumed = sweep.run_sweep(spec, out, workers=1, progress=False, retry_errors=True)
+    assert calls == ["g002-passive"]
+    assert (resumed.resumed, resumed.retried, resumed.ran, resumed.failed) == (2, 1, 1, 0)
+    assert (resumed.held, resumed.errors, resumed.complete) == (3, 0, True)
+    rows = sweep.read_rows(out)
+    assert [r["run_id"] for r in rows] == ["g000-passive", "g001-passive", "g002-passive"]
+    assert [r["ise_deg2s"] for r in rows] == [fake_run(sweep.expand(spec)[0])["ise_deg2s"],
+                                              7.0, 7.0]
+    if suffix == ".csv":
+        assert out.read_text().count("\n") == 4  # header + one line per run, rewritten
+
+
+def test_duplicated_rows_are_kept_once_and_the_file_rewritten_in_run_order(
+        tmp_path, fake, capsys):
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text("scenario: ideal\nstrategies: [passive, bang-bang]\n"
+                         "set: {duration: 1.6, metrics_window: 0.5}\n"
+                         "grid: {b_high: [10, 40, 160]}\n")
+    out = tmp_path / "rows.csv"
+    spec = sweep.load_spec(spec_file)
+    sweep.run_sweep(spec, out, workers=1, progress=False)
+    lines = out.read_text().splitlines(keepends=True)
+    # what two sweeps on one file used to leave: every row twice, out of order
+    out.write_text(lines[0] + "".join(reversed(lines[1:])) + "".join(lines[1:]))
+    assert main(["sweep", str(spec_file), "--out", str(out), "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "sweep: 0 runs in " in err and "6 already done" in err
+    assert "the file holds 6 of the 6 runs in the spec, 0 with errors" in err
+    assert out.read_text().splitlines(keepends=True) == lines
+
+
+def test_reading_a_sweep_file_does_not_change_it(tmp_path, fake):
+    out = tmp_path / "rows.csv"
+    sweep.run_sweep(_spec(), out, workers=1, progress=False)
+    torn = out.read_bytes() + b"g002-bang-bang,12ab"
+    out.write_bytes(torn)
+    assert len(sweep.read_rows(out)) == 6
+    assert out.read_bytes() == torn  # a running sweep may be writing that line
+
+
+def test_timing_columns_aside_the_rerun_file_equals_the_first(tmp_path, fake):
+    out = tmp_path / "rows.csv"
+    spec = _spec()
+    sweep.run_sweep(spec, out, workers=1, progress=False)
+    first = sweep.read_rows(out)
+    out.unlink()
+    time.sleep(0.01)
+    sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert _reproducible(sweep.read_rows(out)) == _reproducible(first)
