@@ -8,14 +8,22 @@ Forking is safe while the parent runs no other thread (a lock held by
 another thread would stay locked in the child), so the pool forks only
 then, e.g. not after a Dask client started its event-loop thread; else,
 and off Linux, it spawns.
+
+Workers die with their parent however it dies (SIGKILL included): on Linux
+the kernel sends them SIGKILL when it goes (``PR_SET_PDEATHSIG``), and
+everywhere a watchdog thread in each worker ends it once its parent pid
+changes (the portable fallback, within :data:`WATCHDOG_PERIOD_S`).
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -28,7 +36,55 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     method = "fork" if sys.platform.startswith("linux") and single_threaded else "spawn"
     return ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context(method),
-                               initializer=_worker_signals)
+                               initializer=_worker_init, initargs=(os.getpid(),))
+
+
+#: how often a worker's watchdog looks at its parent pid
+WATCHDOG_PERIOD_S = 0.5
+#: ``prctl`` option: the signal a process gets when its parent dies
+PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent: int) -> None:
+    _worker_signals()
+    die_with_parent(parent)
+
+
+def die_with_parent(parent: int, period_s: float = WATCHDOG_PERIOD_S) -> bool:
+    """End this process when ``parent`` (its parent's pid) dies, however it
+    dies; returns whether the kernel does it (Linux ``PR_SET_PDEATHSIG``),
+    besides the watchdog thread that does it everywhere.
+
+    The kernel's signal comes when the parent *thread* that started this
+    process ends, so start pools from a thread that outlives them (the
+    main thread, as bench and sweep do). A parent that died before this
+    call is caught by the pid check right after it.
+    """
+    by_kernel = False
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            by_kernel = libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            by_kernel = False
+    if os.getppid() != parent:
+        os.kill(os.getpid(), signal.SIGKILL)
+    watch_parent(parent, period_s)
+    return by_kernel
+
+
+def watch_parent(parent: int, period_s: float = WATCHDOG_PERIOD_S) -> threading.Thread:
+    """A daemon thread that SIGKILLs this process once its parent pid is no
+    longer ``parent`` (the parent died and the process was re-parented)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period_s)
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    thread = threading.Thread(target=watch, name="seacd-parent-watchdog", daemon=True)
+    thread.start()
+    return thread
 
 
 def _worker_signals() -> None:
