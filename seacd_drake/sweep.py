@@ -33,6 +33,7 @@ import os
 import re
 import socket
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -537,7 +538,7 @@ def _parse_csv(path: Path) -> tuple[dict[str, dict], list[str], int]:
     if (tuple(header[:n_id]) != ID_COLUMNS or tuple(header[-n_time:]) != TIMING_COLUMNS
             or len(set(header)) != len(header)):
         raise _not_ours(path, "its header is not run_id, params_hash, ... worker")
-    if len(lines) == 1:
+    if len(lines) == 1 and end == len(data):  # (a torn first row after it is ours)
         raise _not_ours(path, "a header with no rows")
     rows: dict[str, dict] = {}
     for number, line in enumerate(lines[1:], start=2):
@@ -728,6 +729,12 @@ def read_rows(path: str | Path) -> list[dict]:
     return [rows[k] for k in sorted(rows)]
 
 
+#: lock files this process holds: POSIX locks do not exclude the process
+#: that holds them, so two sweeps in one process are kept apart here
+_HELD: set[str] = set()
+_HELD_GUARD = threading.Lock()
+
+
 class OutputLock:
     """An exclusive lock on a sweep's output: ``OUT.lock`` beside it, holding
     the holder's pid and host, locked with ``fcntl.lockf``. The kernel drops
@@ -750,9 +757,24 @@ class OutputLock:
 
     def acquire(self) -> None:
         """Take the lock, or raise ``ConfigError`` naming its holder."""
+        where = repr(str(self.out))
+        key = os.path.abspath(self.path)
+        with _HELD_GUARD:
+            if key in _HELD:
+                raise ConfigError(f"--out {where} is in use by another sweep (pid "
+                                  f"{os.getpid()} on host {socket.gethostname()}, this "
+                                  f"process): wait for it or use another --out")
+            _HELD.add(key)
+        try:
+            self._lock(where)
+        except BaseException:
+            with _HELD_GUARD:
+                _HELD.discard(key)
+            raise
+
+    def _lock(self, where: str) -> None:
         import fcntl
 
-        where = repr(str(self.out))
         try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
         except FileExistsError:
@@ -796,6 +818,8 @@ class OutputLock:
             pass
         os.close(self.fd)
         self.fd = None
+        with _HELD_GUARD:
+            _HELD.discard(os.path.abspath(self.path))
 
     def __enter__(self) -> OutputLock:
         self.acquire()

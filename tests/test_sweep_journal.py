@@ -198,6 +198,14 @@ def test_a_second_sweep_on_a_locked_file_exits_2_naming_the_holder(tmp_path, fak
     assert report.complete and not (tmp_path / "rows.csv.lock").exists()
 
 
+def test_two_sweeps_in_one_process_on_one_file_are_kept_apart(tmp_path, fake):
+    out = tmp_path / "rows.csv"
+    with sweep.OutputLock(out):  # a POSIX lock alone does not exclude its own process
+        with pytest.raises(ConfigError, match=f"pid {os.getpid()} .*this process"):
+            sweep.run_sweep(_spec(), out, workers=1, progress=False)
+    assert sweep.run_sweep(_spec(), out, workers=1, progress=False).complete
+
+
 def test_an_unwritable_out_is_one_line(tmp_path, fake):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ConfigError, match="cannot be written: a part of its folder is a file"):
@@ -286,3 +294,156 @@ def test_timing_columns_aside_the_rerun_file_equals_the_first(tmp_path, fake):
     time.sleep(0.01)
     sweep.run_sweep(spec, out, workers=1, progress=False)
     assert _reproducible(sweep.read_rows(out)) == _reproducible(first)
+
+
+# ------------------------------------------------- properties (hypothesis)
+
+from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+#: derandomized, no database, no shrinking (as tests/test_properties.py);
+#: each example is two to four sweeps of six pure runs: milliseconds
+JOURNAL = settings(max_examples=60, deadline=None, derandomize=True, database=None,
+                   phases=(Phase.explicit, Phase.generate),
+                   suppress_health_check=[HealthCheck.too_slow])
+PROPERTY_SPEC = _spec(grid={"b_high": [10, -1, 40]})  # 6 runs, 2 of them error rows
+NO_NEWLINE = st.binary(min_size=1, max_size=40).filter(lambda b: b"\n" not in b)
+#: what an interruption can leave after the last complete line: that line
+#: torn (cut short, its newline lost), bytes of a partial write, a garbled
+#: line, NUL bytes (a file extended but not written)
+DAMAGE = st.one_of(
+    st.just(("none", None)),
+    st.tuples(st.just("torn"), st.integers(0, 300)),
+    st.tuples(st.just("partial"), NO_NEWLINE),
+    st.tuples(st.just("garbled"), NO_NEWLINE),
+    st.tuples(st.just("nul"), st.integers(1, 64)),
+)
+
+
+def _damage(path: Path, how: tuple) -> None:
+    kind, arg = how
+    if kind == "none" or not path.exists():
+        return
+    data = path.read_bytes()
+    if kind == "torn":
+        start = data.rstrip(b"\n").rfind(b"\n") + 1
+        if start == 0:  # the header (written with the first row, atomically)
+            return
+        data = data[:start] + data[start:-1][:arg]
+    elif kind == "partial":
+        data += arg
+    elif kind == "garbled":
+        data += arg + b"\n"
+    else:
+        data += b"\0" * arg
+    path.write_bytes(data)
+
+
+def _without_timing(path: Path) -> list[list[str]]:
+    """A CSV's cells, the timing columns (the last three) blanked."""
+    import csv
+
+    with open(path, newline="") as f:
+        return [cells[: -len(sweep.TIMING_COLUMNS)] for cells in csv.reader(f)]
+
+
+_REFERENCE: dict[str, tuple] = {}
+
+
+def _reference(tmp: Path, suffix: str) -> tuple:
+    if suffix not in _REFERENCE:
+        out = tmp / f"reference{suffix}"
+        sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False)
+        _REFERENCE[suffix] = (_reproducible(sweep.read_rows(out)),
+                              _without_timing(out) if suffix == ".csv" else None)
+    return _REFERENCE[suffix]
+
+
+@JOURNAL
+@given(suffix=st.sampled_from([".csv", ".parquet"]),
+       stops=st.lists(st.tuples(st.integers(1, 6), DAMAGE), max_size=3),
+       retry=st.booleans())
+def test_any_interruption_and_damaged_last_line_resume_to_the_uninterrupted_file(
+        monkeypatch_module, tmp_path_factory, suffix, stops, retry):
+    """Interrupt a sweep at random runs (Ctrl-C inside a run), damage the
+    last line as a kill mid-write would, resume (with or without
+    --retry-errors): the final file is the uninterrupted run's, timing
+    columns aside, and nothing is left beside it."""
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    tmp = tmp_path_factory.mktemp("journal")
+    monkeypatch_module.setattr(sweep, "run_task", fake_run)
+    rows, cells = _reference(tmp, suffix)
+    out = tmp / f"rows{suffix}"
+    damaged = sweep.journal_path(out) if suffix == ".parquet" else out
+    for stop, how in stops:
+        calls = []
+
+        def interrupted(task, stop=stop, calls=calls):
+            calls.append(task.run_id)
+            if len(calls) == stop:
+                raise KeyboardInterrupt
+            return fake_run(task)
+
+        monkeypatch_module.setattr(sweep, "run_task", interrupted)
+        try:
+            sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False, retry_errors=retry)
+        except KeyboardInterrupt:
+            pass
+        _damage(damaged, how)
+    monkeypatch_module.setattr(sweep, "run_task", fake_run)
+    report = sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False,
+                             retry_errors=retry)
+    assert report.complete and report.held == 6
+    assert _reproducible(sweep.read_rows(out)) == rows
+    if suffix == ".csv":
+        assert _without_timing(out) == cells
+    assert sorted(p.name for p in tmp.iterdir() if p.name.startswith("rows")) == [out.name]
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    with pytest.MonkeyPatch.context() as patch:
+        yield patch
+
+
+CONCURRENT = """
+import sys, time
+from pathlib import Path
+from seacd_drake import sweep
+
+def run(task):  # pure, slow enough that two sweeps overlap
+    time.sleep(0.05)
+    return {"run_id": task.run_id, "params_hash": task.params_hash,
+            "grid_point": task.grid_point, "sample": task.sample, "scenario": task.scenario,
+            "strategy": task.strategy, "status": "ok", "error": None, **dict(task.params),
+            "ise_deg2s": float(dict(task.params)["b_high"]), "run_wall_s": 0.05,
+            "worker": "w"}
+
+sweep.run_task = run
+time.sleep(float(sys.argv[2]))
+spec = sweep.parse_spec({"scenario": "ideal", "strategies": ["passive", "bang-bang"],
+                         "grid": {"b_high": [10, 20, 40, 80, 160, 320]}})
+try:
+    report = sweep.run_sweep(spec, Path(sys.argv[1]), workers=1, progress=False)
+except sweep.ConfigError as err:
+    print("refused", err)
+    sys.exit(2)
+print("ran", report.ran)
+"""
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.15, 0.4])
+def test_two_sweeps_started_together_run_each_run_once(tmp_path, delay):
+    out = tmp_path / "rows.csv"
+    procs = [subprocess.Popen([sys.executable, "-c", CONCURRENT, str(out), str(d)],
+                              stdout=subprocess.PIPE, text=True) for d in (0.0, delay)]
+    results = [(p.wait(timeout=60), p.stdout.read().split()) for p in procs]
+    ran = sum(int(words[1]) for code, words in results if code == 0)
+    refused = [words for code, words in results if code == 2]
+    assert ran == 12 and len(refused) + sum(code == 0 for code, _ in results) == 2
+    for words in refused:
+        assert "in use by another sweep" in " ".join(words)
+    rows = sweep.read_rows(out)
+    assert [r["run_id"] for r in rows] == sorted({r["run_id"] for r in rows}) and len(rows) == 12
+    assert out.read_text().count("\n") == 13 and not (tmp_path / "rows.csv.lock").exists()
