@@ -15,10 +15,12 @@ a pool of worker processes (the default, one per core), or Dask
 ``LocalCluster`` on loopback). Rows are appended to the output as they
 finish; rerunning the same command skips the runs already in the file (a
 row whose parameters differ from the spec's is refused, not mixed in); a
-run that fails is a row with ``status`` ``error`` and its message. When
-the sweep is complete the file is rewritten sorted by run id, so the same
-spec gives the same file, the timing columns (:data:`TIMING_COLUMNS`)
-aside.
+run that fails is a row with ``status`` ``error`` and its message. The
+file holds one row per run id (the latest) and is rewritten in run order
+at the end, so the same spec gives the same file, the timing columns
+(:data:`TIMING_COLUMNS`) aside. A file that is not a sweep file is refused,
+never replaced, and :class:`OutputLock` lets one sweep at a time write it
+(journal rules in ``docs/sweep.md``).
 """
 
 from __future__ import annotations
