@@ -706,6 +706,25 @@ def _check_out(path: Path) -> None:
         raise ConfigError(f"--out {repr(str(path))} is not accepted: a .csv or .parquet file")
     if path.is_dir():
         raise ConfigError(f"--out {repr(str(path))} is a directory: a .csv or .parquet file")
+    # the longest name written beside it: the Parquet journal, or the lock
+    beside = journal_path(path) if path.suffix != ".csv" else path.with_name(path.name + ".lock")
+    longest = len(os.fsencode(beside.name))
+    if longest > _name_max(path.parent):
+        raise ConfigError(f"--out {repr(str(path))}: the name is too long ({beside.name[-20:]!r} "
+                          f"beside it, {longest} bytes, is over the {_name_max(path.parent)} "
+                          f"the file system takes)")
+
+
+def _name_max(folder: Path) -> int:
+    """The longest file name the folder's file system takes (its nearest
+    existing ancestor's; 255 if it does not say)."""
+    for where in (folder, *folder.parents):
+        if where.is_dir():
+            try:
+                return os.pathconf(where, "PC_NAME_MAX")
+            except (OSError, ValueError):
+                break
+    return 255
 
 
 def open_rows(path: str | Path, repair: bool = True) -> CsvRows | ParquetRows:

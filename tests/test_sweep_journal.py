@@ -212,6 +212,10 @@ def test_an_unwritable_out_is_one_line(tmp_path, fake):
         sweep.run_sweep(_spec(), tmp_path / "file" / "rows.csv", workers=1, progress=False)
     with pytest.raises(ConfigError, match="cannot be written: "):
         sweep.run_sweep(_spec(), Path("/proc/seacd/rows.csv"), workers=1, progress=False)
+    long = tmp_path / ("r" * 240 + ".csv")  # fits, but its .partial.jsonl beside it would not
+    with pytest.raises(ConfigError, match="the name is too long"):
+        sweep.run_sweep(_spec(), long.with_suffix(".parquet"), workers=1, progress=False)
+    assert sweep.run_sweep(_spec(), long, workers=1, progress=False).complete  # .lock fits
     (tmp_path / "dir.csv").mkdir()
     with pytest.raises(ConfigError, match="is a directory"):
         sweep.run_sweep(_spec(), tmp_path / "dir.csv", workers=1, progress=False)
