@@ -971,8 +971,23 @@ def probe_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> Non
         async with rpc(address, timeout=timeout_s) as remote:
             return await remote.identity()
 
+    outcome: dict[str, Any] = {}
+
+    def probe() -> None:  # a thread of its own: the caller may run an event loop
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+        except BaseException as err:  # noqa: BLE001 (handed to the caller)
+            outcome["error"] = err
+
+    thread = threading.Thread(target=probe, name="seacd-scheduler-probe", daemon=True)
+    thread.start()
+    thread.join(timeout_s + 5.0)
     try:
-        reply = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+        if thread.is_alive():
+            raise TimeoutError
+        if "error" in outcome:
+            raise outcome["error"]
+        reply = outcome["reply"]
     except (TimeoutError, asyncio.TimeoutError):
         raise ConfigError(f"--scheduler {address}: no Dask reply within {timeout_s:g} s "
                           f"(is a Dask scheduler listening there?)") from None

@@ -80,6 +80,18 @@ def test_a_port_that_never_speaks_dask_ends_in_one_line_naming_it(tmp_path, requ
     assert not (tmp_path / "rows.csv").exists()
 
 
+def test_the_probe_works_under_a_running_event_loop(silent_port):
+    """As in a notebook: the probe runs its own loop in its own thread."""
+    pytest.importorskip("distributed")
+    import asyncio
+
+    async def inside_a_loop():
+        sweep.probe_scheduler(f"tcp://127.0.0.1:{silent_port}", 0.5)
+
+    with pytest.raises(ConfigError, match="no Dask reply within 0.5 s"):
+        asyncio.run(inside_a_loop())
+
+
 def test_a_real_scheduler_passes_the_probe():
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=0, host="127.0.0.1",
