@@ -266,6 +266,30 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
     return spec
 
 
+class _RepeatedKeyError(Exception):
+    """A key given twice in one mapping of a spec file."""
+
+
+class _SpecLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses a key given twice in one mapping
+    (it would silently keep the last value). Keys merged in with ``<<`` may
+    still be overridden, as YAML intends."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(
+                    key_node, yaml.ScalarNode):
+                continue
+            key = self.construct_object(key_node)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise _RepeatedKeyError(f"{shown(key)} is given twice in one mapping (lines "
+                                   f"{seen[key]} and {line}): keep one")
+            seen[key] = line
+        return super().construct_mapping(node, deep)
+
+
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and check a YAML spec file."""
     path = Path(path)
@@ -278,7 +302,9 @@ def load_spec(path: str | Path) -> SweepSpec:
     except OSError as err:
         raise ConfigError(f"sweep spec {where} cannot be read: {err.strerror or err}") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_SpecLoader)  # noqa: S506 (a SafeLoader)
+    except _RepeatedKeyError as err:
+        raise ConfigError(f"sweep spec {where}: {err}") from None
     except RecursionError:
         raise ConfigError(f"sweep spec {where} is not valid YAML: nested too deeply") from None
     except Exception as err:  # YAMLError, and ValueError from bad timestamps
@@ -1173,8 +1199,9 @@ def _cmd_sweep(args) -> int:
     where = f"Dask {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count() or 1} worker(s)"
     skipped = sorted({r["strategy"] for r in report.rows if r.get("status") == "skipped"})
+    retried = f" ({report.retried} error rows retried)" if report.retried else ""
     print(f"sweep: {report.ran} runs in {report.wall_s:.1f} s ({report.runs_per_s:.2f} runs/s "
-          f"on {where}), {report.failed} failed; {report.resumed} already done; the file "
+          f"on {where}), {report.failed} failed{retried}; {report.resumed} already done; the file "
           f"holds {report.held} of the {report.total} runs in the spec, {report.errors} "
           f"with errors", file=sys.stderr)
     if skipped:

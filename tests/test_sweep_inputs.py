@@ -203,3 +203,18 @@ def test_a_huge_count_times_a_grid_is_refused_and_the_cap_can_be_raised(tmp_path
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "over the cap of 1:" in err[0]
     assert "--max-runs = 0 is out of range: accepted >= 1" in err[1]
+
+
+def test_a_key_given_twice_in_a_spec_is_refused_naming_both_lines(tmp_path):
+    path = tmp_path / "twice.yaml"
+    path.write_text("scenario: ideal\ngrid: {b_high: [10]}\nset:\n  k: 80\n  k: 90\n")
+    with pytest.raises(ConfigError, match=r"twice\.yaml': 'k' is given twice in one mapping "
+                                          r"\(lines 4 and 5\)"):
+        sweep.load_spec(path)
+    path.write_text("scenario: ideal\ngrid: {b_high: [10]}\nscenario: mr\n")
+    with pytest.raises(ConfigError, match=r"'scenario' is given twice .*lines 1 and 3"):
+        sweep.load_spec(path)
+    # a merged mapping's key may be overridden, as YAML intends
+    path.write_text("scenario: ideal\nset: {<<: {k: 80, Jl: 5.0}, k: 90}\n"
+                    "grid: {b_high: [10]}\n")
+    assert dict(sweep.load_spec(path).fixed) == {"k": 90, "Jl": 5.0}

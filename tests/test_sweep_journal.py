@@ -280,6 +280,19 @@ def test_duplicated_rows_are_kept_once_and_the_file_rewritten_in_run_order(
     assert out.read_text().splitlines(keepends=True) == lines
 
 
+def test_the_cli_summary_counts_retried_error_rows(tmp_path, fake, capsys):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10, -1]}\n")
+    out = tmp_path / "rows.csv"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--retry-errors"]) == 0
+    first, second = [line for line in capsys.readouterr().err.splitlines()
+                     if line.startswith("sweep: ")]
+    assert "2 runs in" in first and "1 failed; 0 already done" in first
+    assert "1 runs in" in second and "1 failed (1 error rows retried); 1 already done" in second
+    assert "the file holds 2 of the 2 runs in the spec, 1 with errors" in second
+
+
 def test_reading_a_sweep_file_does_not_change_it(tmp_path, fake):
     out = tmp_path / "rows.csv"
     sweep.run_sweep(_spec(), out, workers=1, progress=False)
