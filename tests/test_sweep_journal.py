@@ -198,6 +198,34 @@ def test_a_second_sweep_on_a_locked_file_exits_2_naming_the_holder(tmp_path, fak
     assert report.complete and not (tmp_path / "rows.csv.lock").exists()
 
 
+def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_rows_over_its_stale_lock(tmp_path):
+    """The real thing, no pure stand-in: a `seacd sweep` process killed with
+    SIGKILL (no handler runs, the lock file stays) resumes to the rows of an
+    uninterrupted run, one per run id."""
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text("scenario: ideal\nstrategies: [passive]\n"
+                         "set: {duration: 1.6, metrics_window: 0.5}\n"
+                         "random: {count: 12, seed: 5, fields: {k: {scale: [0.8, 1.2]}}}\n")
+    spec = sweep.load_spec(spec_file)
+    reference = sweep.run_sweep(spec, tmp_path / "reference.csv", workers=1, progress=False)
+    out = tmp_path / "rows.csv"
+    seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
+    proc = subprocess.Popen([seacd, "sweep", str(spec_file), "--out", str(out), "--workers",
+                             "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not (out.exists() and out.read_bytes().count(b"\n") >= 3):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.02)
+    proc.kill()
+    proc.wait()
+    assert (tmp_path / "rows.csv.lock").read_text().startswith(f"pid {proc.pid} on host ")
+    kept = len(sweep.read_rows(out))
+    resumed = sweep.run_sweep(spec, out, workers=2, progress=False)
+    assert (resumed.resumed, resumed.ran, resumed.held) == (kept, 12 - kept, 12)
+    assert _reproducible(sweep.read_rows(out)) == _reproducible(reference.rows)
+    assert not (tmp_path / "rows.csv.lock").exists()
+
+
 def test_two_sweeps_in_one_process_on_one_file_are_kept_apart(tmp_path, fake):
     out = tmp_path / "rows.csv"
     with sweep.OutputLock(out):  # a POSIX lock alone does not exclude its own process
