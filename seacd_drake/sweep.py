@@ -592,10 +592,10 @@ class CsvRows:
     header lacks (a strategy with extra metrics) rewrites the file once with
     the wider header, atomically. ``rows`` holds the latest row per run id."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, repair: bool = True) -> None:
         self.path = path
         self.rows, header, end = _parse_csv(path) if path.exists() else ({}, [], 0)
-        if path.exists() and end < path.stat().st_size:
+        if repair and path.exists() and end < path.stat().st_size:
             with open(path, "r+b") as f:
                 f.truncate(end)
         self.keys = header if self.rows else []
@@ -760,12 +760,7 @@ def open_rows(path: str | Path, repair: bool = True) -> CsvRows | ParquetRows:
     path = Path(path)
     _check_out(path)
     if path.suffix == ".csv":
-        if not repair:
-            rows, _, _ = _parse_csv(path) if path.exists() else ({}, [], 0)
-            store = CsvRows.__new__(CsvRows)
-            store.path, store.rows, store.keys = path, rows, []
-            return store
-        return CsvRows(path)
+        return CsvRows(path, repair)
     return ParquetRows(path, repair)
 
 
