@@ -1155,6 +1155,36 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     return report
 
 
+def check_plot_path(path: str | Path) -> Path:
+    """Refuse a ``--plot`` path before anything runs (it was found only after
+    the sweep): a format matplotlib writes, not a directory, a folder that
+    can be made and a file that can be written (tried, and removed if it was
+    not there)."""
+    from matplotlib.figure import Figure
+
+    path = Path(path)
+    where = repr(str(path))
+    if path.is_dir():
+        raise ConfigError(f"--plot {where} is a directory: a file")
+    formats = Figure().canvas.get_supported_filetypes()
+    if path.suffix.lower().lstrip(".") not in formats:
+        raise ConfigError(f"--plot {where} is not accepted: a file ending in "
+                          f"{', '.join('.' + f for f in sorted(formats))}")
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "ab"):
+            pass
+    except FileExistsError:
+        raise ConfigError(f"--plot {where} cannot be written: a part of its folder is a "
+                          f"file, not a directory") from None
+    except OSError as err:
+        raise ConfigError(f"--plot {where} cannot be written: {err.strerror or err}") from None
+    if not existed:
+        path.unlink()
+    return path
+
+
 class _Null:
     def write(self, text: str) -> None:
         pass
@@ -1188,6 +1218,8 @@ def _cmd_sweep(args) -> int:
         raise ConfigError(f"--max-runs = {args.max_runs} is out of range: accepted >= 1")
     terminate_as_interrupt()
     spec = load_spec(args.spec)
+    if args.plot:
+        check_plot_path(args.plot)
     out = Path(args.out or Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv")
     report = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                        retry_errors=args.retry_errors, max_runs=args.max_runs)

@@ -218,3 +218,30 @@ def test_a_key_given_twice_in_a_spec_is_refused_naming_both_lines(tmp_path):
     path.write_text("scenario: ideal\nset: {<<: {k: 80, Jl: 5.0}, k: 90}\n"
                     "grid: {b_high: [10]}\n")
     assert dict(sweep.load_spec(path).fixed) == {"k": 90, "Jl": 5.0}
+
+
+@pytest.mark.parametrize("plot, message", [
+    ("box.xyz", "is not accepted: a file ending in "),
+    ("folder", "is a directory"),
+    ("file/box.png", "a part of its folder is a file"),
+    ("/proc/seacd/box.png", "cannot be written: "),
+])
+def test_a_bad_plot_path_is_one_line_before_anything_runs(tmp_path, capsys, plot, message):
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("x")
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
+    out = tmp_path / "rows.csv"
+    plot_path = plot if plot.startswith("/") else str(tmp_path / plot)
+    assert main(["sweep", str(spec), "--out", str(out), "--plot", plot_path]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and "--plot" in err[0]
+    assert not out.exists()  # refused before the first run
+
+
+def test_a_good_plot_path_is_left_as_it_was(tmp_path):
+    assert sweep.check_plot_path(tmp_path / "new" / "box.png") == tmp_path / "new" / "box.png"
+    assert not (tmp_path / "new" / "box.png").exists()
+    (tmp_path / "old.png").write_bytes(b"png")
+    sweep.check_plot_path(tmp_path / "old.png")
+    assert (tmp_path / "old.png").read_bytes() == b"png"
