@@ -146,10 +146,19 @@ def _scalar(source: str, where: str, value: Any) -> Any:
     return value
 
 
+def _finite(value: Any) -> bool:
+    """A number that is finite as a float (an integer past float range is not)."""
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _number_pair(source: str, name: str, kind: str, value: Any) -> tuple[float, float]:
     ok = (isinstance(value, list | tuple) and len(value) == 2
-          and all(isinstance(v, int | float) and not isinstance(v, bool)
-                  and math.isfinite(v) for v in value))
+          and all(_finite(v) for v in value))
     if not ok or value[0] > value[1]:
         raise _fail(source, f"random field {name}: {kind} = {shown(value)} is not "
                             f"accepted: [low, high] with low <= high")
@@ -262,7 +271,10 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
         raise _fail(source, "needs a grid or a random sample (or both)")
     spec = SweepSpec(kind, strategies, fixed_items, tuple(grid_items), tuple(random_fields),
                      count, seed)
-    make_scenario(kind, overrides=[f"{k}={_as_text(v)}" for k, v in fixed_items])
+    try:
+        make_scenario(kind, overrides=[f"{k}={_as_text(v)}" for k, v in fixed_items])
+    except ConfigError as err:
+        raise _fail(source, f"set: {err}") from None
     return spec
 
 

@@ -245,3 +245,20 @@ def test_a_good_plot_path_is_left_as_it_was(tmp_path):
     (tmp_path / "old.png").write_bytes(b"png")
     sweep.check_plot_path(tmp_path / "old.png")
     assert (tmp_path / "old.png").read_bytes() == b"png"
+
+
+@pytest.mark.parametrize("random, message", [
+    ({"b_high": {"range": [1, 10**400]}}, "range = [1, 1000"),
+    ({"b_high": {"integers": [1, 10**400]}}, "integers = [1, 1000"),
+    ({"b_high": {"log_range": [10**400, 10**401]}}, "log_range = [1000"),
+])
+def test_integers_past_float_range_in_a_spec_are_one_line(random, message):
+    with pytest.raises(ConfigError, match=r"random field b_high: " + message.replace("[", r"\[")):
+        sweep.parse_spec({"scenario": "ideal", "random": {"count": 2, "fields": random}})
+
+
+def test_a_bad_fixed_value_names_the_spec_file(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("scenario: ideal\nset: {b_high: 1" + "0" * 400 + "}\ngrid: {k: [80]}\n")
+    with pytest.raises(ConfigError, match=r"big\.yaml': set: b_high = inf is not accepted"):
+        sweep.load_spec(path)
