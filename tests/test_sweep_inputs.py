@@ -262,3 +262,57 @@ def test_a_bad_fixed_value_names_the_spec_file(tmp_path):
     path.write_text("scenario: ideal\nset: {b_high: 1" + "0" * 400 + "}\ngrid: {k: [80]}\n")
     with pytest.raises(ConfigError, match=r"big\.yaml': set: b_high = inf is not accepted"):
         sweep.load_spec(path)
+
+
+# ------------------------------------------------- fuzz (hypothesis)
+
+from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None,
+                phases=(Phase.explicit, Phase.generate),
+                suppress_health_check=[HealthCheck.too_slow])
+NAMES = st.sampled_from(["b_high", "k", "Jl", "duration", "seed", "integrator", "nope", "",
+                         "passive", "bang-bang", "all", "ideal", "mr", "range", "scale",
+                         "log_range", "integers", "choices", "count", "fields"])
+SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**400),
+                   st.floats(allow_nan=True, allow_infinity=True), NAMES,
+                   st.text(max_size=8))
+VALUE = st.recursive(SCALAR, lambda inner: st.one_of(
+    st.lists(inner, max_size=4), st.dictionaries(NAMES, inner, max_size=4)), max_leaves=12)
+FIELD = st.sampled_from(["b_high", "k", "Jl", "duration", "seed", "integrator"])
+STRATEGY_LIST = st.lists(st.sampled_from(["passive", "bang-bang", "locked"]), min_size=1,
+                         max_size=2, unique=True)
+DIST = st.one_of(st.dictionaries(NAMES, VALUE, max_size=2), st.fixed_dictionaries({
+    "range": st.lists(SCALAR, max_size=3)}), st.fixed_dictionaries({
+        "choices": st.lists(VALUE, min_size=1, max_size=3)}))
+#: near-valid specs more often than not, each part sometimes anything at all
+SPEC = st.fixed_dictionaries(
+    {"scenario": st.one_of(st.just("ideal"), st.just("ideal"), VALUE),
+     "strategies": st.one_of(STRATEGY_LIST, STRATEGY_LIST, VALUE)},
+    optional={"set": st.one_of(st.dictionaries(FIELD, SCALAR, max_size=2), VALUE),
+              "grid": st.one_of(st.dictionaries(FIELD, st.lists(SCALAR, min_size=1,
+                                                                max_size=3), max_size=2),
+                                st.dictionaries(NAMES, VALUE, max_size=2)),
+              "random": st.one_of(st.fixed_dictionaries(
+                  {"count": st.one_of(st.integers(-2, 5), VALUE),
+                   "fields": st.dictionaries(FIELD, DIST, max_size=2)},
+                  optional={"seed": st.one_of(st.integers(-1, 10**30), VALUE)}), VALUE),
+              "description": VALUE})
+
+
+@FUZZ
+@given(data=SPEC)
+def test_any_spec_data_is_accepted_or_one_config_error(data):
+    """Whatever a YAML file can hold, parse_spec returns a spec or raises a
+    one-line ConfigError (no TypeError, KeyError, OverflowError...), and an
+    accepted spec expands to runs (or is refused by the size cap)."""
+    try:
+        spec = sweep.parse_spec(data, "'fuzz.yaml'")
+    except ConfigError as err:
+        assert "\n" not in str(err) and str(err).startswith("sweep spec 'fuzz.yaml': ")
+        return
+    try:
+        assert len(sweep.expand(spec, max_runs=2000)) == sweep.count_runs(spec)
+    except ConfigError as err:
+        assert "over the cap" in str(err)
