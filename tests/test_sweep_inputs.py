@@ -10,6 +10,8 @@ import threading
 import time
 
 import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 from seacd_drake import sweep
 from seacd_drake.cli import main
@@ -266,8 +268,6 @@ def test_a_bad_fixed_value_names_the_spec_file(tmp_path):
 
 # ------------------------------------------------- fuzz (hypothesis)
 
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None,
                 phases=(Phase.explicit, Phase.generate),

@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 from seacd_drake import sweep
 from seacd_drake.cli import main
@@ -343,8 +345,6 @@ def test_timing_columns_aside_the_rerun_file_equals_the_first(tmp_path, fake):
 
 # ------------------------------------------------- properties (hypothesis)
 
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 #: derandomized, no database, no shrinking (as tests/test_properties.py);
 #: each example is two to four sweeps of six pure runs: milliseconds
