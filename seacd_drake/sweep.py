@@ -1167,6 +1167,13 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     return report
 
 
+def max_workers() -> int:
+    """The most worker processes ``--workers`` takes: 4 per core (runs are
+    CPU-bound, so more only add memory: a forked worker grows to hundreds of
+    MB in its runs, and 10**5 of them were accepted)."""
+    return 4 * (os.cpu_count() or 1)
+
+
 def check_plot_path(path: str | Path) -> Path:
     """Refuse a ``--plot`` path before anything runs (it was found only after
     the sweep): a format matplotlib writes, not a directory, a folder that
@@ -1224,8 +1231,10 @@ def add_sweep_parser(sub) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers = {args.workers} is out of range: accepted >= 1")
+    most = max_workers()
+    if args.workers is not None and not 1 <= args.workers <= most:
+        raise ConfigError(f"--workers = {args.workers} is out of range: accepted 1 to {most} "
+                          f"(4 per core)")
     if args.max_runs is not None and args.max_runs < 1:
         raise ConfigError(f"--max-runs = {args.max_runs} is out of range: accepted >= 1")
     terminate_as_interrupt()

@@ -222,6 +222,21 @@ def test_a_key_given_twice_in_a_spec_is_refused_naming_both_lines(tmp_path):
     assert dict(sweep.load_spec(path).fixed) == {"k": 90, "Jl": 5.0}
 
 
+@pytest.mark.parametrize("workers", ["0", "-3", str(10**5)])
+def test_workers_out_of_range_are_one_line(tmp_path, capsys, workers):
+    import os
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.csv"), "--workers",
+                 workers]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    most = 4 * (os.cpu_count() or 1)
+    assert err == [f"seacd: error: --workers = {workers} is out of range: accepted 1 to "
+                   f"{most} (4 per core)"]
+    assert not (tmp_path / "r.csv").exists()
+
+
 @pytest.mark.parametrize("plot, message", [
     ("box.xyz", "is not accepted: a file ending in "),
     ("folder", "is a directory"),
