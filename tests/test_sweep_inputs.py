@@ -148,9 +148,7 @@ def test_a_yaml_alias_bomb_in_a_spec_is_one_line_in_bounded_time(tmp_path, where
 def test_a_spec_nested_100000_deep_is_one_line(tmp_path, capsys):
     path = tmp_path / "deep.yaml"
     path.write_text("scenario: ideal\ngrid: {b_high: " + "[" * 100_000 + "]" * 100_000 + "}\n")
-    with pytest.raises(ConfigError, match="nested too deeply"):
-        sweep.load_spec(path)
-    assert main(["sweep", str(path)]) == 2
+    assert main(["sweep", str(path)]) == 2  # one parse: 100,000 levels take seconds
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nested too deeply" in err[0] and str(path) in err[0]
 

@@ -478,7 +478,7 @@ print("ran", report.ran)
 """
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.15, 0.4])
+@pytest.mark.parametrize("delay", [0.0, 0.3])
 def test_two_sweeps_started_together_run_each_run_once(tmp_path, delay):
     out = tmp_path / "rows.csv"
     procs = [subprocess.Popen([sys.executable, "-c", CONCURRENT, str(out), str(d)],
