@@ -1052,6 +1052,13 @@ def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
             client = distributed.Client(scheduler, timeout=f"{timeout_s}s")
         except OSError as err:
             raise ConfigError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+        try:  # a scheduler without workers would hold the tasks forever
+            client.wait_for_workers(1, timeout=timeout_s)
+        except Exception:  # TimeoutError, or the scheduler went away
+            client.close()
+            raise ConfigError(f"--scheduler {scheduler}: no Dask worker joined within "
+                              f"{timeout_s:g} s (start one with: dask worker "
+                              f"{scheduler})") from None
     try:
         futures = client.map(run_task, list(tasks), pure=False)
         try:

@@ -94,6 +94,19 @@ def test_the_probe_works_under_a_running_event_loop(silent_port):
         asyncio.run(inside_a_loop())
 
 
+def test_a_scheduler_without_workers_is_one_line_not_a_wait_forever(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=0, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        start = time.monotonic()
+        with pytest.raises(ConfigError, match=f"--scheduler {address}: no Dask worker joined "
+                                              f"within 1 s"):
+            sweep.run_sweep(_spec(), tmp_path / "rows.csv", scheduler=address,
+                            scheduler_timeout_s=1.0, progress=False)
+        assert time.monotonic() - start < 8
+
+
 def test_a_real_scheduler_passes_the_probe():
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=0, host="127.0.0.1",
