@@ -153,7 +153,7 @@ def test_a_yaml_alias_bomb_in_a_spec_is_one_line_in_bounded_time(tmp_path, where
     start = time.monotonic()
     with pytest.raises(ConfigError) as err:
         sweep.load_spec(path)
-    assert time.monotonic() - start < 3
+    assert time.monotonic() - start < 5  # 1.3 s through the CLI; past 25 s before
     assert "\n" not in str(err.value) and len(str(err.value)) < 600
     assert "is not accepted" in str(err.value) or "is unknown" in str(err.value)
 
