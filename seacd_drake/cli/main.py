@@ -21,7 +21,7 @@ from seacd_drake.cli.diagram import add_diagram_parser
 from seacd_drake.cli.optimal import add_optimal_parser
 from seacd_drake.cli.reproduce import add_reproduce_parser
 from seacd_drake.cli.run import add_run_parser
-from seacd_drake.studies.sweep import add_sweep_parser
+from seacd_drake.cli.sweep import add_sweep_parser
 
 COMMANDS: list[Callable] = [add_run_parser, add_reproduce_parser, add_diagram_parser,
                             add_analyze_parser, add_bench_parser, add_sweep_parser,
