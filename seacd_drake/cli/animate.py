@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 
+from seacd_drake.cli.checks import number, output_file, time_window
 from seacd_drake.cli.common import (
     EXIT_OK,
     EXIT_RUN_FAILED,
@@ -19,25 +20,27 @@ from seacd_drake.cli.common import (
 
 def add_animate_parser(sub) -> None:
 
-    p = sub.add_parser("animate", help="Meshcat animation of a run as one HTML page")
+    p = sub.add_parser("animate", help="a run as a 3-D animation in one HTML page "
+                                       "(opens in a browser, no server)")
     add_scenario_args(p)
     p.add_argument("--out", required=True, metavar="FILE.html", help="page to write")
-    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
-    p.add_argument("--t-start", type=float, default=None,
-                   help="start of the animated window, s (default move_start - 0.3)")
-    p.add_argument("--t-end", type=float, default=None,
-                   help="end of the window, s (default move_start + 4, or the run's end)")
+    p.add_argument("--fps", type=number(ge=1.0, le=1000.0), default=60.0,
+                   help="frames per second, 1 to 1000 (default 60)")
+    p.add_argument("--t-start", type=number(ge=0.0, unit="s"), default=None,
+                   help="start of the animated window, s, from 0 to the run's duration "
+                        "(default move_start - 0.3)")
+    p.add_argument("--t-end", type=number(gt=0.0, unit="s"), default=None,
+                   help="end of the window, s, after --t-start and up to the run's "
+                        "duration (default move_start + 4, or the run's end)")
     p.set_defaults(func=_cmd_animate)
 
 
 def _cmd_animate(args) -> int:
 
-    if not 1.0 <= args.fps <= 1000.0:
-        raise ValueError(f"--fps = {args.fps:g} is out of range: accepted 1 to 1000")
-    if not args.out.endswith(".html"):
-        raise ValueError(f"--out = {args.out!r} is not accepted: a file name ending in .html")
+    output_file("--out", args.out, (".html",))
     scenario = scenario_from_args(args)
     check_strategy(args.strategy)
+    time_window(args.t_start, args.t_end, scenario.simulation.duration)
     from seacd_drake.report.animation import record_html
     from seacd_drake.simulation.experiment import simulate
 

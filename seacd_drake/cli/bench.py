@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from seacd_drake.cli.checks import MAX_WORKERS, integer, output_dir
 from seacd_drake.cli.common import EXIT_OK, EXIT_RUN_FAILED
 
 
 def add_bench_parser(sub) -> None:
-    p = sub.add_parser("bench", help="every strategy on every scenario: table, plots, diagrams")
+    p = sub.add_parser("bench", help="the main job: every strategy on every scenario; "
+                                     "table, CSV, figures and diagrams")
     p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     p.add_argument("--full", action="store_true",
                    help="also the slow parts: five seeds where a scenario has a seed, "
@@ -21,8 +23,9 @@ def add_bench_parser(sub) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE",
                    help="set a field in every scenario that has it (e.g. duration=8)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes (default: one per core; 1 runs in-process)")
+    p.add_argument("--workers", type=integer(ge=1, le=MAX_WORKERS), default=None,
+                   help=f"worker processes, 1 to {MAX_WORKERS} (default: one per core; "
+                        f"1 runs in-process)")
     p.set_defaults(func=_cmd_bench)
 
 
@@ -30,12 +33,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from seacd_drake.studies.bench import run_bench
     from seacd_drake.studies.workers import terminate_as_interrupt
 
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers = {args.workers} is out of range: accepted >= 1")
+    output_dir("--out", args.out)
     terminate_as_interrupt()
     report = run_bench(args.out, scenarios=args.scenarios, strategies=args.strategies,
                        overrides=args.overrides, full=args.full, workers=args.workers)
     print(report.table, end="")
+    from seacd_drake.report.drawing import graphviz_available
+
+    if not graphviz_available():
+        dots = sum(p.suffix == ".dot" for p in report.files)
+        print(f"bench: Graphviz `dot` not found: wrote {dots} diagrams as DOT source only "
+              f"in {args.out}/diagrams/, no SVG (apt-get install graphviz)", file=sys.stderr)
     counts = {s: sum(o.status == s for o in report.outcomes) for s in ("ok", "skipped", "error")}
     print(f"bench: {counts['ok']} runs ok, {counts['skipped']} skipped, "
           f"{counts['error']} failed in {report.wall_s:.1f} s; wrote {args.out}/results.md, "

@@ -6,16 +6,18 @@ import argparse
 import sys
 from pathlib import Path
 
+from seacd_drake.cli.checks import number, output_dir
 from seacd_drake.cli.common import EXIT_OK, add_scenario_args, scenario_from_args
 
 
 def add_compare_parser(sub) -> None:
-    p = sub.add_parser("compare", help="all strategies on one scenario: table and plot")
+    p = sub.add_parser("compare", help="every strategy (and the offline optimum) on "
+                                       "one scenario: table and overlay plot")
     add_scenario_args(p, strategy=False)
     p.add_argument("--out", default=None, help="output folder (default results/compare-NAME)")
     p.add_argument("--no-optimal", action="store_true", help="skip the offline optimum")
-    p.add_argument("--optimal-step", type=float, default=2e-3,
-                   help="grid of the optimal schedule, s")
+    p.add_argument("--optimal-step", type=number(ge=1e-4, le=0.5, unit="s"), default=2e-3,
+                   help="grid of the optimal schedule, s, 0.0001 to 0.5 (default 0.002)")
     p.set_defaults(func=_cmd_compare)
 
 
@@ -23,7 +25,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from seacd_drake.studies.compare import write_compare
 
     scenario = scenario_from_args(args)
-    out = Path(args.out or Path("results") / f"compare-{scenario.kind}")
+    out = output_dir("--out", args.out or Path("results") / f"compare-{scenario.kind}")
     table = write_compare(scenario, out, with_optimal=not args.no_optimal,
                           optimal_step=args.optimal_step,
                           progress=lambda m: print(m, file=sys.stderr, flush=True))

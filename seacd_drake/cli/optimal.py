@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 
+from seacd_drake.cli.checks import FIGURE_SUFFIXES, number, output_file
 from seacd_drake.cli.common import (
     EXIT_OK,
     EXIT_RUN_FAILED,
@@ -21,14 +22,16 @@ from seacd_drake.cli.common import (
 
 def add_optimal_parser(sub) -> None:
 
-    p = sub.add_parser("optimal", help="offline optimal damping schedule (the bound)")
+    p = sub.add_parser("optimal", help="the best damping schedule with full "
+                                       "knowledge of the run (a bound for every strategy)")
     add_scenario_args(p, strategy=False)
-    p.add_argument("--step", type=float, default=2e-3,
-                   help="schedule grid, s (default 0.002)")
+    p.add_argument("--step", type=number(ge=1e-4, le=0.5, unit="s"), default=2e-3,
+                   help="schedule grid, s, 0.0001 to 0.5 (default 0.002)")
     p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt",
                    help="nonlinear solver of the transcription")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png", help="arm/motor position and error")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="figure of arm/motor position and error (.png, .pdf or .svg)")
     p.add_argument("--schedule", metavar="FILE.csv", help="write the schedule (t, command)")
     p.set_defaults(func=_cmd_optimal)
 
@@ -37,8 +40,10 @@ def _cmd_optimal(args) -> int:
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown
     from seacd_drake.studies.optimal import optimal_schedule
 
-    if not (args.step > 0):
-        raise ValueError(f"--step = {args.step:g} is out of range: accepted > 0 s")
+    if args.plot:
+        output_file("--plot", args.plot, FIGURE_SUFFIXES)
+    if args.schedule:
+        output_file("--schedule", args.schedule, (".csv",))
     scenario = scenario_from_args(args)
     print(f"optimal schedule for {scenario.kind}, budget "
           f"{scenario.mpc.effort_budget:g} s ...", file=sys.stderr, flush=True)

@@ -6,12 +6,17 @@ import argparse
 import sys
 from pathlib import Path
 
+from seacd_drake.cli.checks import output_dir
 from seacd_drake.cli.common import EXIT_OK
 
 
 def add_reproduce_parser(sub) -> None:
-    p = sub.add_parser("reproduce", help="the thesis' study of a scenario")
-    p.add_argument("study", help="which study (ideal, ...)")
+    from seacd_drake.studies.reproduce import STUDIES
+
+    p = sub.add_parser("reproduce", help="rerun one of the thesis' studies: its table "
+                                         "and figures")
+    p.add_argument("study", metavar="STUDY",
+                   help=f"which study: {', '.join(STUDIES)}")
     p.add_argument("--out", default=None, help="output folder (default results/STUDY)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a field for every case")
@@ -23,7 +28,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.study not in STUDIES:
         raise ValueError(f"study = {args.study!r} is unknown: accepted {', '.join(STUDIES)}")
-    out = Path(args.out or Path("results") / args.study)
+    out = output_dir("--out", args.out or Path("results") / args.study)
     table = STUDIES[args.study](out, args.overrides)
     print(table, end="")
     print(f"wrote {out}/table.md, table.csv and figures", file=sys.stderr)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from seacd_drake.cli.checks import FIGURE_SUFFIXES, output_file
 from seacd_drake.cli.common import (
     EXIT_OK,
     EXIT_RUN_FAILED,
@@ -16,10 +17,12 @@ from seacd_drake.cli.common import (
 
 
 def add_run_parser(sub) -> None:
-    p = sub.add_parser("run", help="simulate one scenario with one strategy")
+    p = sub.add_parser("run", help="simulate one scenario with one strategy: metrics "
+                                   "as a table or JSON, optionally a plot")
     add_scenario_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png", help="arm/motor position and error")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="figure of arm/motor position and error (.png, .pdf or .svg)")
     p.set_defaults(func=_cmd_run)
 
 
@@ -27,6 +30,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown
     from seacd_drake.simulation.experiment import simulate
 
+    if args.plot:
+        output_file("--plot", args.plot, FIGURE_SUFFIXES)
     scenario = scenario_from_args(args)
     check_strategy(args.strategy)
     print(f"running {scenario.kind} / {args.strategy} for "

@@ -16,6 +16,7 @@ marker on its face while the arm touches it.
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
@@ -74,6 +75,18 @@ def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
     meshcat.SetCameraPose(np.array([0.0, -0.45, 1.15]), np.array([0.0, 0.18, 0.0]))
 
 
+def _quiet_meshcat(params: MeshcatParams) -> Meshcat:
+    """A Meshcat server without Drake's "listening for connections" line: it
+    only records here, nobody is meant to connect."""
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(max(level, logging.WARNING))
+    try:
+        return Meshcat(params)
+    finally:
+        drake_log.setLevel(level)
+
+
 def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | None = None,
                 t_end: float | None = None, port: int | None = None) -> tuple[Path, int]:
     """Write the run's animation as a self-contained HTML page; returns the
@@ -89,7 +102,7 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
     params = MeshcatParams(host="localhost")
     if port is not None:
         params.port = port
-    meshcat = Meshcat(params)
+    meshcat = _quiet_meshcat(params)
     try:
         _scene(meshcat, obstacle)
         meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)

@@ -12,6 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 
+def graphviz_available() -> bool:
+    """True when Graphviz's ``dot`` is on PATH (needed for SVG and PNG)."""
+    return shutil.which("dot") is not None
+
+
 def render_dot(dot_text: str, out: str | Path,
                formats: Sequence[str] = ("svg", "png")) -> list[Path]:
     """Write ``out`` with suffix ``.dot``; also each of ``formats`` when the
@@ -21,7 +26,7 @@ def render_dot(dot_text: str, out: str | Path,
     dot_path = out.with_suffix(".dot")
     dot_path.write_text(dot_text)
     written = [dot_path]
-    if shutil.which("dot"):
+    if graphviz_available():
         for fmt in formats:
             target = out.with_suffix(f".{fmt}")
             subprocess.run(["dot", f"-T{fmt}", str(dot_path), "-o", str(target)],
@@ -31,5 +36,9 @@ def render_dot(dot_text: str, out: str | Path,
 
 
 def write_diagram(built, out: str | Path, depth: int = 2) -> list[Path]:
-    """DOT of a built diagram always; SVG and PNG too when ``dot`` exists."""
-    return render_dot(built.diagram.GetGraphvizString(max_depth=depth), out)
+    """DOT of a built diagram always; also ``out`` itself when its suffix is
+    ``.svg`` or ``.png`` and ``dot`` exists. Returns the files written."""
+    out = Path(out)
+    fmt = out.suffix.lower().lstrip(".")
+    formats = (fmt,) if fmt in ("svg", "png") else ()
+    return render_dot(built.diagram.GetGraphvizString(max_depth=depth), out, formats)

@@ -21,6 +21,7 @@ from seacd_drake.scenarios.config import (
     SimulationConfig,
     ViscousDamperConfig,
     apply_overrides,
+    config_selection,
     describe_range,
     field_index,
     flat_dict,
@@ -40,6 +41,7 @@ from seacd_drake.scenarios.testbed import TestbedScenario
 __all__ = [
     "SCENARIOS", "ConfigError", "ControlConfig", "IdealScenario", "MoveConfig",
     "SimulationConfig", "TestbedScenario", "ViscousDamperConfig", "apply_overrides",
+    "config_selection",
     "describe_range", "field_index", "flat_dict", "leaf_fields", "load_yaml",
     "make_scenario", "param", "parse_yaml",
     "parse_assignment", "register", "scenario_class", "validate",

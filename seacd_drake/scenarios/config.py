@@ -32,6 +32,11 @@ class ConfigError(ValueError):
     """A scenario or strategy field, file or name that cannot be accepted."""
 
 
+#: top-level keys of a config file that choose what runs rather than set a
+#: field: read by :func:`config_selection`, skipped by :func:`parse_yaml`
+SELECTION_KEYS = ("scenario", "strategy")
+
+
 #: ``auto`` picks an explicit or an implicit method from the plant's
 #: stiffness (:mod:`seacd_drake.simulation.stiffness`)
 INTEGRATORS = (
@@ -388,6 +393,8 @@ def _mapping_assignments(
                 raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: "
                                   f"a mapping of {parts}")
             yield from _mapping_assignments(tp, value, prefix + (key,), index, source)
+        elif not prefix and key in SELECTION_KEYS:
+            continue  # chooses the scenario or strategy: config_selection
         elif not prefix and key == "kind":
             if value != cls.kind:
                 raise ConfigError(f"{source}: kind = {shown(value)} is not accepted: "
@@ -401,6 +408,17 @@ def _mapping_assignments(
                               f"accepted {accepted}")
 
 
+def _load(text: str, source: str) -> Any:
+    """The YAML document in ``text``; ConfigError in one line if it is not YAML."""
+    try:
+        return yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError(f"{source} is not valid YAML: nested too deeply") from None
+    except Exception as err:  # YAMLError, and ValueError from bad timestamps
+        lines = str(err).strip().splitlines() or [type(err).__name__]
+        raise ConfigError(f"{source} is not valid YAML: {shown(lines[0])[1:-1]}") from None
+
+
 def parse_yaml(kind: str, text: str, source: str = "config", check: bool = True) -> Any:
     """A scenario of ``kind`` with the YAML ``text``'s fields over the defaults.
 
@@ -412,13 +430,7 @@ def parse_yaml(kind: str, text: str, source: str = "config", check: bool = True)
     ``check=False`` the cross-field rules wait (for ``--set`` to come).
     """
     cls = scenario_class(kind)
-    try:
-        parsed = yaml.safe_load(text)
-    except RecursionError:
-        raise ConfigError(f"{source} is not valid YAML: nested too deeply") from None
-    except Exception as err:  # YAMLError, and ValueError from bad timestamps
-        lines = str(err).strip().splitlines() or [type(err).__name__]
-        raise ConfigError(f"{source} is not valid YAML: {shown(lines[0])[1:-1]}") from None
+    parsed = _load(text, source)
     if parsed is None:
         return validate(cls())
     if not isinstance(parsed, dict):
@@ -445,15 +457,42 @@ def load_yaml(kind: str, path: str | Path, check: bool = True) -> Any:
     """A scenario of ``kind`` with the YAML file's fields over the defaults
     (see :func:`parse_yaml`)."""
     scenario_class(kind)
+    text, source = _read(path)
+    return parse_yaml(kind, text, source, check)
+
+
+def _read(path: str | Path) -> tuple[str, str]:
+    """A config file's text and its name for messages."""
     path = Path(path)
     source = f"config file {shown(str(path))}"
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8"), source
     except UnicodeDecodeError:
         raise ConfigError(f"{source} is not UTF-8 text") from None
     except OSError as err:
         raise ConfigError(f"{source} cannot be read: {err.strerror or err}") from None
-    return parse_yaml(kind, text, source, check)
+
+
+def config_selection(path: str | Path) -> dict[str, str]:
+    """The :data:`SELECTION_KEYS` a config file gives (``scenario: mr``,
+    ``strategy: mpc``), each a name; the keys it lacks are left out.
+
+    The command line reads these before the fields, and its own
+    ``--scenario`` and ``--strategy`` win over them.
+    """
+    text, source = _read(path)
+    parsed = _load(text, source)
+    if not isinstance(parsed, dict):
+        return {}  # parse_yaml says what is wrong with it
+    chosen = {}
+    for key in SELECTION_KEYS:
+        if key in parsed:
+            value = parsed[key]
+            if not isinstance(value, str) or not value.strip():
+                raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: "
+                                  f"a {key} name")
+            chosen[key] = value.strip()
+    return chosen
 
 
 def make_scenario(
