@@ -146,7 +146,7 @@ def output_file(option: str, path: str | os.PathLike, suffixes: Sequence[str]) -
     path = Path(os.path.expanduser(os.fspath(path)))
     if path.suffix.lower() not in suffixes:
         raise _fail(option, path, f"is not accepted: a file name ending in "
-                                  f"{' or '.join(suffixes)}")
+                                  f"{_words(suffixes)}")
     _check_names(option, path)
     if path.is_dir():
         raise _fail(option, path, "is a folder: expected a file")
@@ -202,3 +202,9 @@ def check_sweep_args(args: argparse.Namespace) -> None:
                     TABLE_SUFFIXES)
     if args.plot is not None:
         output_file("--plot", args.plot, FIGURE_SUFFIXES)
+
+
+def _words(items: Sequence[str]) -> str:
+    """``a``, ``a or b``, ``a, b or c``."""
+    items = list(items)
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
