@@ -61,7 +61,7 @@ def test_bench_writes_its_files_with_two_workers(tmp_path, capsys):
     table = (out / "results.md").read_text()
     printed = capsys.readouterr()
     assert table in printed.out  # the table is printed at the end, progress on stderr
-    assert "bench [" in printed.err
+    assert "bench: 2 runs, about" in printed.err and "bench 2/2 [" in printed.err
     # the passive SEA has the lowest effort (0), marked in bold
     passive_line = next(line for line in table.splitlines() if "| passive |" in line)
     assert "**0**" in passive_line

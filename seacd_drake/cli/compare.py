@@ -22,13 +22,20 @@ def add_compare_parser(sub) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from seacd_drake.studies.compare import write_compare
+    from seacd_drake.report.progress import ProgressBar, typical_run_s
+    from seacd_drake.studies.compare import planned_runs, write_compare
 
     scenario = scenario_from_args(args)
     out = output_dir("--out", args.out or Path("results") / f"compare-{scenario.kind}")
-    table = write_compare(scenario, out, with_optimal=not args.no_optimal,
-                          optimal_step=args.optimal_step,
-                          progress=lambda m: print(m, file=sys.stderr, flush=True))
+    names = planned_runs(scenario, with_optimal=not args.no_optimal)
+    duration = scenario.simulation.duration
+    bar = ProgressBar(len(names), f"compare {scenario.kind}", expected_s=sum(
+        typical_run_s(scenario.kind, name, duration) for name in names))
+    try:
+        table = write_compare(scenario, out, with_optimal=not args.no_optimal,
+                              optimal_step=args.optimal_step, progress=bar)
+    finally:
+        bar.close()
     print(table, end="")
     print(f"wrote {out}/compare.md, compare.csv and compare.png", file=sys.stderr)
     return EXIT_OK

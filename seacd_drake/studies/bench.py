@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from seacd_drake.report.progress import ProgressBar
+from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
 from seacd_drake.studies.workers import resilient_map
 
 if TYPE_CHECKING:
@@ -444,7 +444,10 @@ def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
         ideal = next(c for c in cases if c.scenario == "ideal")
         optimum_tasks = [(ideal.overrides, b) for b in OPTIMUM_BUDGETS]
     items: list = [*optimum_tasks, *cases]
-    bar = ProgressBar(len(items), "bench", stream=sys.stderr if progress else _Null())
+    guess = [typical_run_s("ideal", "optimal")] * len(optimum_tasks) + [
+        expected.get(c, typical_run_s(c.scenario, c.strategy)) for c in cases]
+    bar = ProgressBar(len(items), "bench", stream=sys.stderr if progress else _Null(),
+                      expected_s=estimate_s(guess, workers), workers=workers)
     n_opt = len(optimum_tasks)
     order = list(range(n_opt)) + [n_opt + i for i in sorted(
         range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))]

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seacd_drake.report.progress import ProgressBar
+
 #: the strategies compared, in table order
 COMPARED = ("passive", "locked", "bang-bang", "trajectory-aware", "mpc")
 
@@ -21,38 +23,50 @@ EXTRA_COLUMNS = [
 ]
 
 
-def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
-            optimal_step: float = 2e-3, progress=None) -> list:
-    """The runs of every strategy (then the optimum, if any) on ``scenario``."""
+def planned_runs(scenario, strategies=COMPARED, with_optimal: bool = True) -> list[str]:
+    """The names of the runs :func:`compare` makes, in order ("optimal" last
+    where the scenario has a transcription)."""
     from seacd_drake.controllers import STRATEGIES
+    from seacd_drake.studies.optimal import SUPPORTED
+
+    names = [s for s in strategies if s in STRATEGIES]
+    return names + (["optimal"] if with_optimal and scenario.kind in SUPPORTED else [])
+
+
+def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
+            optimal_step: float = 2e-3, progress: ProgressBar | None = None) -> list:
+    """The runs of every strategy (then the optimum, if any) on ``scenario``;
+    ``progress`` is told each run as it starts and ends."""
     from seacd_drake.simulation.experiment import simulate
-    from seacd_drake.studies.optimal import SUPPORTED, optimal_schedule
+    from seacd_drake.studies.optimal import optimal_schedule
 
     runs = []
-    names = [s for s in strategies if s in STRATEGIES]
-    for i, name in enumerate(names, start=1):
+    for name in planned_runs(scenario, strategies, with_optimal):
         if progress:
-            progress(f"[{i}/{len(names)}] {name}")
-        try:
-            run = simulate(scenario, name)
-        except ValueError as err:  # e.g. a strategy not offered by this scenario
-            if progress:
-                progress(f"  {name}: skipped ({str(err).splitlines()[0]})")
-            continue
-        run.label = name
-        runs.append(run)
-    if with_optimal and scenario.kind in SUPPORTED:
+            progress.now(name)
+        if name == "optimal":
+            result = optimal_schedule(scenario, optimal_step,
+                                      progress=progress.note if progress else None)
+            result.run.label = "optimal"
+            result.run.strategy = "optimal"
+            runs.append(result.run)
+        else:
+            try:
+                run = simulate(scenario, name)
+            except ValueError as err:  # e.g. a strategy not offered by this scenario
+                if progress:
+                    progress.note(f"  {name}: skipped ({str(err).splitlines()[0]})")
+                    progress.advance(f"{name} (skipped)")
+                continue
+            run.label = name
+            runs.append(run)
         if progress:
-            progress("optimal (offline transcription, several starts)")
-        result = optimal_schedule(scenario, optimal_step, progress=progress)
-        result.run.label = "optimal"
-        result.run.strategy = "optimal"
-        runs.append(result.run)
+            progress.advance(name)
     return runs
 
 
 def write_compare(scenario, out: Path, with_optimal: bool = True,
-                  optimal_step: float = 2e-3, progress=None) -> str:
+                  optimal_step: float = 2e-3, progress: ProgressBar | None = None) -> str:
     """Run :func:`compare` and write ``compare.md``, ``compare.csv`` and
     ``compare.png`` into ``out``; returns the Markdown table."""
     from seacd_drake.report.plots import plot_response

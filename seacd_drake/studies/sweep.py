@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from seacd_drake.report.progress import ProgressBar
+from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value
 from seacd_drake.studies.workers import resilient_map, terminate_as_interrupt
@@ -680,7 +680,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     done = {str(r["run_id"]) for r in store.rows}
     todo = [t for t in tasks if t.run_id not in done]
     workers = workers or os.cpu_count() or 1
-    bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null())
+    bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null(),
+                      expected_s=estimate_s([typical_run_s(t.scenario, t.strategy)
+                                             for t in todo], workers), workers=workers)
     failed = 0
 
     def on_row(row: dict) -> None:

@@ -6,22 +6,46 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from seacd_drake.report.progress import ProgressBar, typical_run_s
 from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 from seacd_drake.simulation.experiment import RunResult, simulate
 
 
+class _Study:
+    """The progress bar of the study now running (one at a time per process)."""
+
+    bar: ProgressBar | None = None
+
+
 def report_progress(i: int, n: int, text: str) -> None:
-    """``[i/n] text`` on stderr."""
-    print(f"[{i}/{n}] {text}", file=sys.stderr, flush=True)
+    """A note above the study's bar (``[i/n] text`` when no bar is up)."""
+    if _Study.bar is not None:
+        _Study.bar.note(text)
+    else:
+        print(f"[{i}/{n}] {text}", file=sys.stderr, flush=True)
 
 
 def run_case(scenario, strategy: str, label: str, i: int, n: int) -> RunResult:
-    """Simulate one case of a study, labelled; a failed run is said on stderr."""
-    report_progress(i, n, label)
+    """Simulate case ``i`` of the ``n`` of a study, labelled, on the study's
+    progress bar (started with the first case: the number of runs and an
+    estimate from :data:`~seacd_drake.report.progress.TYPICAL_RUN_S`); a
+    failed run is said above the bar."""
+    if i == 1 or _Study.bar is None:
+        if _Study.bar is not None:
+            _Study.bar.close()
+        guess = typical_run_s(scenario.kind, strategy, scenario.simulation.duration)
+        _Study.bar = ProgressBar(n - i + 1, f"reproduce {scenario.kind}",
+                                 expected_s=guess * (n - i + 1))
+    bar = _Study.bar
+    bar.now(label)
     run = simulate(scenario, strategy)
     run.label = label
+    bar.advance(label if run.status == "ok" else f"{label} ({run.status})")
     if run.status != "ok":
-        print(f"  {label}: {run.error}", file=sys.stderr)
+        bar.note(f"  {label}: {run.error}")
+    if i >= n:
+        bar.close()
+        _Study.bar = None
     return run
 
 

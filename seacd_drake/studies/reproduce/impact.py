@@ -18,7 +18,6 @@ README section with every figure produced here.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -74,19 +73,22 @@ def rows_plan(overrides: Sequence[str] = ()) -> list[tuple[str, str, str, tuple[
 
 def run_study(overrides: Sequence[str] = (), workers: int = 2):
     """Every run of the study: (rows, outcomes) in plan order."""
+    from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
     from seacd_drake.studies.bench import BenchCase, execute
 
     plan = rows_plan(overrides)
     cases = [BenchCase("impact", strategy, over, variant=f"{case} / {label}")
              for case, label, strategy, over in plan]
-    done = [0]
+    bar = ProgressBar(len(cases), "reproduce impact", workers=workers, expected_s=estimate_s(
+        [typical_run_s("impact", c.strategy) for c in cases], workers))
 
     def progress(outcome) -> None:
-        done[0] += 1
-        print(f"[{done[0]}/{len(cases)}] {outcome.case.variant}: {outcome.status}",
-              file=sys.stderr, flush=True)
+        bar.advance(f"{outcome.case.variant}: {outcome.status}")
 
-    outcomes = execute(cases, workers, progress)
+    try:
+        outcomes = execute(cases, workers, progress)
+    finally:
+        bar.close()
     rows = []
     for (case, label, _, _), outcome in zip(plan, outcomes, strict=True):
         rows.append({"case": case, "label": label, **outcome.row})
