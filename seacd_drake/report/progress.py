@@ -24,10 +24,11 @@ __all__ = ["TYPICAL_RUN_S", "UNLISTED_RUN_S", "ProgressBar", "estimate_s",
 #: wall time in seconds of one run at the scenario's defaults, one process:
 #: ``seacd bench --workers 1`` on the project's 2-core machine, shared with
 #: other jobs (its results.csv ``wall_s``: build, simulate, metrics; 115 s
-#: for all 24 pairs); ``optimal`` is ``seacd optimal`` at its defaults
+#: for all 24 pairs); ``optimal`` is ``seacd optimal --scenario ideal`` at its
+#: defaults (four starts of the transcription: 169 s wall, 261 MB peak)
 TYPICAL_RUN_S: dict[str, dict[str, float]] = {
     "ideal": {"passive": 0.26, "locked": 0.10, "bang-bang": 0.13, "trajectory-aware": 0.13,
-              "clipped-lqr": 4.2, "mpc": 13.0, "optimal": 60.0},
+              "clipped-lqr": 4.2, "mpc": 13.0, "optimal": 170.0},
     "impact": {"passive": 1.5, "locked": 1.1, "bang-bang": 1.8, "trajectory-aware": 1.8,
                "clipped-lqr": 3.2, "mpc": 10.0},
     "mr": {"passive": 0.27, "locked": 0.32, "bang-bang": 0.32, "trajectory-aware": 0.40,
