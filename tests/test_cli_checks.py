@@ -107,6 +107,8 @@ CASES: list[tuple[list[str], str]] = [
     (["animate", "--out", "a.html", "--t-end", "50"], "--t-end = 50 is out of range"),
     (["animate", "--out", "a.html", "--t-start", "2", "--t-end", "1.5"],
      "--t-end = 1.5 is out of range: accepted > --t-start"),
+    (["animate", "--out", "a.html", "--t-start", "10"], "--t-start = 10 is not before the "
+                                                        "window's default end (5 s"),
     (["animate", "--out", "a.html", "--scenario", "nope"], "scenario = 'nope'"),
     (["animate", "--out", "a.html", "--strategy", "nope"], "strategy = 'nope'"),
     (["animate", "--out", "a.html", "--config", "missing.yaml"], "cannot be read"),

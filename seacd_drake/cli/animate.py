@@ -36,11 +36,15 @@ def add_animate_parser(sub) -> None:
 
 
 def _cmd_animate(args) -> int:
-
     output_file("--out", args.out, (".html",))
     scenario = scenario_from_args(args)
     check_strategy(args.strategy)
-    time_window(args.t_start, args.t_end, scenario.simulation.duration)
+    duration = scenario.simulation.duration
+    time_window(args.t_start, args.t_end, duration)
+    default_end = min(duration, scenario.move.move_start + 4.0)  # record_html's default
+    if args.t_start is not None and args.t_end is None and not default_end > args.t_start:
+        raise ValueError(f"--t-start = {args.t_start:g} is not before the window's default "
+                         f"end ({default_end:g} s, move_start + 4): give --t-end too")
     from seacd_drake.report.animation import record_html
     from seacd_drake.simulation.experiment import simulate
 
