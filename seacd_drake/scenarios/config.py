@@ -426,7 +426,10 @@ def parse_yaml(kind: str, text: str, source: str = "config", check: bool = True)
     or given by their leaf names at the top (``b_high: 100``, like
     ``--set``). Values go through the same checks as ``--set``; strings
     parse as ``--set`` text (so ``1e6``, which YAML reads as a string, is a
-    number). Every failure is a one-line :class:`ConfigError`. With
+    number). The top-level ``scenario`` and ``strategy`` keys choose what
+    runs (:func:`config_selection`, read by the command line) and are not
+    fields: here ``kind`` decides. Every failure is a one-line
+    :class:`ConfigError`. With
     ``check=False`` the cross-field rules wait (for ``--set`` to come).
     """
     cls = scenario_class(kind)
