@@ -176,3 +176,15 @@ def test_diagram_dot_writes_only_the_dot(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Graphviz" not in proc.stderr  # nothing missing: DOT was asked for
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.dot"]
+
+
+def test_selection_keys_are_not_fields(tmp_path):
+    from seacd_drake.scenarios import config_selection, parse_yaml
+
+    scenario = parse_yaml("ideal", "scenario: mr\nstrategy: mpc\nb_high: 7\n")
+    assert scenario.kind == "ideal" and scenario.damper.b_high == 7.0
+    path = tmp_path / "c.yaml"
+    path.write_text("scenario: mr\nb_high: 7\n")
+    assert config_selection(path) == {"scenario": "mr"}
+    path.write_text("b_high: 7\n")
+    assert config_selection(path) == {}
