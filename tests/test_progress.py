@@ -5,10 +5,13 @@ remaining and the run's name (issue 14, item 7)."""
 from __future__ import annotations
 
 import io
+import os
 import re
+import subprocess
+import sys
 
 import pytest
-from seacd_cli import run_cli
+from seacd_cli import run_cli, seacd_command
 from seacd_drake.controllers import STRATEGIES
 
 from seacd_drake.cli.main import main
@@ -94,11 +97,20 @@ def test_typical_run_scales_up_with_a_longer_duration_only():
 
 
 def test_bench_says_runs_and_estimate_before_the_first_run(tmp_path):
-    proc = run_cli("bench", "--scenario", "ideal", "--strategy", "passive",
-                   "--strategy", "locked", "--set", "duration=2", "--workers", "1",
-                   "--out", str(tmp_path / "b"))
+    # without Graphviz on PATH: the bench also says so, once, and what it wrote
+    env = {**os.environ, "PATH": os.path.dirname(sys.executable)}
+    out = tmp_path / "b"
+    proc = subprocess.run([*seacd_command(), "bench", "--scenario", "ideal", "--strategy",
+                           "passive", "--strategy", "locked", "--set", "duration=2",
+                           "--workers", "1", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.splitlines()
+    notes = [line for line in lines if "Graphviz" in line]
+    assert notes == [f"bench: Graphviz `dot` not found: wrote 2 diagrams as DOT source only "
+                     f"in {out}/diagrams/, no SVG (apt-get install graphviz)"]
+    assert sorted(p.name for p in (out / "diagrams").iterdir()) == [
+        "ideal_locked.dot", "ideal_passive.dot"]
     first = next(i for i, line in enumerate(lines) if line.startswith("bench"))
     assert re.fullmatch(r"bench: 2 runs, about \d+ s on 1 worker", lines[first])
     runs = [line for line in lines if re.match(r"bench \d/2 \[", line)]
