@@ -43,7 +43,7 @@ def test_help_has_one_line_per_command_and_a_users_blurb():
     assert "--version" in text and "--verbose" in text
 
 
-@pytest.mark.parametrize("command", ["run", "animate", "diagram"])
+@pytest.mark.parametrize("command", ["run", "animate", "diagram", "bench"])
 def test_help_lists_every_scenario_and_strategy(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         main([command, "--help"])
@@ -52,7 +52,10 @@ def test_help_lists_every_scenario_and_strategy(command, capsys):
     lines = out.splitlines()
     for name in [*SCENARIOS, *STRATEGIES]:
         assert any(line.split()[:1] == [name] for line in lines), name
-    assert "default ideal" in out and "default bang-bang" in out
+    if command != "bench":
+        assert "default ideal" in out and "default bang-bang" in out
+    else:  # the bench runs them all by default
+        assert "(default)" not in out
 
 
 @pytest.mark.parametrize("kind", sorted(SCENARIOS))

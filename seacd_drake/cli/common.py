@@ -65,9 +65,10 @@ def _first_doc_line(obj: Any) -> str:
     return ((getattr(obj, "__doc__", None) or "").strip().splitlines() or [""])[0]
 
 
-def choices_text(kind: str) -> str:
+def choices_text(kind: str, mark_default: bool = True) -> str:
     """Every registered scenario (``kind="scenario"``) or strategy with its
-    one-line description, for ``--help`` epilogs."""
+    one-line description (and ``(default)`` on the default one unless
+    ``mark_default`` is false), for ``--help`` epilogs."""
     from seacd_drake.controllers import STRATEGIES
     from seacd_drake.scenarios import SCENARIOS
 
@@ -76,7 +77,8 @@ def choices_text(kind: str) -> str:
     default = DEFAULT_SCENARIO if kind == "scenario" else DEFAULT_STRATEGY
     width = max(len(name) for name in registry)
     rows = [f"  {name:<{width}}  {lines.get(name) or _first_doc_line(registry[name])}"
-            + (" (default)" if name == default else "") for name in registry]
+            + (" (default)" if mark_default and name == default else "")
+            for name in registry]
     return ("scenarios" if kind == "scenario" else "strategies") + ":\n" + "\n".join(rows)
 
 
