@@ -88,6 +88,12 @@ def test_typical_table_names_only_registered_scenarios_and_strategies():
         assert all(t > 0 for t in row.values())
 
 
+def test_typical_study_table_names_only_studies():
+    from seacd_drake.studies.reproduce import STUDIES
+
+    assert set(progress.TYPICAL_STUDY_S) <= set(STUDIES)
+
+
 def test_typical_run_scales_up_with_a_longer_duration_only():
     base = progress.typical_run_s("ideal", "passive")
     default = SCENARIOS["ideal"]().simulation.duration
@@ -121,6 +127,9 @@ def test_bench_says_runs_and_estimate_before_the_first_run(tmp_path):
 def test_reproduce_says_runs_and_estimate_then_each_case(tmp_path, capsys):
     assert main(["reproduce", "mr", "--set", "duration=1.5", "--out", str(tmp_path)]) == 0
     err = capsys.readouterr().err.splitlines()
+    assert err[0] == (f"reproduce mr: typically {format_duration(progress.TYPICAL_STUDY_S['mr'])}"
+                      f" in all at the defaults (runs, figures, tables; 2 cores)")
+    err = err[1:]
     assert re.fullmatch(r"reproduce mr: 7 runs, about \d+ s", err[0])
     cases = [line for line in err if re.match(r"reproduce mr \d/7 \[", line)]
     assert len(cases) == 7 and cases[0].endswith("field off, 0 kPa")

@@ -29,6 +29,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if args.study not in STUDIES:
         raise ValueError(f"study = {args.study!r} is unknown: accepted {', '.join(STUDIES)}")
     out = output_dir("--out", args.out or Path("results") / args.study)
+    from seacd_drake.report.progress import TYPICAL_STUDY_S, format_duration
+
+    if args.study in TYPICAL_STUDY_S:
+        print(f"reproduce {args.study}: typically {format_duration(TYPICAL_STUDY_S[args.study])} "
+              f"in all at the defaults (runs, figures, tables; 2 cores)", file=sys.stderr,
+              flush=True)
     table = STUDIES[args.study](out, args.overrides)
     print(table, end="")
     print(f"wrote {out}/table.md, table.csv and figures", file=sys.stderr)

@@ -18,7 +18,7 @@ from typing import TextIO
 
 from tqdm import tqdm
 
-__all__ = ["TYPICAL_RUN_S", "UNLISTED_RUN_S", "ProgressBar", "estimate_s",
+__all__ = ["TYPICAL_RUN_S", "TYPICAL_STUDY_S", "UNLISTED_RUN_S", "ProgressBar", "estimate_s",
            "format_duration", "typical_run_s"]
 
 #: wall time in seconds of one run at the scenario's defaults, one process:
@@ -36,6 +36,11 @@ TYPICAL_RUN_S: dict[str, dict[str, float]] = {
     "testbed": {"passive": 5.7, "locked": 4.8, "bang-bang": 7.6, "trajectory-aware": 6.8,
                 "clipped-lqr": 0.01, "mpc": 26.0},
 }
+#: wall time in seconds of a whole ``seacd reproduce STUDY`` at its defaults
+#: (runs, figures, tables), measured like :data:`TYPICAL_RUN_S` with
+#: /usr/bin/time: the figures take most of ideal's and mr's
+TYPICAL_STUDY_S: dict[str, float] = {"ideal": 21.0, "mr": 20.0, "testbed": 144.0,
+                                     "impact": 148.0}
 #: a strategy missing from the table (registered later) counts as this
 UNLISTED_RUN_S = 10.0
 
