@@ -65,6 +65,11 @@ def _shown(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def _cell(text: str) -> str:
+    """Markdown table cell text: a ``|`` (as in ``|e|``) escaped."""
+    return str(text).replace("|", "\\|")
+
+
 def _cmd_fields(args: argparse.Namespace) -> int:
     resolve_selection(args)
     rows = field_rows(args.scenario)
@@ -73,7 +78,9 @@ def _cmd_fields(args: argparse.Namespace) -> int:
         return EXIT_OK
     from seacd_drake.report.tables import markdown
 
-    table = [{**r, "default": _shown(r["default"]), "unit": r["unit"] or "-"} for r in rows]
+    table = [{key: _cell(value) for key, value in
+              {**r, "default": _shown(r["default"]), "unit": r["unit"] or "-"}.items()}
+             for r in rows]
     print(f"--set fields of scenario {args.scenario!r} (SI units and radians; names "
           f"ending in _deg are degrees):\n")
     print(markdown(table, [("name", "field"), ("default", "default"), ("unit", "unit"),
