@@ -15,8 +15,10 @@ from seacd_drake.report.modes_table import modes_markdown
 
 
 def add_analyze_parser(sub) -> None:
-    p = sub.add_parser("analyze", help="the plant's vibration modes and frequency "
-                                       "response (Bode plots) at several damping levels")
+    p = sub.add_parser(
+        "analyze", help="vibration modes and Bode plots of a scenario's plant",
+        description="the plant's vibration modes and frequency "
+                    "response (Bode plots) at several damping levels")
     add_scenario_args(p, strategy=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png",

@@ -20,8 +20,10 @@ from seacd_drake.cli.common import (
 
 def add_animate_parser(sub) -> None:
 
-    p = sub.add_parser("animate", help="a run as a 3-D animation in one HTML page "
-                                       "(opens in a browser, no server)")
+    p = sub.add_parser(
+        "animate", help="a run as a 3-D animation in one HTML page (no server)",
+        description="a run as a 3-D animation in one HTML page "
+                    "(opens in a browser, no server)")
     add_scenario_args(p)
     p.add_argument("--out", required=True, metavar="FILE.html", help="page to write")
     p.add_argument("--fps", type=number(ge=1.0, le=1000.0), default=60.0,

@@ -10,11 +10,13 @@ from seacd_drake.cli.common import EXIT_OK, EXIT_RUN_FAILED, choices_text
 
 
 def add_bench_parser(sub) -> None:
-    p = sub.add_parser("bench", help="the main job: every strategy on every scenario; "
-                                     "table, CSV, figures and diagrams",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog=choices_text("scenario", False) + "\n\n"
-                       + choices_text("strategy", False))
+    p = sub.add_parser(
+        "bench", help="the main job: every strategy on every scenario, all outputs",
+        description="the main job: every strategy on every scenario; "
+                    "table, CSV, figures and diagrams",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=choices_text("scenario", False) + "\n\n"
+        + choices_text("strategy", False))
     p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     p.add_argument("--full", action="store_true",
                    help="also the slow parts: five seeds where a scenario has a seed, "

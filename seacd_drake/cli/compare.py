@@ -11,8 +11,10 @@ from seacd_drake.cli.common import EXIT_OK, add_scenario_args, scenario_from_arg
 
 
 def add_compare_parser(sub) -> None:
-    p = sub.add_parser("compare", help="every strategy (and the offline optimum) on "
-                                       "one scenario: table and overlay plot")
+    p = sub.add_parser(
+        "compare", help="every strategy and the optimum on one scenario: table, plot",
+        description="every strategy (and the offline optimum) on "
+                    "one scenario: table and overlay plot")
     add_scenario_args(p, strategy=False)
     p.add_argument("--out", default=None, help="output folder (default results/compare-NAME)")
     p.add_argument("--no-optimal", action="store_true", help="skip the offline optimum")

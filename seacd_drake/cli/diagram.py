@@ -13,8 +13,10 @@ DIAGRAM_SUFFIXES = (".dot", ".svg", ".png")
 
 
 def add_diagram_parser(sub) -> None:
-    p = sub.add_parser("diagram", help="draw the block diagram of a scenario and "
-                                       "strategy (Graphviz DOT, SVG, PNG)")
+    p = sub.add_parser(
+        "diagram", help="draw a scenario's block diagram (Graphviz DOT, SVG, PNG)",
+        description="draw the block diagram of a scenario and "
+                    "strategy (Graphviz DOT, SVG, PNG)")
     add_scenario_args(p)
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output file: .dot, .svg or .png (SVG and PNG need Graphviz; "

@@ -17,10 +17,12 @@ from seacd_drake.cli.common import (
 
 
 def add_fields_parser(sub) -> None:
-    p = sub.add_parser("fields", help="list every --set field of a scenario: default, "
-                                      "unit, accepted range, meaning",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog=choices_text("scenario"))
+    p = sub.add_parser(
+        "fields", help="every --set field of a scenario: default, unit, range, meaning",
+        description="list every --set field of a scenario: default, "
+                    "unit, accepted range, meaning",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=choices_text("scenario"))
     p.add_argument("--scenario", default=None, metavar="NAME",
                    help=f"scenario (listed below; default {DEFAULT_SCENARIO})")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -63,9 +63,18 @@ def version() -> str:
         return "unknown"
 
 
+class _WideHelp(argparse.RawDescriptionHelpFormatter):
+    """Help text as written, the command names in a column wide enough for
+    ``reproduce`` (so each command's summary stays on its line)."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=16, width=80)
+        self._action_max_length = 14
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="seacd", description=BLURB, epilog=EPILOG,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+                           formatter_class=_WideHelp)
     parser.add_argument("--version", action="version", version=f"seacd {version()}")
     parser.add_argument("--verbose", action="store_true",
                         help="also print Drake's informational log lines")

@@ -22,8 +22,10 @@ from seacd_drake.cli.common import (
 
 def add_optimal_parser(sub) -> None:
 
-    p = sub.add_parser("optimal", help="the best damping schedule with full "
-                                       "knowledge of the run (a bound for every strategy)")
+    p = sub.add_parser(
+        "optimal", help="the best damping schedule knowing the whole run (a bound)",
+        description="the best damping schedule with full "
+                    "knowledge of the run (a bound for every strategy)")
     add_scenario_args(p, strategy=False)
     p.add_argument("--step", type=number(ge=1e-4, le=0.5, unit="s"), default=2e-3,
                    help="schedule grid, s, 0.0001 to 0.5 (default 0.002)")

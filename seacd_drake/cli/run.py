@@ -17,8 +17,10 @@ from seacd_drake.cli.common import (
 
 
 def add_run_parser(sub) -> None:
-    p = sub.add_parser("run", help="simulate one scenario with one strategy: metrics "
-                                   "as a table or JSON, optionally a plot")
+    p = sub.add_parser(
+        "run", help="simulate one scenario with one strategy (table, JSON, plot)",
+        description="simulate one scenario with one strategy: metrics "
+                    "as a table or JSON, optionally a plot")
     add_scenario_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png",
