@@ -249,13 +249,13 @@ def test_workers_out_of_range_are_one_line(tmp_path, capsys, workers):
 
 
 @pytest.mark.parametrize("plot, message", [
-    ("box.xyz", "is not accepted: a file ending in "),
-    ("folder", "is a directory"),
-    ("file/box.png", "a part of its folder is a file"),
-    ("/proc/seacd/box.png", "cannot be written: "),
+    ("box.xyz", "is not accepted: a file name ending in "),
+    ("folder.png", "is a folder: expected a file"),
+    ("file/box.png", "is not a folder"),
+    ("/proc/seacd/box.png", "cannot be created: "),
 ])
 def test_a_bad_plot_path_is_one_line_before_anything_runs(tmp_path, capsys, plot, message):
-    (tmp_path / "folder").mkdir()
+    (tmp_path / "folder.png").mkdir()
     (tmp_path / "file").write_text("x")
     spec = tmp_path / "spec.yaml"
     spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
@@ -268,10 +268,13 @@ def test_a_bad_plot_path_is_one_line_before_anything_runs(tmp_path, capsys, plot
 
 
 def test_a_good_plot_path_is_left_as_it_was(tmp_path):
-    assert sweep.check_plot_path(tmp_path / "new" / "box.png") == tmp_path / "new" / "box.png"
+    from seacd_drake.cli.checks import FIGURE_SUFFIXES, output_file
+
+    assert output_file("--plot", tmp_path / "new" / "box.png", FIGURE_SUFFIXES) == \
+        tmp_path / "new" / "box.png"
     assert not (tmp_path / "new" / "box.png").exists()
     (tmp_path / "old.png").write_bytes(b"png")
-    sweep.check_plot_path(tmp_path / "old.png")
+    output_file("--plot", tmp_path / "old.png", FIGURE_SUFFIXES)
     assert (tmp_path / "old.png").read_bytes() == b"png"
 
 

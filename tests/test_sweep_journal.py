@@ -317,7 +317,7 @@ def test_the_cli_summary_counts_retried_error_rows(tmp_path, fake, capsys):
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1"]) == 0
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--retry-errors"]) == 0
     first, second = [line for line in capsys.readouterr().err.splitlines()
-                     if line.startswith("sweep: ")]
+                     if line.startswith("sweep: ") and " runs in " in line]  # the summaries
     assert "2 runs in" in first and "1 failed; 0 already done" in first
     assert "1 runs in" in second and "1 failed (1 error rows retried); 1 already done" in second
     assert "the file holds 2 of the 2 runs in the spec, 1 with errors" in second

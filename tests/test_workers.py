@@ -68,7 +68,9 @@ linux_only = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="ne
 @linux_only
 def test_pool_workers_die_within_seconds_when_the_sweep_is_sigkilled(tmp_path):
     spec = tmp_path / "spec.yaml"  # runs of several seconds: killed mid-run
-    spec.write_text("scenario: ideal\nstrategies: [passive]\nset: {duration: 40.0}\n"
+    # 200,000 steps a run (max_step 0.2 ms): seconds even on an idle machine
+    spec.write_text("scenario: ideal\nstrategies: [passive]\n"
+                    "set: {duration: 40.0, max_step: 0.0002}\n"
                     "grid: {b_high: [10, 20, 30, 40]}\n")
     seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
     proc = subprocess.Popen([seacd, "sweep", str(spec), "--out", str(tmp_path / "rows.csv"),

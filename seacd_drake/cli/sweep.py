@@ -9,13 +9,12 @@ import os
 import sys
 from pathlib import Path
 
+from seacd_drake.cli.checks import check_sweep_args
 from seacd_drake.cli.common import EXIT_OK
 from seacd_drake.scenarios import ConfigError
 from seacd_drake.studies.sweep import (
     MAX_RUNS,
-    check_plot_path,
     load_spec,
-    max_workers,
     run_sweep,
     summarize,
 )
@@ -41,16 +40,11 @@ def add_sweep_parser(sub) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    most = max_workers()
-    if args.workers is not None and not 1 <= args.workers <= most:
-        raise ConfigError(f"--workers = {args.workers} is out of range: accepted 1 to {most} "
-                          f"(4 per core)")
+    check_sweep_args(args)
     if args.max_runs is not None and args.max_runs < 1:
         raise ConfigError(f"--max-runs = {args.max_runs} is out of range: accepted >= 1")
     terminate_as_interrupt()
     spec = load_spec(args.spec)
-    if args.plot:
-        check_plot_path(args.plot)
     out = Path(args.out or Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv")
     report = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                        retry_errors=args.retry_errors, max_runs=args.max_runs)

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from seacd_drake.report.progress import ProgressBar
+from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value, shown
 from seacd_drake.studies.workers import resilient_map
@@ -1151,7 +1151,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
         done = set(store.rows) - retry
         todo = [t for t in tasks if t.run_id not in done]
         workers = workers or os.cpu_count() or 1
-        bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null())
+        bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null(),
+                          expected_s=estimate_s([typical_run_s(t.scenario, t.strategy)
+                                                 for t in todo], workers), workers=workers)
         ran = failed = 0
 
         def on_row(row: dict) -> None:
@@ -1179,43 +1181,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
                              time.perf_counter() - start, rows, len(retry))
         store.finish(rows)
     return report
-
-
-def max_workers() -> int:
-    """The most worker processes ``--workers`` takes: 4 per core (runs are
-    CPU-bound, so more only add memory: a forked worker grows to hundreds of
-    MB in its runs, and 10**5 of them were accepted)."""
-    return 4 * (os.cpu_count() or 1)
-
-
-def check_plot_path(path: str | Path) -> Path:
-    """Refuse a ``--plot`` path before anything runs (it was found only after
-    the sweep): a format matplotlib writes, not a directory, a folder that
-    can be made and a file that can be written (tried, and removed if it was
-    not there)."""
-    from matplotlib.figure import Figure
-
-    path = Path(path)
-    where = repr(str(path))
-    if path.is_dir():
-        raise ConfigError(f"--plot {where} is a directory: a file")
-    formats = Figure().canvas.get_supported_filetypes()
-    if path.suffix.lower().lstrip(".") not in formats:
-        raise ConfigError(f"--plot {where} is not accepted: a file ending in "
-                          f"{', '.join('.' + f for f in sorted(formats))}")
-    existed = path.exists()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "ab"):
-            pass
-    except FileExistsError:
-        raise ConfigError(f"--plot {where} cannot be written: a part of its folder is a "
-                          f"file, not a directory") from None
-    except OSError as err:
-        raise ConfigError(f"--plot {where} cannot be written: {err.strerror or err}") from None
-    if not existed:
-        path.unlink()
-    return path
 
 
 class _Null:

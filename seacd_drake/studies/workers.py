@@ -153,3 +153,10 @@ def terminate_as_interrupt() -> None:
     Ctrl-C does: runs in flight are abandoned, rows already written kept."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _interrupt)
+
+
+def max_workers() -> int:
+    """The most worker processes ``--workers`` takes: 4 per core (runs are
+    CPU-bound, so more only add memory: a forked worker grows to hundreds of
+    MB in its runs, and 10**5 of them were accepted)."""
+    return 4 * (os.cpu_count() or 1)
