@@ -16,7 +16,16 @@ The plant is :class:`~seacd_drake.plant.SeaPlant` unchanged, in its
 two-inertia form: its "motor" is the shaft that carries the springs and
 the rotor, its damper the caliper between shaft and arm. Every controller
 (PID, damper logic) acts every ``control_period`` on quantized encoder
-readings; the strategy's command is the servo's lever angle. Systems that
+readings; the strategy's command is the servo's lever angle.
+
+The improved bench (thesis' future work) as two fields: ``motor_backdrivable
+= false`` puts :class:`~seacd_drake.gearmotor.SelfLockingGearmotor` in the
+gearmotor's place (same ports; its mode is recorded as ``gear_moving``,
+``gear_direction``), and ``testbed_damper = mr`` the MR damper in the
+caliper's: the strategy's command (a yield stress) goes through a
+:class:`~seacd_drake.coil_driver.CoilDriver` (recorded as ``yield_stress``)
+instead of the servo. The test-bed MPC plans the caliper's lever and
+refuses the MR damper with one line. Systems that
 feed back (gearmotor, plant, servo, PID, strategy) output only state, so
 there is no algebraic loop.
 """
@@ -34,6 +43,7 @@ from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.servo import CaliperServo, LeverForceMap
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
+from seacd_drake.coil_driver import CoilDriver
 from seacd_drake.encoders import QuantizedEncoder
 from seacd_drake.faults import (
     insert_actuator_faults,
@@ -41,12 +51,13 @@ from seacd_drake.faults import (
     insert_driver_fault,
     insert_sensor_fault,
 )
-from seacd_drake.gearmotor import DcGearmotor
+from seacd_drake.gearmotor import DcGearmotor, SelfLockingGearmotor
 from seacd_drake.metrics import MetricsSpec, compute_metrics
 from seacd_drake.motion import MotionReference
 from seacd_drake.plant import SeaPlant
 from seacd_drake.recording import SampleRecorder, Trace, TraceRecorder
 from seacd_drake.sampled_metrics import sampled_metrics
+from seacd_drake.scenarios.config import ConfigError
 from seacd_drake.slack import SlackCoupling
 
 #: recorded columns of the plant's state port (two-inertia, energy accounting)
@@ -89,20 +100,35 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         damper, scenario.Jl, scenario.k, Jm=scenario.shaft_inertia,
         bm=scenario.shaft_friction, energy_accounting=True,
     ))
-    gearmotor = builder.AddNamedSystem(
-        "gearmotor", DcGearmotor(scenario.gearmotor.parameters()))
+    gear_cfg = scenario.gearmotor
+    gearmotor = builder.AddNamedSystem("gearmotor", (
+        DcGearmotor(gear_cfg.parameters()) if gear_cfg.motor_backdrivable
+        else SelfLockingGearmotor(gear_cfg.parameters(), gear_cfg.worm())))
     slack = builder.AddNamedSystem("slack", SlackCoupling(
         math.radians(scenario.slack.slack_deg), scenario.slack.contact_stiffness,
         scenario.slack.contact_dissipation,
     ))
-    servo_cfg = scenario.servo
-    servo = builder.AddNamedSystem("servo", CaliperServo(
-        servo_cfg.rate,
-        LeverForceMap(math.radians(servo_cfg.lever_full_deg), scenario.caliper.Fn_max,
-                      servo_cfg.lever_exponent),
-        frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
-        clock_period=period, frame_phase=chance.servo_frame_phase,
-    ))
+    mr_damper = scenario.testbed_damper == "mr"
+    if mr_damper:
+        # the MR damper's field through its coil current driver (no servo)
+        actuator = builder.AddNamedSystem("coil_driver", CoilDriver(
+            scenario.mr.coil_time_constant, period))
+        actuator_in = actuator.get_command_input_port()
+        actuator_out = actuator.get_yield_stress_output_port()
+        actuator_groups = [(actuator_out, ["yield_stress"])]
+    else:
+        servo_cfg = scenario.servo
+        actuator = builder.AddNamedSystem("servo", CaliperServo(
+            servo_cfg.rate,
+            LeverForceMap(math.radians(servo_cfg.lever_full_deg), scenario.caliper.Fn_max,
+                          servo_cfg.lever_exponent),
+            frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
+            clock_period=period, frame_phase=chance.servo_frame_phase,
+        ))
+        actuator_in = actuator.get_lever_command_input_port()
+        actuator_out = actuator.get_normal_force_output_port()
+        actuator_groups = [(actuator.get_lever_angle_output_port(), ["lever_angle"]),
+                           (actuator_out, ["normal_force"])]
     pid = builder.AddNamedSystem("pid", DiscretePid.of_config(scenario.pid))
     motion = scenario.move.motion()
     reference = builder.AddNamedSystem("commanded_arm_angle", MotionReference(motion))
@@ -157,8 +183,13 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         "measured_error", MatrixGain(np.array([[1.0, -1.0]])))
     builder.Connect(readings.get_output_port(), measured_error.get_input_port())
 
-    # Damper logic -> servo -> caliper normal force.
+    # Damper logic -> servo -> caliper normal force (or -> coil driver -> yield stress).
     low, high = scenario.command_range()
+    if mr_damper and strategy_name == "mpc":
+        raise ConfigError(
+            "strategy = 'mpc' is not accepted with testbed_damper = mr: the test-bed "
+            "MPC's prediction model knows only the servo-pulled caliper; accepted "
+            "testbed_damper = caliper")
     setup = StrategySetup(
         damper=damper, command_low=low, command_high=high, motion=motion,
         move_start=scenario.move.move_start, params=scenario.control, scenario=scenario,
@@ -167,10 +198,9 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
     strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
     command_port = strategy.GetOutputPort("damper_command")
     builder.Connect(insert_command_faults(builder, command_port, faults, low, damper=False),
-                    servo.get_lever_command_input_port())
-    builder.Connect(
-        insert_actuator_faults(builder, servo.get_normal_force_output_port(), faults),
-        plant.get_damper_command_input_port())
+                    actuator_in)
+    builder.Connect(insert_actuator_faults(builder, actuator_out, faults),
+                    plant.get_damper_command_input_port())
     signals = {
         "measured_error": measured_error.get_output_port(),
         "arm_reading": arm_reading,
@@ -186,8 +216,9 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         (plant.get_state_output_port(), STATE_COLUMNS),
         (gearmotor.get_output_state_output_port(), ["gear_angle", "gear_velocity"]),
         (slack.get_torque_output_port(), ["coupling_torque"]),
-        (servo.get_lever_angle_output_port(), ["lever_angle"]),
-        (servo.get_normal_force_output_port(), ["normal_force"]),
+        *actuator_groups,
+        *([] if gear_cfg.motor_backdrivable
+          else [(gearmotor.get_mode_output_port(), ["gear_moving", "gear_direction"])]),
         (pid.get_duty_output_port(), ["duty"]),
         (gearmotor.get_current_output_port(), ["current"]),
         (command_port, ["command"]),
@@ -229,14 +260,15 @@ def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
         plant.set_initial_state(plant.GetMyMutableContextFromRoot(root))
         gearmotor.set_initial_state(gearmotor.GetMyMutableContextFromRoot(root),
                                     angle=chance.slack_offset)
-        lever = command_port.Eval(strategy.GetMyContextFromRoot(root))[0]
-        servo.set_initial_state(servo.GetMyMutableContextFromRoot(root), lever)
+        command = command_port.Eval(strategy.GetMyContextFromRoot(root))[0]
+        actuator.set_initial_state(actuator.GetMyMutableContextFromRoot(root), command)
 
     return BuiltDiagram(
         diagram, plant, strategy, recorder, spec,
         derive_columns=lambda columns: derive_columns(columns, scenario),
         set_initial_state=set_initial_state,
-        systems={"gearmotor": gearmotor, "slack": slack, "servo": servo, "pid": pid,
+        systems={"gearmotor": gearmotor, "slack": slack, actuator.get_name(): actuator,
+                 "pid": pid,
                  "arm_encoder": arm_encoder, "motor_encoder": motor_encoder,
                  "commanded_arm_angle": reference},
         sample_recorder=sampler,

@@ -45,6 +45,13 @@ clamps far above the spring and motor torques (8.8 N·m static against at
 most 2.1 N·m at stall): the caliper locks the joint, as the thesis
 describes.
 
+The improved bench the thesis proposes (future work), as two fields, both
+off by default: ``motor_backdrivable = false`` (a self-locking worm stage,
+same motor and ratio, forward efficiency ``worm_efficiency``) and
+``testbed_damper = mr`` (the chapter 5 MR damper on the arm shaft through a
+coil current driver of time constant ``coil_time_constant``, commanded by
+the same 5 ms loop; its fields are the mr scenario's names).
+
 Run-to-run variation (``seed``): where the gearbox output starts inside the
 free play, the encoders' line phases and the phase of the servo's PWM frame
 against the controller's clock: what a restart of the real bench leaves to
@@ -59,8 +66,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from seacd_drake.dampers import CaliperDamper, DamperLaw
-from seacd_drake.gearmotor import GearmotorParameters
+from seacd_drake.dampers import CaliperDamper, DamperLaw, MrDamper
+from seacd_drake.gearmotor import GearmotorParameters, WormGearParameters
 from seacd_drake.motion import PiecewiseLinearMotion, ramp_move
 from seacd_drake.scenarios.config import (
     ConfigError,
@@ -70,6 +77,7 @@ from seacd_drake.scenarios.config import (
     register,
 )
 from seacd_drake.scenarios.faults import TestbedFaultsConfig
+from seacd_drake.scenarios.mr import MRF_140CG_MAX_YIELD_STRESS
 from seacd_drake.scenarios.testbed_mpc_config import TestbedMpcConfig
 
 
@@ -104,6 +112,23 @@ class GearmotorConfig:
     coulomb_speed: float = param(
         0.05, "rad/s", "speed over which the Coulomb friction is smoothed",
         gt=0.0, le=10.0)
+    motor_backdrivable: bool = param(
+        True, "", "true: the thesis' back-drivable spur gearbox; false: a self-locking "
+        "worm stage of the same ratio (the output holds any load up to "
+        "worm_holding_torque while unpowered; SelfLockingGearmotor)")
+    worm_efficiency: float = param(
+        0.40, "", "self-locking gear: forward (motor-to-output) mesh efficiency; "
+        "< 0.5 is what makes it self-locking (plausible: a single-start worm, lead "
+        "3.4 deg, steel on bronze mu = 0.08 gives tan(l)/tan(l + atan(mu)) = 0.42)",
+        gt=0.0, lt=0.5)
+    worm_holding_torque: float = param(
+        10.0, "N·m", "self-locking gear: largest load torque the mesh carries "
+        "(plausible for a small worm gearmotor; the bench loads it with at most ~2 N·m)",
+        gt=0.0, le=1e4)
+
+    def worm(self) -> WormGearParameters:
+        """The self-locking stage's parameters (used when not back-drivable)."""
+        return WormGearParameters(self.worm_efficiency, self.worm_holding_torque)
 
     def parameters(self) -> GearmotorParameters:
         return GearmotorParameters(
@@ -152,6 +177,40 @@ class CaliperConfig:
 
     def law(self) -> CaliperDamper:
         return CaliperDamper(self.mu_k, self.mu_s, self.r_eff, self.Fn_max)
+
+
+@dc.dataclass
+class BenchMrDamperConfig:
+    """``testbed_damper = mr``: the rotary MR damper of thesis chapter 5 on the
+    arm shaft, its field set by a coil current driver that the bench's 5 ms
+    loop commands (the damper command is the yield stress, Pa; the driver's
+    output follows it with a first-order lag, :class:`~seacd_drake.coil_driver.CoilDriver`).
+    Geometry and fluid: thesis table 5 (LORD MRF-140CG), as in the mr scenario."""
+
+    yield_stress_on: float = param(
+        5e3, "Pa", "yield stress commanded when damping (thesis chapter 5: 5 kPa, "
+        "8.3 % of the fluid's 60 kPa; 10.6 N·m of yield torque with the thesis "
+        "geometry, against the caliper's 7.0 N·m kinetic)",
+        ge=0.0, le=MRF_140CG_MAX_YIELD_STRESS)
+    R1: float = param(0.020, "m", "inner radius of the shear faces (thesis)", ge=0.0, le=10.0)
+    R2: float = param(0.080, "m", "outer radius of the shear faces (thesis)", gt=0.0, le=10.0)
+    gap: float = param(0.2e-3, "m", "fluid gap h of each face (thesis)", gt=0.0, le=0.1)
+    faces: int = param(2, "", "number of shear faces n (thesis)", gt=0, le=1000)
+    eta: float = param(0.280, "Pa·s", "post-yield (plastic) viscosity (thesis)",
+                       ge=0.0, le=1e3)
+    coil_time_constant: float = param(
+        0.010, "s", "first-order time constant of the coil current driver: the yield "
+        "stress follows each 5 ms command as 1 - exp(-t/T) (plausible: a current-mode "
+        "driver into a coil of a few ms L/R, plus the fluid's ms response; 0: "
+        "follows at the tick)", ge=0.0, le=1.0)
+
+    def law(self) -> MrDamper:
+        return MrDamper(R1=self.R1, R2=self.R2, h=self.gap, n=self.faces, eta=self.eta,
+                        yield_stress_max=MRF_140CG_MAX_YIELD_STRESS)
+
+
+#: ``testbed_damper`` choices: the thesis' servo-pulled caliper, or an MR damper
+TESTBED_DAMPERS = ("caliper", "mr")
 
 
 @dc.dataclass
@@ -269,9 +328,14 @@ class TestbedScenario:
         0.0, "N·m·s/rad", "viscous friction of the arm bearing", ge=0.0, le=100.0)
     seed: int = param(0, "", "seed of the run-to-run variation (see RunVariation)",
                       ge=0)
+    testbed_damper: str = param(
+        "caliper", "", "caliper: the thesis' servo-pulled rotor caliper; mr: an MR damper "
+        "on the arm shaft through a coil current driver (fields R1 ... coil_time_constant)",
+        choices=TESTBED_DAMPERS)
     gearmotor: GearmotorConfig = dc.field(default_factory=GearmotorConfig)
     slack: SlackConfig = dc.field(default_factory=SlackConfig)
     caliper: CaliperConfig = dc.field(default_factory=CaliperConfig)
+    mr: BenchMrDamperConfig = dc.field(default_factory=BenchMrDamperConfig)
     servo: ServoConfig = dc.field(default_factory=ServoConfig)
     encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
     pid: PidConfig = dc.field(default_factory=PidConfig)
@@ -282,10 +346,13 @@ class TestbedScenario:
     mpc: TestbedMpcConfig = dc.field(default_factory=TestbedMpcConfig)
 
     def damper_law(self) -> DamperLaw:
-        return self.caliper.law()
+        return self.mr.law() if self.testbed_damper == "mr" else self.caliper.law()
 
     def command_range(self) -> tuple[float, float]:
-        """(released, damping) commands: the servo's lever angle, rad."""
+        """(released, damping) commands: the servo's lever angle, rad (caliper),
+        or the yield stress, Pa (MR damper: field off, ``yield_stress_on``)."""
+        if self.testbed_damper == "mr":
+            return (0.0, self.mr.yield_stress_on)
         return (0.0, math.radians(self.servo.lever_full_deg))
 
     def variation(self) -> RunVariation:
@@ -309,6 +376,9 @@ class TestbedScenario:
                 f"mu_s = {self.caliper.mu_s:g} is out of range: accepted > mu_k = "
                 f"{self.caliper.mu_k:g}"
             )
+        if not self.mr.R2 > self.mr.R1:
+            raise ConfigError(
+                f"R2 = {self.mr.R2:g} is out of range: accepted > R1 = {self.mr.R1:g} m")
         ticks = self.servo.servo_frame_period / self.pid.control_period
         if not (round(ticks) >= 1 and abs(ticks - round(ticks)) < 1e-9):
             raise ConfigError(
