@@ -85,9 +85,16 @@ def _reproduce_testbed(out: Path, overrides: list[str]) -> str:
     return reproduce_testbed(out, overrides)
 
 
+def _reproduce_future(out: Path, overrides: list[str]) -> str:
+    from seacd_drake.reproduce_future import reproduce_future_testbed  # its own module
+
+    return reproduce_future_testbed(out, overrides)
+
+
 STUDIES: dict[str, Callable[[Path, list[str]], str]] = {
     "ideal": reproduce_ideal,
     "mr": _reproduce_mr,
     "impact": reproduce_impact,
     "testbed": _reproduce_testbed,
+    "future-testbed": _reproduce_future,
 }
