@@ -111,6 +111,25 @@ def test_worm_fields_are_validated():
         make_scenario("testbed", overrides=["coil_time_constant=-0.1"])
     with pytest.raises(ConfigError, match="R2 = 0.01 is out of range"):
         make_scenario("testbed", overrides=["R2=0.01"])
+    with pytest.raises(ConfigError, match="servo_fault = 'stuck' is not accepted with "
+                       "testbed_damper = mr"):
+        make_scenario("testbed", overrides=["testbed_damper=mr", "servo_fault=stuck"])
+
+
+def test_field_loss_on_the_mr_bench_drops_the_yield_stress_to_zero():
+    # damper_fault field_loss: the coil circuit opens, no yield stress from then on
+    scenario = make_scenario("testbed", overrides=[
+        "testbed_damper=mr", "duration=1.6", "damper_fault=field_loss",
+        "damper_fault_time=1.2"])
+    result = simulate(scenario, "locked")
+    assert result.status == "ok", result.error
+    t, trace = result.trace.time, result.trace
+    assert np.all(trace["yield_stress"][t < 1.2] > 0.0)
+    plant_input = np.where(t > 1.2)[0]
+    assert plant_input.size and np.all(trace["damper_torque"][plant_input]
+                                       == pytest.approx(scenario.damper_law().c_visc
+                                                        * (trace["wl"] - trace["wm"])
+                                                        [plant_input], abs=1e-9))
 
 
 # ---------------------------------------------------------------- MR damper on the bench

@@ -376,6 +376,10 @@ class TestbedScenario:
                 f"mu_s = {self.caliper.mu_s:g} is out of range: accepted > mu_k = "
                 f"{self.caliper.mu_k:g}"
             )
+        if self.testbed_damper == "mr" and self.faults.servo_fault != "none":
+            raise ConfigError(
+                f"servo_fault = {self.faults.servo_fault!r} is not accepted with "
+                "testbed_damper = mr (the MR damper has no servo): accepted none")
         if not self.mr.R2 > self.mr.R1:
             raise ConfigError(
                 f"R2 = {self.mr.R2:g} is out of range: accepted > R1 = {self.mr.R1:g} m")
