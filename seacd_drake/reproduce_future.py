@@ -17,7 +17,10 @@ of the largest error and of the ringing time, and the share of the gap
 between the thesis bench's reduction and chapter 2's that the change
 closes: ``(R_bench - R_thesis_bench) / (R_chapter2 - R_thesis_bench)``
 (1: as good as the simulation, 0: no better than today's bench, < 0:
-worse). The thesis' own measurements (about 65° and 4 s for the SEA,
+worse). A change can also move the bench's SEA itself (the MR damper's
+field-off viscous torque damps it; the self-locking gear removes the
+back-EMF damping of a back-driven motor), so the cuts against the thesis
+bench's SEA are given too. The thesis' own measurements (about 65° and 4 s for the SEA,
 40° and 1 s for SEA-CD) are quoted beside them.
 
 Writes ``table.md`` / ``table.csv`` (mean ± standard deviation per bench
@@ -96,7 +99,7 @@ def gap_rows(means: dict[tuple[str, str], dict[str, float | None]],
     r2_ring = _reduction(chapter2["sea_ringing"], chapter2["cd_ringing"])
     rows = []
     base_err = base_ring = None
-    thesis_sea = means[(BENCHES[0][0], "SEA")]["max_overshoot_deg"]
+    thesis_sea = means[(BENCHES[0][0], "SEA")]
     for label, _, _ in BENCHES:
         sea, cd = means[(label, "SEA")], means[(label, "SEA-CD")]
         r_err = _reduction(sea["max_overshoot_deg"], cd["max_overshoot_deg"])
@@ -106,7 +109,10 @@ def gap_rows(means: dict[tuple[str, str], dict[str, float | None]],
         rows.append({
             "bench": label,
             "error_reduction": r_err, "ringing_reduction": r_ring,
-            "error_vs_thesis_sea": _reduction(thesis_sea, cd["max_overshoot_deg"]),
+            "error_vs_thesis_sea": _reduction(thesis_sea["max_overshoot_deg"],
+                                              cd["max_overshoot_deg"]),
+            "ringing_vs_thesis_sea": _reduction(thesis_sea["ringing_time_s"],
+                                                cd["ringing_time_s"]),
             "error_gap_closed": _share(r_err, base_err, r2_err),
             "ringing_gap_closed": _share(r_ring, base_ring, r2_ring),
         })
@@ -124,6 +130,7 @@ GAP_COLUMNS = [("bench", "bench"),
                ("error_reduction", "largest error cut by SEA-CD"),
                ("ringing_reduction", "ringing cut by SEA-CD"),
                ("error_vs_thesis_sea", "error cut against the thesis bench's SEA"),
+               ("ringing_vs_thesis_sea", "ringing cut against the thesis bench's SEA"),
                ("error_gap_closed", "error gap closed"),
                ("ringing_gap_closed", "ringing gap closed")]
 

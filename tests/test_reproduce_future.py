@@ -32,6 +32,7 @@ def test_gap_rows_by_hand():
     assert rows[labels[1]]["ringing_gap_closed"] == pytest.approx(0.25)  # 10 of 40
     assert rows[labels[2]]["error_gap_closed"] == pytest.approx(1.5)
     assert rows[labels[2]]["error_vs_thesis_sea"] == pytest.approx(1 - 4.0 / 60.0)
+    assert rows[labels[2]]["ringing_vs_thesis_sea"] == pytest.approx(1 - 0.2 / 4.0)
     assert rows[labels[3]]["error_gap_closed"] == pytest.approx(-0.5)
     measured = rows["thesis, measured (chapter 4)"]
     assert measured["error_reduction"] == pytest.approx(1 - 40 / 65)
