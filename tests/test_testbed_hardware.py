@@ -228,3 +228,26 @@ def test_clipped_lqr_refuses_the_test_bed_with_one_line(damper, backdrivable):
     with pytest.raises(ValueError, match="cannot be linearized") as err:
         simulate(scenario, "clipped-lqr")
     assert "\n" not in str(err.value)
+
+
+def test_on_the_bench_the_locked_worm_gear_does_not_move():
+    # the SEA on the self-locking bench: the spring loads the gear while the
+    # PID's duty is too small to drive it, and the gear locks again and again
+    scenario = make_scenario("testbed", overrides=["motor_backdrivable=false",
+                                                   "duration=2.5"])
+    result = simulate(scenario, "passive")
+    assert result.status == "ok", result.error
+    trace = result.trace
+    locked = np.flatnonzero(trace["gear_moving"] == LOCKED)
+    intervals = [i for i in np.split(locked, np.flatnonzero(np.diff(locked) != 1) + 1)
+                 if i.size > 1]
+    held = sum(trace.time[i[-1]] - trace.time[i[0]] for i in intervals)
+    assert len(intervals) > 10 and held > 0.5
+    # within a locked interval the output angle stays put (to the witness
+    # isolation of a breakaway at its end: below 1e-9 rad)
+    drift = max(np.ptp(trace["gear_angle"][i]) for i in intervals)
+    assert drift < 1e-9
+    # its speed is exactly 0 but in the record just before a breakaway event,
+    # where the step ended inside the witness isolation (speeds of ~1e-6 rad/s)
+    speed = trace["gear_velocity"][locked]
+    assert np.count_nonzero(speed) <= len(intervals) and np.all(np.abs(speed) < 1e-5)
