@@ -228,7 +228,7 @@ class SelfLockingGearmotor(LeafSystem):
     the load torque it carries (quasi-static: the mesh force is the load's
     ``tau_load``; the wheel's own inertia is left out of it)::
 
-        F(tau_load) = tau_c + f * min(|tau_load|, holding_torque),  f = (1 - eta) / eta
+        F(tau_load) = tau_c + min(f |tau_load|, holding_torque),  f = (1 - eta) / eta
 
     Moving in ``direction`` s: ``J domega/dt = tau_m - b omega - s F - tau_load``,
     so in steady motion against a load the motor supplies ``tau_load / eta``
@@ -238,8 +238,10 @@ class SelfLockingGearmotor(LeafSystem):
     frozen, its derivatives exactly zero) while the torque that holds it,
     ``h = tau_m(0) - tau_load``, stays within ``F``; unpowered (``tau_m = 0``)
     that is ``|tau_load| <= f |tau_load|``, true for every load up to the
-    holding torque. Above it the mesh is modelled as a slipping clutch at
-    ``F`` (a real gear would be damaged).
+    holding torque (plus ``tau_c``). Above it the mesh is modelled as a
+    clutch slipping at ``F`` (a real gear would be damaged); below
+    ``holding_torque / f`` (6.7 N·m at the defaults; the bench loads it with
+    at most 4.7 N·m) the saturation never acts.
 
     Events, as in :class:`~seacd_drake.plant.SeaPlant`'s stick/slip:
     witnesses ``h -/+ F`` (breakaway, locked) and ``omega * s`` (stop,
@@ -324,7 +326,7 @@ class SelfLockingGearmotor(LeafSystem):
     def _capacity(self, context: Context) -> float:
         """Mesh friction ``F`` for the present load torque, N·m."""
         load = abs(self._load_torque_port.Eval(context)[0])
-        return self._coulomb + self._ratio * min(load, self._hold_limit)
+        return self._coulomb + min(self._ratio * load, self._hold_limit)
 
     def _holding(self, context: Context) -> float:
         """Torque the mesh must hold to keep the output at rest, N·m."""

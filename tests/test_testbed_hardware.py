@@ -65,7 +65,7 @@ def test_self_locking_gear_holds_a_constant_load_exactly(load):
 
 
 def test_self_locking_gear_slips_above_its_holding_torque():
-    x, mode = _drive(SelfLockingGearmotor(PARAMS, WORM), 0.0, 20.0, 0.05)
+    x, mode = _drive(SelfLockingGearmotor(PARAMS, WORM), 0.0, 10.1, 0.05)
     assert x[1] < 0.0 and mode[0] != LOCKED
 
 

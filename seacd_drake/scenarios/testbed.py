@@ -123,7 +123,8 @@ class GearmotorConfig:
         gt=0.0, lt=0.5)
     worm_holding_torque: float = param(
         10.0, "N·m", "self-locking gear: largest load torque the mesh carries "
-        "(plausible for a small worm gearmotor; the bench loads it with at most ~2 N·m)",
+        "(plausible for a small worm gearmotor; the bench's runs load it with at most "
+        "4.7 N·m); above it the mesh slips",
         gt=0.0, le=1e4)
 
     def worm(self) -> WormGearParameters:
