@@ -219,14 +219,15 @@ def reproduce_future_testbed(out: Path, overrides: list[str],
     runs: list[dict] = []
     by_case: dict[tuple[str, str], list[dict]] = {}
     samples: dict[tuple[str, str], dict] = {}
-    for (label, case, seed), result in zip(keys, results, strict=False):
-        row = {"bench": label, "case": case, "seed": seed, **result["summary"]}
-        runs.append(row)
-        by_case.setdefault((label, case), []).append(row)
+    for (label, case, seed), result in zip(keys, results[:len(keys)], strict=True):
+        run_row = {"bench": label, "case": case, "seed": seed, **result["summary"]}
+        runs.append(run_row)
+        by_case.setdefault((label, case), []).append(run_row)
         if "samples" in result:
             samples[(label, case)] = result["samples"]
 
-    table_rows, means = [], {}
+    table_rows: list[dict] = []
+    means: dict[tuple[str, str], dict[str, float | None]] = {}
     for (label, case), rows in by_case.items():
         row: dict[str, Any] = {"bench": label, "case": case, "runs": len(rows),
                                "ok": sum(r["status"] == "ok" for r in rows)}
