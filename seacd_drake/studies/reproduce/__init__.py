@@ -28,6 +28,7 @@ STUDIES: dict[str, Study] = {
     "mr": _deferred("mr", "reproduce_mr"),
     "impact": _deferred("impact", "reproduce_impact"),
     "testbed": _deferred("testbed", "reproduce_testbed"),
+    "future-testbed": _deferred("future_testbed", "reproduce_future_testbed"),
 }
 
 __all__ = ["STUDIES", "Study"]
