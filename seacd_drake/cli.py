@@ -166,12 +166,13 @@ from seacd_drake.analyze_command import add_analyze_parser  # noqa: E402
 from seacd_drake.animate_command import add_animate_parser  # noqa: E402
 from seacd_drake.bench import add_bench_parser  # noqa: E402
 from seacd_drake.compare import add_compare_parser  # noqa: E402
+from seacd_drake.design_command import add_design_parser  # noqa: E402
 from seacd_drake.optimal_command import add_optimal_parser  # noqa: E402
 from seacd_drake.sweep import add_sweep_parser  # noqa: E402
 
 COMMANDS: list[Callable] = [_add_run, _add_reproduce, _add_diagram, add_analyze_parser,
                             add_bench_parser, add_sweep_parser, add_animate_parser,
-                            add_optimal_parser, add_compare_parser]
+                            add_optimal_parser, add_compare_parser, add_design_parser]
 
 
 def make_parser() -> argparse.ArgumentParser:

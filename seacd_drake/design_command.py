@@ -1,0 +1,119 @@
+"""``seacd design``: the smallest MR damper that meets targets (:mod:`seacd_drake.design`).
+
+Exit status: 0 a design meets every target; 2 bad input (one line); 3 no
+design found meets them (the JSON still printed, with the closest design and
+the targets it misses).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+from seacd_drake.scenarios import ConfigError
+
+
+def add_design_parser(sub) -> None:
+    p = sub.add_parser("design", help="search the mr damper's geometry and field for the "
+                                      "smallest damper that meets targets")
+    p.add_argument("--scenario", default="mr", help="scenario kind (only mr has the "
+                                                    "searched damper)")
+    p.add_argument("--strategy", default="mpc", help="damper strategy name")
+    p.add_argument("--target", dest="targets", action="append", default=[],
+                   metavar="KEY=VALUE",
+                   help="upper bound on a key of seacd run --json (repeatable)")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="fix another scenario field during the search")
+    p.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...",
+                   help="coarse-grid values of a searched field (SI), replacing its default")
+    p.add_argument("--size", default="max_torque_nm", choices=("max_torque_nm", "volume_m3"),
+                   help="the size to minimize (the other breaks ties)")
+    p.add_argument("--starts", type=int, default=3,
+                   help="refinements (one per number of faces), 0: coarse grid only")
+    p.add_argument("--max-evaluations", type=int, default=30,
+                   help="designs run by each refinement, at most")
+    p.add_argument("--out", metavar="DIR", help="write design.md, designs.csv, pareto.png")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default one per core; 1 runs in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the coarse grid on Dask: tcp://HOST:PORT, or local")
+    p.set_defaults(func=_cmd_design)
+
+
+def parse_grid(texts: list[str]):
+    """``FIELD=V1,V2`` texts to a :class:`~seacd_drake.design.DesignSpace`."""
+    import dataclasses as dc
+
+    from seacd_drake.design import DESIGN_FIELDS, DesignSpace
+
+    lists = {}
+    for text in texts:
+        key, sep, values = text.partition("=")
+        key = key.strip()
+        if key not in DESIGN_FIELDS:
+            raise ConfigError(f"--grid {key or text!r} is not accepted: a searched field, "
+                              f"{', '.join(DESIGN_FIELDS)}")
+        kind = int if key == "faces" else float
+        try:
+            parsed = tuple(kind(v) for v in values.split(",") if v.strip())
+        except ValueError:
+            parsed = ()
+        if not sep or not parsed or not all(math.isfinite(v) and v > 0 for v in parsed):
+            raise ConfigError(f"--grid {key} = {values!r} is not accepted: a comma-separated "
+                              f"list of positive {'integers' if kind is int else 'numbers'}")
+        lists[key] = parsed
+    return dc.replace(DesignSpace(), **lists)
+
+
+def _cmd_design(args) -> int:
+    from seacd_drake.cli import EXIT_OK, EXIT_RUN_FAILED, print_json
+    from seacd_drake.controllers import STRATEGIES
+    from seacd_drake.design import parse_targets, search
+
+    if args.scenario != "mr":
+        raise ConfigError(f"--scenario {args.scenario!r} is not accepted: mr (the scenario "
+                          f"whose MR damper is searched)")
+    if args.strategy not in STRATEGIES:
+        raise ConfigError(f"--strategy {args.strategy!r} is unknown: accepted "
+                          f"{', '.join(STRATEGIES)}")
+    targets = parse_targets(args.targets)
+    space = parse_grid(args.grid)
+    for name, value, low in (("--workers", args.workers, 1), ("--starts", args.starts, 0),
+                             ("--max-evaluations", args.max_evaluations, 1)):
+        if value is not None and value < low:
+            raise ConfigError(f"{name} = {value} is out of range: accepted >= {low}")
+    workers = args.workers or os.cpu_count() or 1
+    print(f"design: mr / {args.strategy}, {len(space.grid())} coarse designs, then "
+          f"{args.starts} refinement(s) of at most {args.max_evaluations} ...",
+          file=sys.stderr, flush=True)
+    result = search(args.strategy, targets, base=args.overrides, space=space,
+                    workers=workers, scheduler=args.scheduler, starts=args.starts,
+                    max_evaluations=args.max_evaluations, size=args.size, progress=True)
+    summary = result.summary()
+    print(f"design: {summary['evaluations']} designs in {result.wall_s:.1f} s",
+          file=sys.stderr)
+    if args.out:
+        from seacd_drake.design_report import write_outputs
+
+        for path in write_outputs(summary, args.out):
+            print(f"wrote {path}", file=sys.stderr)
+    if args.json:
+        print_json(summary)
+    else:
+        from seacd_drake.design_report import summary_table
+
+        print(summary_table(summary), end="")
+    if summary["smallest"] is None:
+        closest = summary["closest"]
+        if closest is None:
+            print("seacd: design: no design ran (every run failed)", file=sys.stderr)
+        else:
+            missed = "; ".join(f"{m['key']} = {m['value']} > {m['target']:g}"
+                               for m in closest["misses"])
+            print(f"seacd: design: no design meets every target; the closest "
+                  f"({' '.join('--set ' + s for s in closest['set'])}) misses {missed}",
+                  file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return EXIT_OK
