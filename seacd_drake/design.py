@@ -35,7 +35,9 @@ none does, the closest), each with its own number of faces, COBYLA
 with the targets as constraints; these refinements run in parallel on the
 worker pool (:func:`seacd_drake.workers.resilient_map`), each running its
 designs one after the other with the sweep's own run function
-(:func:`seacd_drake.sweep.run_task`). The result is the smallest design
+(:func:`seacd_drake.sweep.run_task`). A second round refines the face
+counts next to the best design's (none of the coarse grid's, e.g. 3 between
+2 and 4), started at its capacity. The result is the smallest design
 *evaluated* that meets every target, so its metrics are those of a real run:
 ``seacd run --scenario mr --strategy S --set ...`` with its ``set`` values
 gives them exactly.
@@ -76,6 +78,8 @@ DESIGN_FIELDS = ("R1", "R2", "gap", "faces", "yield_stress_on")
 PLATE_THICKNESS = 2e-3
 #: drawing resolution of the continuous fields (SI units)
 RESOLUTION = {"R1": 1e-4, "R2": 1e-4, "gap": 1e-5, "yield_stress_on": 100.0}
+#: least designs per refinement: COBYLA needs (variables + 2) for its first model
+MIN_EVALUATIONS = 6
 #: the size measures a search can minimize
 SIZES = ("max_torque_nm", "volume_m3")
 #: keys of a run's JSON that measure the machine (wall and solve times), not
@@ -378,9 +382,13 @@ class Refinement:
                          _log_unmap(d.yield_stress_on, b.yield_stress_on)])
 
     def run(self) -> list[Evaluated]:
-        """The designs this refinement evaluated (the start not among them)."""
+        """The designs this refinement evaluated (the start too, unless its
+        metrics were given)."""
         targets = dict(self.targets)
         cache: dict[Design, Evaluated] = {}
+        if self.start_metrics:
+            cache[self.start] = Evaluated(self.start, "known", "ok", None,
+                                          dict(self.start_metrics))
         scale = self.start.size(self.size)
 
         def evaluated(x: np.ndarray) -> Evaluated:
@@ -388,30 +396,33 @@ class Refinement:
             d = make_design(raw.R1, raw.R2, raw.gap, raw.faces, raw.yield_stress_on,
                             self.bounds)
             if d not in cache:
-                cache[d] = _evaluated(d, self.evaluate(d), "refine") if d != self.start \
-                    else Evaluated(d, "refine", "start", None, {})
+                cache[d] = _evaluated(d, self.evaluate(d), "refine")
             return cache[d]
 
         def constraint(key: str, bound: float) -> Callable[[np.ndarray], float]:
             def margin(x: np.ndarray) -> float:
                 e = evaluated(x)
-                if e.status == "start":
-                    value = start_metrics.get(key)
-                else:
-                    value = e.metrics.get(key) if e.status == "ok" else None
+                value = e.metrics.get(key) if e.status == "ok" else None
                 if not (isinstance(value, int | float) and math.isfinite(value)):
                     return -1.0
                 return (bound - value) / max(abs(bound), 1e-9)
             return margin
 
-        start_metrics = dict(self.start_metrics)
         minimize(lambda x: self._to_design(x).size(self.size) / scale, self._to_x(self.start),
                  method="COBYLA",
                  constraints=[{"type": "ineq", "fun": constraint(k, v)}
                               for k, v in targets.items()],
                  bounds=[(0.0, 1.0)] * 4,
                  options={"rhobeg": 0.1, "tol": 2e-3, "maxiter": self.max_evaluations})
-        return [e for e in cache.values() if e.status != "start"]
+        return [e for e in cache.values() if e.stage != "known"]
+
+
+def equal_capacity(design: Design, faces: int, bounds: Bounds = BOUNDS) -> Design:
+    """``design`` with ``faces`` faces and R2 changed to keep its capacity
+    (R1, gap and field kept; R2 clipped into the bounds)."""
+    cube = design.faces / faces * (design.R2**3 - design.R1**3) + design.R1**3
+    return make_design(design.R1, cube ** (1.0 / 3.0), design.gap, faces,
+                       design.yield_stress_on, bounds)
 
 
 def _log_map(u: float, span: tuple[float, float]) -> float:
@@ -424,20 +435,16 @@ def _log_unmap(value: float, span: tuple[float, float]) -> float:
     return min(max((math.log(value) - lo) / (hi - lo), 0.0), 1.0)
 
 
-def _run_job(job: Refinement | tuple[Evaluate, Design]) -> list[Evaluated]:
-    """A worker's job: a refinement, or one design's evaluation (the thesis')."""
-    if isinstance(job, Refinement):
-        return job.run()
-    evaluate, design = job
-    return [_evaluated(design, evaluate(design), "thesis")]
+def _run_job(job: Refinement) -> list[Evaluated]:
+    """A worker's job: one refinement."""
+    return job.run()
 
 
-def _crashed(job: Refinement | tuple[Evaluate, Design]) -> list[Evaluated]:
-    """A job whose worker died: an error row for its (start) design."""
-    design = job.start if isinstance(job, Refinement) else job[1]
-    return [Evaluated(design, "thesis" if isinstance(job, tuple) else "refine", "error",
-                      "the worker process died during this run (run it alone with "
-                      "seacd run to see its message)", {})]
+def _crashed(job: Refinement) -> list[Evaluated]:
+    """A refinement whose worker died: an error row for its start."""
+    return [Evaluated(job.start, "refine", "error",
+                      "the worker process died during this refinement (run its designs "
+                      "alone with seacd run to see the message)", {})]
 
 
 # ---------------------------------------------------------------- search
@@ -553,6 +560,29 @@ def _starts(evaluated: Sequence[Evaluated], targets: Mapping[str, float], size: 
     return starts
 
 
+def _run_jobs(jobs: Sequence[Refinement], workers: int) -> list[Evaluated]:
+    """Refinements in parallel on ``workers`` processes (here if one)."""
+    found: list[Evaluated] = []
+    if workers > 1 and len(jobs) > 1:
+        for _, designs in resilient_map(_run_job, jobs, workers, _crashed):
+            found.extend(designs)
+    else:
+        for job in jobs:
+            found.extend(_run_job(job))
+    return found
+
+
+def _best(evaluated: Sequence[Evaluated], targets: Mapping[str, float],
+          size: str) -> Evaluated | None:
+    """The smallest design that meets the targets, else the closest."""
+    ok = [e for e in evaluated if e.status == "ok"]
+    feasible = [e for e in ok if not misses(e.metrics, targets)]
+    if feasible:
+        return min(feasible, key=lambda e: e.design.size(size))
+    return min(ok, key=lambda e: (shortfall(e.metrics, targets), e.design.size(size)),
+               default=None)
+
+
 def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] = (),
            space: DesignSpace | None = None, evaluate: Evaluate | None = None,
            workers: int = 1, scheduler: str | None = None, starts: int = 3,
@@ -569,8 +599,11 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
     start_time = time.perf_counter()
     if size not in SIZES:
         raise ConfigError(f"size = {size!r} is not accepted: {', '.join(SIZES)}")
-    if starts < 0 or max_evaluations < 1:
-        raise ConfigError("starts must be >= 0 and max_evaluations >= 1")
+    if starts < 0:
+        raise ConfigError(f"starts = {starts} is out of range: accepted >= 0")
+    if max_evaluations < MIN_EVALUATIONS:
+        raise ConfigError(f"max_evaluations = {max_evaluations} is out of range: accepted "
+                          f">= {MIN_EVALUATIONS} (COBYLA's first model)")
     space = space or DesignSpace()
     targets = dict(targets)
     run = SweepRun(strategy, tuple(base))
@@ -592,16 +625,22 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
         if ok is not None:
             check_target_keys(targets, ok.metrics)
 
-    jobs = [Refinement(evaluator, s.design, tuple(targets.items()), size, space.bounds,
-                       max_evaluations, tuple(s.metrics.items()))
-            for s in _starts(coarse, targets, size, starts)]
-    refined: list[Evaluated] = []
-    if workers > 1 and len(jobs) > 1:
-        for _, found in resilient_map(_run_job, jobs, workers, _crashed):
-            refined.extend(found)
-    else:
-        for job in jobs:
-            refined.extend(_run_job(job))
+    def refinement(start: Design, metrics: Mapping[str, Any]) -> Refinement:
+        return Refinement(evaluator, start, tuple(targets.items()), size, space.bounds,
+                          max_evaluations, tuple(metrics.items()))
+
+    # round 1: from the coarse grid's best of each face count
+    jobs = [refinement(s.design, s.metrics) for s in _starts(coarse, targets, size, starts)]
+    refined = _run_jobs(jobs, workers)
+    # round 2: the face counts next to the best so far, from its capacity
+    best = _best([*coarse, *refined], targets, size)
+    if jobs and best is not None:
+        tried = {j.start.faces for j in jobs}
+        low, high = space.bounds.faces
+        jobs = [refinement(equal_capacity(best.design, f, space.bounds), {})
+                for f in (best.design.faces - 1, best.design.faces + 1)
+                if low <= f <= high and f not in tried]
+        refined += _run_jobs(jobs, workers)
 
     designs: list[Evaluated] = []
     seen: set[Design] = set()

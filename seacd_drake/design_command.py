@@ -70,7 +70,7 @@ def parse_grid(texts: list[str]):
 def _cmd_design(args) -> int:
     from seacd_drake.cli import EXIT_OK, EXIT_RUN_FAILED, print_json
     from seacd_drake.controllers import STRATEGIES
-    from seacd_drake.design import parse_targets, search
+    from seacd_drake.design import MIN_EVALUATIONS, parse_targets, search
 
     if args.scenario != "mr":
         raise ConfigError(f"--scenario {args.scenario!r} is not accepted: mr (the scenario "
@@ -81,7 +81,7 @@ def _cmd_design(args) -> int:
     targets = parse_targets(args.targets)
     space = parse_grid(args.grid)
     for name, value, low in (("--workers", args.workers, 1), ("--starts", args.starts, 0),
-                             ("--max-evaluations", args.max_evaluations, 1)):
+                             ("--max-evaluations", args.max_evaluations, MIN_EVALUATIONS)):
         if value is not None and value < low:
             raise ConfigError(f"{name} = {value} is out of range: accepted >= {low}")
     workers = args.workers or os.cpu_count() or 1

@@ -65,35 +65,56 @@ def test_smallest_capacity_to_hold_a_constant_torque_is_that_torque():
     assert best.design.yield_stress_on == FULL_FIELD
 
 
+def grid_volume_optimum(faces: int, hold: float = HOLD) -> float:
+    """Least stack volume of ``faces`` faces holding ``hold``, on the drawing
+    grid: R1 and gap at their lower bounds, full field, R2 the holding radius
+    rounded up to 0.1 mm, 2 mm plates."""
+    r2 = (hold / (faces * 2.0 / 3.0 * math.pi * FULL_FIELD) + BOUNDS.R1[0] ** 3) ** (1 / 3)
+    r2 = math.ceil(r2 / RESOLUTION["R2"] - 1e-9) * RESOLUTION["R2"]
+    return math.pi * r2**2 * (faces * BOUNDS.gap[0] + (faces + 1) * 2e-3)
+
+
 def test_smallest_volume_to_hold_a_constant_torque_is_the_drawing_grid_optimum():
-    # closed form on the drawing grid: R1 and gap at their lower bounds, full
-    # field, R2 the holding radius rounded up to 0.1 mm; the best face count
     result = search("bang-bang", {"slip_deficit_nm": 0.0}, space=SPACE,
                     evaluate=hold_constant_torque, starts=2, max_evaluations=40,
                     size="volume_m3")
     best = result.smallest.design
-    expected = {}
-    for n in SPACE.faces:
-        r2 = (HOLD / (n * 2.0 / 3.0 * math.pi * FULL_FIELD) + BOUNDS.R1[0] ** 3) ** (1 / 3)
-        r2 = math.ceil(r2 / RESOLUTION["R2"] - 1e-9) * RESOLUTION["R2"]
-        expected[n] = math.pi * r2**2 * (n * BOUNDS.gap[0] + (n + 1) * 2e-3)
-    faces = min(expected, key=expected.get)
+    volumes = {n: grid_volume_optimum(n) for n in range(BOUNDS.faces[0], BOUNDS.faces[1] + 1)}
+    faces = min(volumes, key=volumes.get)
     assert best.faces == faces == 2
     assert best.gap == BOUNDS.gap[0]
-    assert math.isclose(best.volume_m3, expected[faces], rel_tol=1e-9)
+    assert math.isclose(best.volume_m3, volumes[faces], rel_tol=1e-9)
     assert yield_torque(best, best.yield_stress_on) >= HOLD
 
 
+def test_a_face_count_outside_the_coarse_grid_is_reached():
+    # at least 3 faces: the coarse grid has 1, 2 and 4; the least volume with
+    # n >= 3 faces is at n = 3 (the volume grows with n above 2)
+    def hold_with_three_faces(d: Design) -> dict:
+        return {**hold_constant_torque(d), "faces_short": 3 - d.faces}
+
+    space = DesignSpace(R2=(20e-3, 40e-3, 60e-3), faces=(1, 2, 4), gap=(0.2e-3,),
+                        yield_stress_on=(60e3,))
+    result = search("bang-bang", {"slip_deficit_nm": 0.0, "faces_short": 0}, space=space,
+                    evaluate=hold_with_three_faces, starts=2, max_evaluations=40,
+                    size="volume_m3")
+    best = result.smallest.design
+    assert best.faces == 3
+    assert math.isclose(best.volume_m3, grid_volume_optimum(3), rel_tol=1e-9)
+    assert grid_volume_optimum(3) < grid_volume_optimum(4)
+
+
 def test_infeasible_targets_give_the_closest_design_and_the_missed_target():
-    # 2000 N·m is beyond every design of 1 or 2 faces (at most 251 N·m): the
-    # closest is the largest capacity, R2 at 100 mm, R1 at 5 mm, two faces
+    # 2000 N·m is beyond every design of 1 to 3 faces (the grid's 1 and 2, and
+    # the next face count; at most 377 N·m): the closest is the largest
+    # capacity, R2 at 100 mm, R1 at 5 mm, three faces
     result = search("bang-bang", {"slip_deficit_nm": 0.0}, space=SPACE,
                     evaluate=lambda d: hold_constant_torque(d, 2000.0), starts=2,
                     max_evaluations=30)
     assert result.smallest is None and not result.feasible
     closest = result.closest.design
     assert (closest.R1, closest.R2, closest.faces, closest.yield_stress_on) == \
-        (BOUNDS.R1[0], BOUNDS.R2[1], 2, FULL_FIELD)
+        (BOUNDS.R1[0], BOUNDS.R2[1], max(SPACE.faces) + 1, FULL_FIELD)
     summary = result.summary()
     assert summary["status"] == "infeasible"
     (missed,) = summary["closest"]["misses"]
@@ -185,7 +206,7 @@ def test_infeasible_targets_exit_3_naming_the_missed_target():
     proc = run_cli("design", "--strategy", "bang-bang", "--target", "ise_deg2s=1",
                    "--grid", "R2=0.05", "--grid", "faces=2", "--grid", "gap=0.0002",
                    "--grid", "yield_stress_on=60000", *SHORT, "--starts", "1",
-                   "--max-evaluations", "4", "--workers", "1", "--json")
+                   "--max-evaluations", "6", "--workers", "1", "--json")
     assert proc.returncode == 3, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["status"] == "infeasible" and summary["smallest"] is None
@@ -206,3 +227,19 @@ def test_bad_input_exits_2_with_one_line(args, message):
     lines = proc.stderr.strip().splitlines()
     assert message in lines[-1] and "Traceback" not in proc.stderr
     assert not proc.stdout
+
+
+def test_coarse_grid_on_dask_gives_the_same_search_as_on_processes():
+    pytest.importorskip("distributed")  # in the test extra
+    base = ["duration=3", "metrics_window=1.5"]
+    space = DesignSpace(R2=(0.05, 0.1), faces=(1, 2), gap=(0.2e-3,),
+                        yield_stress_on=(60e3,))
+    targets = {"max_overshoot_deg": 5.0, "ringing_time_s": 1.5}
+
+    def found(**backend) -> list:
+        result = search("bang-bang", targets, base=base, space=space, starts=1,
+                        max_evaluations=6, **backend)
+        return [(e.design, e.stage, e.status, _reproducible(e.metrics))
+                for e in result.designs]
+
+    assert found(workers=1, scheduler="local") == found(workers=1)
