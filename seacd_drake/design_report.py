@@ -12,8 +12,10 @@ from typing import Any
 
 from seacd_drake.tables import markdown, to_csv
 
-#: the figure's panels: (metric key, axis label)
-PARETO_PANELS = (("max_overshoot_deg", "overshoot (deg)"), ("ringing_time_s", "ringing (s)"))
+#: the figure's panels: (metric key, axis label, y scale); overshoot spans
+#: 1e-3 to 100 deg, so it is linear below 0.01 deg and logarithmic above
+PARETO_PANELS = (("max_overshoot_deg", "overshoot (deg)", "symlog"),
+                 ("ringing_time_s", "ringing (s)", "linear"))
 
 
 def _row(entry: dict[str, Any], label: str, targets: Sequence[str]) -> dict[str, Any]:
@@ -79,7 +81,7 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
     path = Path(path)
     fig, axes = plt.subplots(1, len(PARETO_PANELS), figsize=(11, 4.2))
     ok = [e for e in summary["designs"] if e["status"] == "ok"]
-    for ax, (key, label) in zip(axes, PARETO_PANELS, strict=True):
+    for ax, (key, label, scale) in zip(axes, PARETO_PANELS, strict=True):
         def points(entries, key=key):
             pts = [(e["max_torque_nm"], e["metrics"].get(key)) for e in entries]
             return [p for p in pts if p[1] is not None]
@@ -105,6 +107,9 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
         if key in summary["targets"]:
             ax.axhline(summary["targets"][key], color="k", ls="--", lw=0.8, label="target")
         ax.set_xscale("log")
+        if scale == "symlog":
+            ax.set_yscale("symlog", linthresh=1e-2)
+            ax.set_ylim(bottom=0.0)
         ax.set_xlabel("max torque at 60 kPa (N·m)")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
