@@ -21,9 +21,10 @@ PARETO_PANELS = (("max_overshoot_deg", "overshoot (deg)", "symlog"),
 def _row(entry: dict[str, Any], label: str, targets: Sequence[str]) -> dict[str, Any]:
     metrics = entry.get("metrics") or {}
     row = {
-        "design": label, "R1_mm": entry["R1"] * 1e3, "R2_mm": entry["R2"] * 1e3,
-        "gap_mm": entry["gap"] * 1e3, "faces": entry["faces"],
-        "field_kpa": entry["yield_stress_on"] * 1e-3,
+        # drawing units, rounded off the float noise of the conversion
+        "design": label, "R1_mm": round(entry["R1"] * 1e3, 6),
+        "R2_mm": round(entry["R2"] * 1e3, 6), "gap_mm": round(entry["gap"] * 1e3, 6),
+        "faces": entry["faces"], "field_kpa": round(entry["yield_stress_on"] * 1e-3, 6),
         "max_torque_nm": entry["max_torque_nm"], "volume_cm3": entry["volume_m3"] * 1e6,
         "meets": "yes" if entry["meets_targets"] else
         "no: " + ", ".join(m["key"] for m in entry["misses"]),
