@@ -460,6 +460,9 @@ class DesignResult:
     designs: list[Evaluated]
     thesis: Evaluated
     wall_s: float
+    #: wall time of each stage (thesis run, coarse grid, refinements), s:
+    #: the thesis run, alone in this process, is the yardstick of a loaded machine
+    stage_wall_s: dict[str, float | None] = dc.field(default_factory=dict)
 
     def _ok(self) -> list[Evaluated]:
         return [e for e in self.designs if e.status == "ok"]
@@ -519,6 +522,7 @@ class DesignResult:
             "designs": [e.entry(self.targets) for e in self.designs],
             "evaluations": len(self.designs),
             "wall_s": self.wall_s,
+            "stage_wall_s": dict(self.stage_wall_s),
         }
 
 
@@ -611,11 +615,14 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
         check_base(base)
     evaluator: Evaluate = evaluate or run
 
+    clock = time.perf_counter()
     thesis = _evaluated(thesis_design(), evaluator(thesis_design()), "thesis")
+    walls: dict[str, float | None] = {"thesis_run": time.perf_counter() - clock}
     if thesis.status == "ok":
         check_target_keys(targets, thesis.metrics)
 
     grid = space.grid()
+    clock = time.perf_counter()
     if evaluate is None:
         coarse = _coarse_sweep(grid, run, workers, scheduler, progress)
     else:
@@ -629,6 +636,8 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
         return Refinement(evaluator, start, tuple(targets.items()), size, space.bounds,
                           max_evaluations, tuple(metrics.items()))
 
+    walls["coarse"] = time.perf_counter() - clock
+    clock = time.perf_counter()
     # round 1: from the coarse grid's best of each face count
     jobs = [refinement(s.design, s.metrics) for s in _starts(coarse, targets, size, starts)]
     refined = _run_jobs(jobs, workers)
@@ -641,6 +650,7 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
                 for f in (best.design.faces - 1, best.design.faces + 1)
                 if low <= f <= high and f not in tried]
         refined += _run_jobs(jobs, workers)
+    walls["refine"] = time.perf_counter() - clock
 
     designs: list[Evaluated] = []
     seen: set[Design] = set()
@@ -649,4 +659,4 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
             seen.add(e.design)
             designs.append(e)
     return DesignResult(strategy, targets, size, designs, thesis,
-                        time.perf_counter() - start_time)
+                        time.perf_counter() - start_time, walls)

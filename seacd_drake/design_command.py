@@ -92,8 +92,10 @@ def _cmd_design(args) -> int:
                     workers=workers, scheduler=args.scheduler, starts=args.starts,
                     max_evaluations=args.max_evaluations, size=args.size, progress=True)
     summary = result.summary()
-    print(f"design: {summary['evaluations']} designs in {result.wall_s:.1f} s",
-          file=sys.stderr)
+    walls = summary["stage_wall_s"]
+    print(f"design: {summary['evaluations']} designs in {result.wall_s:.1f} s (thesis run "
+          f"{walls['thesis_run']:.2f} s, coarse grid {walls['coarse']:.1f} s, refinements "
+          f"{walls['refine']:.1f} s)", file=sys.stderr)
     if args.out:
         from seacd_drake.design_report import write_outputs
 
