@@ -565,15 +565,13 @@ def _starts(evaluated: Sequence[Evaluated], targets: Mapping[str, float], size: 
 
 
 def _run_jobs(jobs: Sequence[Refinement], workers: int) -> list[Evaluated]:
-    """Refinements in parallel on ``workers`` processes (here if one)."""
-    found: list[Evaluated] = []
+    """Refinements in parallel on ``workers`` processes (here if one), their
+    designs in job order whatever order they finish in."""
     if workers > 1 and len(jobs) > 1:
-        for _, designs in resilient_map(_run_job, jobs, workers, _crashed):
-            found.extend(designs)
+        done = dict(resilient_map(_run_job, jobs, workers, _crashed))
     else:
-        for job in jobs:
-            found.extend(_run_job(job))
-    return found
+        done = {i: _run_job(job) for i, job in enumerate(jobs)}
+    return [e for i in range(len(jobs)) for e in done[i]]
 
 
 def _best(evaluated: Sequence[Evaluated], targets: Mapping[str, float],
