@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from typing import Any
 
 from seacd_drake.scenarios import ConfigError
 
@@ -42,13 +43,15 @@ def add_design_parser(sub) -> None:
     p.set_defaults(func=_cmd_design)
 
 
-def parse_grid(texts: list[str]):
-    """``FIELD=V1,V2`` texts to a :class:`~seacd_drake.design.DesignSpace`."""
+def parse_grid(texts: list[str]) -> Any:
+    """``FIELD=V1,V2`` texts to a :class:`~seacd_drake.design.DesignSpace`;
+    each value within the field's manufacturable bounds."""
     import dataclasses as dc
 
-    from seacd_drake.design import DESIGN_FIELDS, DesignSpace
+    from seacd_drake.design import BOUNDS, DESIGN_FIELDS, DesignSpace
 
-    lists = {}
+    units = {"R1": "m", "R2": "m", "gap": "m", "faces": "", "yield_stress_on": "Pa"}
+    lists: dict[str, Any] = {}
     for text in texts:
         key, sep, values = text.partition("=")
         key = key.strip()
@@ -60,9 +63,14 @@ def parse_grid(texts: list[str]):
             parsed = tuple(kind(v) for v in values.split(",") if v.strip())
         except ValueError:
             parsed = ()
-        if not sep or not parsed or not all(math.isfinite(v) and v > 0 for v in parsed):
+        if not sep or not parsed or not all(math.isfinite(v) for v in parsed):
             raise ConfigError(f"--grid {key} = {values!r} is not accepted: a comma-separated "
-                              f"list of positive {'integers' if kind is int else 'numbers'}")
+                              f"list of {'integers' if kind is int else 'numbers'}")
+        low, high = getattr(BOUNDS, key)
+        for v in parsed:
+            if not low <= v <= high:
+                raise ConfigError(f"--grid {key} = {v:g} is out of range: accepted {low:g} "
+                                  f"to {high:g} {units[key]} (manufacturable bounds)".rstrip())
         lists[key] = parsed
     return dc.replace(DesignSpace(), **lists)
 

@@ -219,6 +219,8 @@ def test_infeasible_targets_exit_3_naming_the_missed_target():
     (["--target", "overshoot=1"], "--target overshoot is unknown"),
     (["--target", "max_overshoot_deg=1", "--set", "R2=0.05"], "--set R2"),
     (["--target", "max_overshoot_deg=1", "--grid", "faces=two"], "--grid faces"),
+    (["--target", "max_overshoot_deg=1", "--grid", "gap=0.00005"],
+     "--grid gap = 5e-05 is out of range: accepted 0.0001 to 0.001 m"),
     (["--target", "max_overshoot_deg=1", "--scenario", "ideal"], "--scenario"),
 ])
 def test_bad_input_exits_2_with_one_line(args, message):
