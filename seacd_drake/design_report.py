@@ -16,6 +16,9 @@ from seacd_drake.tables import markdown, to_csv
 #: 1e-3 to 100 deg, so it is linear below 0.01 deg and logarithmic above
 PARETO_PANELS = (("max_overshoot_deg", "overshoot (deg)", "symlog"),
                  ("ringing_time_s", "ringing (s)", "linear"))
+#: each size measure: (its label, its axis label, factor to the axis unit)
+SIZE_AXES = {"max_torque_nm": ("max torque", "max torque at 60 kPa (N·m)", 1.0),
+             "volume_m3": ("stack volume", "shear stack volume (cm³)", 1e6)}
 
 
 def _row(entry: dict[str, Any], label: str, targets: Sequence[str]) -> dict[str, Any]:
@@ -55,7 +58,7 @@ def summary_table(summary: dict[str, Any]) -> str:
     rows.append(_row(summary["thesis"], "thesis", targets))
     text = markdown(rows, _columns(targets))
     for key, front in summary["pareto"].items():
-        text += f"\nPareto designs, max torque against {key}:\n\n"
+        text += f"\nPareto designs, {SIZE_AXES[summary['size']][0]} against {key}:\n\n"
         text += markdown([_row(e, f"pareto {i + 1}", targets) for i, e in enumerate(front)],
                          _columns(targets))
     return text
@@ -72,7 +75,7 @@ def designs_csv(summary: dict[str, Any]) -> str:
 
 
 def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
-    """Size (max torque, log) against overshoot and ringing: every design, the
+    """Size (the search's measure, log) against overshoot and ringing: every design, the
     Pareto front, the smallest design and the thesis damper marked."""
     import matplotlib
 
@@ -82,9 +85,11 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
     path = Path(path)
     fig, axes = plt.subplots(1, len(PARETO_PANELS), figsize=(11, 4.2))
     ok = [e for e in summary["designs"] if e["status"] == "ok"]
+    size = summary["size"]
+    _, size_label, factor = SIZE_AXES[size]
     for ax, (key, label, scale) in zip(axes, PARETO_PANELS, strict=True):
         def points(entries, key=key):
-            pts = [(e["max_torque_nm"], e["metrics"].get(key)) for e in entries]
+            pts = [(e[size] * factor, e["metrics"].get(key)) for e in entries]
             return [p for p in pts if p[1] is not None]
 
         meets = points([e for e in ok if e["meets_targets"]])
@@ -93,7 +98,7 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
                            (meets, dict(color="tab:blue", label="meets the targets"))):
             if pts:
                 ax.scatter(*zip(*pts, strict=True), s=14, **style)
-        front = summary["pareto"].get(key) or _front(ok, key)
+        front = summary["pareto"].get(key) or _front(ok, key, size)
         pts = points(front)
         if pts:
             ax.step(*zip(*pts, strict=True), where="post", color="tab:blue", lw=1,
@@ -103,7 +108,7 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
                              (summary["smallest"], dict(marker="*", color="tab:green",
                                                         label="smallest"))):
             if entry is not None and entry["metrics"].get(key) is not None:
-                ax.scatter([entry["max_torque_nm"]], [entry["metrics"][key]], s=90,
+                ax.scatter([entry[size] * factor], [entry["metrics"][key]], s=90,
                            zorder=5, **style)
         if key in summary["targets"]:
             ax.axhline(summary["targets"][key], color="k", ls="--", lw=0.8, label="target")
@@ -111,7 +116,7 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
         if scale == "symlog":
             ax.set_yscale("symlog", linthresh=1e-2)
             ax.set_ylim(bottom=0.0)
-        ax.set_xlabel("max torque at 60 kPa (N·m)")
+        ax.set_xlabel(size_label)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -123,10 +128,10 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
     return path
 
 
-def _front(entries: Sequence[dict], key: str) -> list[dict]:
-    """Non-dominated (max torque, ``key``) entries, for a panel that is not a target."""
+def _front(entries: Sequence[dict], key: str, size: str) -> list[dict]:
+    """Non-dominated (``size``, ``key``) entries, for a panel that is not a target."""
     pts = sorted((e for e in entries if e["metrics"].get(key) is not None),
-                 key=lambda e: (e["max_torque_nm"], e["metrics"][key]))
+                 key=lambda e: (e[size], e["metrics"][key]))
     front, best = [], float("inf")
     for e in pts:
         if e["metrics"][key] < best:
