@@ -119,7 +119,8 @@ def plot_pareto(summary: dict[str, Any], path: str | Path) -> Path:
         ax.set_xlabel(size_label)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=8)
     fig.suptitle(f"mr / {summary['strategy']}: damper size against stop quality")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

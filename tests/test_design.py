@@ -245,3 +245,16 @@ def test_coarse_grid_on_dask_gives_the_same_search_as_on_processes():
                 for e in result.designs]
 
     assert found(workers=1, scheduler="local") == found(workers=1)
+
+
+def test_out_files_list_every_design_in_the_search_size(tmp_path):
+    from seacd_drake.design_report import write_outputs
+
+    result = search("bang-bang", {"slip_deficit_nm": 0.0}, space=SPACE,
+                    evaluate=hold_constant_torque, starts=1, max_evaluations=6,
+                    size="volume_m3")
+    md, csv_path, png = write_outputs(result.summary(), tmp_path)
+    assert "Pareto designs, stack volume against slip_deficit_nm" in md.read_text()
+    lines = csv_path.read_text().splitlines()
+    assert len(lines) == 1 + 1 + len(result.designs)  # header, thesis, designs
+    assert png.stat().st_size > 0
