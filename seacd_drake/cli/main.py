@@ -19,6 +19,7 @@ from seacd_drake.cli.animate import add_animate_parser
 from seacd_drake.cli.bench import add_bench_parser
 from seacd_drake.cli.common import EXIT_BAD_INPUT, EXIT_OK, OneLineParser, UsageError
 from seacd_drake.cli.compare import add_compare_parser
+from seacd_drake.cli.design import add_design_parser
 from seacd_drake.cli.diagram import add_diagram_parser
 from seacd_drake.cli.fields import add_fields_parser
 from seacd_drake.cli.optimal import add_optimal_parser
@@ -29,7 +30,7 @@ from seacd_drake.cli.sweep import add_sweep_parser
 COMMANDS: list[Callable] = [add_run_parser, add_fields_parser, add_reproduce_parser,
                             add_diagram_parser, add_analyze_parser, add_bench_parser,
                             add_sweep_parser, add_animate_parser, add_optimal_parser,
-                            add_compare_parser]
+                            add_compare_parser, add_design_parser]
 
 BLURB = """\
 Simulate a series elastic actuator whose damper can change strength during

@@ -22,8 +22,9 @@ from seacd_drake.studies.workers import terminate_as_interrupt
 
 
 def add_sweep_parser(sub) -> None:
-    p = sub.add_parser("sweep", help="a grid or random sample of runs, one row each "
-                                     "(CSV/Parquet; processes or Dask)")
+    p = sub.add_parser("sweep", help="a grid or random sample of runs, one row each",
+                       description="a grid or random sample of runs, one row each "
+                                   "(CSV/Parquet; worker processes or Dask); resumable")
     p.add_argument("spec", help="sweep spec, YAML (see docs/sweep.md)")
     p.add_argument("--out", help="output .csv or .parquet (default results/sweeps/SPEC.csv)")
     p.add_argument("--workers", type=int, default=None,
