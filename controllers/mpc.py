@@ -21,7 +21,8 @@ enforces the physics.
   (``damping_effort_s``) are accounted exactly from the applied levels, the
   QP keeps the rest within ``effort_budget``, and the applied level is
   clipped to what is left: the budget is kept by construction.
-* Failure: if no QP of the period succeeds (OSQP: not solved, solved
+* Failure: if no QP of the period succeeds (daqp-direct: no certified
+  answer and OSQP's fallback failed too; OSQP: not solved, solved
   inaccurately, or stopped by the iteration limit at a nearly feasible
   iterate; e.g. the opt-in wall-clock limit), the command of thesis
   control 1 (bang-bang, crossings sampled at the period, budget clipped)
@@ -171,6 +172,7 @@ class MpcDamperController(LeafSystem):
     def _reset_statistics(self) -> None:
         self._stats = SolveStatistics()
         self._dual = None
+        self._qp.reset_warm_start()  # a run does not start from the last run's working set
 
     def statistics(self) -> dict[str, float | int | None]:
         """Update+solve wall and CPU time (µs) and solver iterations of the

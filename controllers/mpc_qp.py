@@ -37,16 +37,26 @@ damping level of a torque is ``s v / (dY + dC |ebar|)`` at the speeds of the
 current iterate (the effort is not linear in the torque); the controller
 accounts the applied level exactly.
 
-Solvers: ``osqp`` directly (set up once; each solve only updates ``q``,
-``l``, ``u`` and warm-starts: ``P`` and ``A`` never change, so the KKT
-matrix is factored once; fixed iteration limit, so results are
-deterministic), or any
+Solvers: ``daqp-direct`` (the default of the ideal, impact and mr
+scenarios; :meth:`DamperTorqueQp._solve_compiled`): the preparation (the
+prediction, the sign pattern, the torque unit, the piece's bounds), the
+KKT certificate and the next sign pattern are compiled steps
+(:mod:`~seacd_drake.controllers.mpc_kernels`); a piece whose optimum is
+``v = 0`` or full level over the whole horizon is answered by that vertex
+once certified, any other by one warm-started ``daqp.Model`` (dual active
+set: ``H`` factored once, each QP only updates ``f`` and the bounds and
+starts from the last working set), certified the same way; OSQP solves a
+piece DAQP leaves unsolved or uncertified. ``osqp`` directly (set up once;
+each solve only updates ``q``, ``l``, ``u`` and warm-starts: ``P`` and
+``A`` never change, so the KKT matrix is factored once; fixed iteration
+limit, so results are deterministic): the documented fallback, also a
+backend of its own. Or any
 ``qpsolvers`` backend (a new problem per solve, for cross-checks). Torques
 are solved in units of the largest torque the damper can add at the
 predicted speeds, with the cost divided accordingly, which keeps ``P`` and
 the factorization fixed while every problem stays well scaled.
 
-Active-set shortcut (osqp backend, ``active_set_guess``): before OSQP runs,
+Active-set shortcut (osqp backend only, ``active_set_guess``): before OSQP runs,
 three candidate active sets are tried: no extra torque (every sign-box row
 active), full level over the whole horizon (every realizability row
 active), and the previous period's set (the rows its shifted duals mark,
@@ -106,6 +116,25 @@ class QpSolution:
     y: np.ndarray | None = None  # dual (unscaled units), a warm-start hint
     objective: float = math.nan
     active_set_solves: int = 0  # QPs answered by the active-set guess
+
+
+@dataclass(frozen=True)
+class RecordedQp:
+    """One QP a solve posed, in the solver's scaled units: minimize
+    ``0.5 x' H x + q' x`` subject to ``l <= A x <= u`` with ``H`` and ``A``
+    the QP object's :attr:`DamperTorqueQp.dense_problem`; ``x`` times
+    ``unit`` is the extra torque in N·m. ``first``: the first QP of its
+    period (later ones are sign iterations); ``x``: the solution the solver
+    returned (None if it failed), with its ``status``."""
+
+    q: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    unit: float
+    first: bool
+    ok: bool
+    x: np.ndarray | None
+    status: str = ""
 
 
 @dataclass
@@ -190,7 +219,9 @@ class DamperTorqueQp:
         self._build_cost()
         self._build_constraints()
         self._backend = self.settings.backend
-        self._osqp = None
+        self._osqp = self._daqp = None
+        #: a list to append every QP solved to (see :class:`RecordedQp`), or None
+        self.recorded: list[RecordedQp] | None = None
         if self._backend == "osqp":
             self._setup_osqp()
         elif self._backend == "daqp-direct":
@@ -296,11 +327,23 @@ class DamperTorqueQp:
         self._A_dense = np.ascontiguousarray(self._A_matrix(self._A_data).toarray())
         self._H_dense = np.ascontiguousarray(self._P_full.toarray())
         self._row_period = np.arange(m) % N
+        # shift_dual's gather: row g*N + k takes row g*N + min(k + 1, N - 1)
+        group_start = np.arange(m) - self._row_period
+        self._dual_shift = np.minimum(self._row_period + 1, N - 1) + group_start
         self._side, self._bound = np.zeros(m), np.zeros(m)  # box rows: bound 0
         # full level over the horizon: the realizability rows, transposed
         self._full_rows = np.arange(N, 2 * N)
         self._full_t = self._A_dense[N:2 * N].T
         self._periods = np.arange(N)
+
+    @property
+    def dense_problem(self) -> tuple[np.ndarray, np.ndarray]:
+        """(H, A) of every QP this object poses (read-only copies): the
+        scaled cost matrix (regularization included) and the constraint
+        rows, box rows first (see :class:`RecordedQp`)."""
+        H, A = self._H_dense.copy(), self._A_dense.copy()
+        H.flags.writeable = A.flags.writeable = False
+        return H, A
 
     def _A_matrix(self, data: np.ndarray) -> sp.csc_matrix:
         return sp.csc_matrix((data, self._A_indices, self._A_indptr), shape=self._A_shape)
@@ -317,7 +360,44 @@ class DamperTorqueQp:
         self._osqp_ext = self._osqp._solver
 
     def _setup_daqp(self) -> None:
-        import daqp  # noqa: F401  (fail at construction, not at the first solve)
+        """One ``daqp.Model`` for every solve: ``H`` and the constraint rows
+        are fixed (the box rows are DAQP's simple bounds, the rest its
+        general rows), each solve only updates ``f``, the bounds and the
+        working set, so DAQP's factorization of ``H`` is done once."""
+        import daqp
+
+        N, m = self.N, self._A_shape[0]
+        self._daqp = daqp.Model()
+        self._daqp_A = np.ascontiguousarray(self._A_dense[N:])
+        self._daqp_sense = np.zeros(m, dtype=np.int32)
+        flag = self._daqp.setup(self._H_dense, np.zeros(N), self._daqp_A,
+                                np.full(m, _INF), np.full(m, -_INF), self._daqp_sense)
+        flag = flag[0] if isinstance(flag, tuple) else flag
+        if flag < 0:  # pragma: no cover - H is positive definite by construction
+            raise ValueError(f"DAQP setup of the MPC's QP failed (exit flag {flag})")
+        settings = {"iter_limit": int(self.settings.max_iter)}
+        if self.settings.time_limit > 0:
+            settings["time_limit"] = float(self.settings.time_limit)
+        self._daqp.settings = settings
+        self._A_dense_t = np.ascontiguousarray(self._A_dense.T)
+        self._daqp_lam = np.zeros(m)  # the last solve's multipliers: its working set
+        from seacd_drake.controllers import mpc_kernels
+
+        self._kern = mpc_kernels
+        self._k_P0t = np.ascontiguousarray(self._prediction.T)
+        self._k_Pwt = np.ascontiguousarray(self._prediction_w.T)
+        self._k_Gdt = np.ascontiguousarray(self._Gd.T)
+        params = np.zeros(mpc_kernels.NUM_PARAMS)
+        params[mpc_kernels.P_DC], params[mpc_kernels.P_DY] = self._dC, self._dY
+        params[mpc_kernels.P_VS] = self.vs
+        params[mpc_kernels.P_DEADBAND] = self.speed_deadband
+        params[mpc_kernels.P_REVERSAL] = float(self._has_reversal_rows)
+        params[mpc_kernels.P_MIN_UNIT] = MIN_TORQUE_UNIT
+        params[mpc_kernels.P_DAMPING] = self.model.dt * self.weights.damping / self._cost_norm
+        self._k_params = params
+        self._k_out = np.zeros(3 * N)
+        self._k_signs = np.zeros(N)
+        self._k_empty = np.zeros(0)
 
     def signs_of(self, edot: np.ndarray) -> np.ndarray:
         """Sign pattern of predicted mean relative velocities (dead band: 0)."""
@@ -365,6 +445,8 @@ class DamperTorqueQp:
             bound = sum(g * abs(x) for g, x in zip(self._idle_gain, x0.tolist(), strict=True))
             if bound < self.speed_deadband:
                 return self._nothing_to_damp(self.free_speeds(x0, None), 0, 0)
+        if self._daqp is not None:
+            return self._solve_compiled(x0, w, plan, warm_y, warm_start)
         # [ebar at v = 0; ebar with the plan's torques; q of v~ (times r)]
         out = self._prediction @ x0
         if w is not None:
@@ -393,7 +475,7 @@ class DamperTorqueQp:
         best: QpSolution | None = None
         status = "not solved"
         # active-set hint: the warm-start duals, |y / r| > ACTIVE_HINT
-        guess = warm_start and self._osqp is not None and self.settings.active_set_guess
+        guess = warm_start and self._backend == "osqp" and self.settings.active_set_guess
         hint, threshold = warm_y, ACTIVE_HINT * r
         z = y = None  # OSQP's warm start (scaled), formed when OSQP first runs
         for _ in range(self.settings.sign_iterations):
@@ -425,6 +507,10 @@ class DamperTorqueQp:
                         z, y = self._cold_primal, self._cold_dual
                 self._fill_bounds(signs, edge_low, edge_high, reversal_edge)
                 ok, zz, yy, iters, status, obj = self._solve_once(q, self._l, self._u, z, y)
+            if self.recorded is not None:
+                self.recorded.append(RecordedQp(q.copy(), self._l.copy(), self._u.copy(), unit,
+                                                solves == 0, bool(ok), zz.copy() if ok else None,
+                                                status))
             total_iter += iters
             solves += 1
             if not ok:
@@ -620,23 +706,142 @@ class DamperTorqueQp:
     def _solve_once(self, q, l, u, z, y):
         if self._osqp is not None:
             return self._solve_osqp(q, l, u, z, y)
-        if self._backend == "daqp-direct":
-            return self._solve_daqp(q, l, u)
         return self._solve_qpsolvers(q, l, u)
 
-    def _solve_daqp(self, q, l, u):
-        """DAQP (dual active set, exact on this small dense QP; iteration
-        limit ``max_iter``): for QPs whose optimum sits on many bounds."""
-        import daqp
+    def _solve_compiled(self, x0: np.ndarray, w: np.ndarray | None, plan: np.ndarray | None,
+                        warm_y: np.ndarray | None, warm_start: bool) -> QpSolution:
+        """:meth:`solve` with the daqp-direct backend: the same pieces and
+        sign iterations, each step one compiled call
+        (:mod:`~seacd_drake.controllers.mpc_kernels`).
 
-        sense = np.where(l == u, 5, 0).astype(np.int32)  # 5: equality (immutable)
-        x, fval, flag, info = daqp.solve(
-            self._H_dense, q.copy(), self._A_dense, u.copy(), l.copy(), sense,
-            iter_limit=self.settings.max_iter,
-        )
-        ok = flag in (1, 2) and bool(np.all(np.isfinite(x)))
-        iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
-        return ok, np.asarray(x), None, iters, f"daqp {flag}", float(fval)
+        A piece whose optimum is ``v = 0`` (the box multipliers ``-q`` of
+        their bounds' sign, every row met) is answered without a solver.
+        Otherwise the warm-started ``daqp.Model`` solves it: only ``f`` and
+        the bounds change from one QP to the next, and DAQP starts from its
+        last working set (the previous sign iteration's or period's: in a
+        receding horizon it rarely changes; shifting it by one period took
+        as many iterations and cost a refactorization); the rows with equal
+        bounds (``v = 0``) are two-sided rows like the others. A working-set
+        row whose bound on its side became infinite (its sign flipped) is
+        dropped first; ``warm_start=False`` starts from the empty set. The
+        answer is kept only if the KKT conditions hold to ``ACTIVE_SET_TOL``
+        (:func:`~seacd_drake.controllers.mpc_kernels.certify`); otherwise,
+        or when DAQP stops unsolved (iteration or time limit), OSQP solves
+        the same piece (set up on first need), warm-started as the osqp
+        backend is.
+        """
+        kern, N = self._kern, self.N
+        out, l, u, q = self._k_out, self._l, self._u, self._q
+        signs = self._k_signs
+        wf = self._k_empty if w is None else np.ascontiguousarray(w, dtype=float).ravel()
+        pl = self._k_empty if plan is None else np.ascontiguousarray(plan, dtype=float)
+        count, r, unit, bound_scale, damping_cost = kern.prepare(
+            x0, wf, pl, self._k_P0t, self._k_Pwt, self._k_Gdt, self._k_params, out, signs)
+        if not count:  # nothing to damp over the horizon: v = 0 exactly
+            return self._nothing_to_damp(out[:N].copy(), 0, 0)
+        ebar = out[N:2 * N]
+        total_iter = solves = guessed = 0
+        best: QpSolution | None = None
+        status = "not solved"
+        prev_x = prev_lam = None
+        for _ in range(self.settings.sign_iterations):
+            zero, tol_p, tol_d, stale = kern.piece(
+                signs, ebar, out, r, unit, bound_scale, damping_cost, self._k_params, l, u, q,
+                self._daqp_lam)
+            ok = True
+            if zero:
+                x, iters, obj, status = self._zeros, 1, 0.0, "solved (v = 0)"
+                lam = np.zeros(l.size)
+                np.negative(q, out=lam[:N])
+                guessed += 1
+            else:
+                obj = math.nan
+                if count == N:  # every sign nonzero: try full level over the horizon
+                    x, lam = np.empty(N), np.empty(l.size)
+                    if kern.full_level(signs, l, u, q, self._A_dense, self._H_dense, x, lam):
+                        obj = kern.certify(x, lam, q, l, u, self._A_dense, self._H_dense,
+                                           self._A_dense_t, tol_p, tol_d)
+                    if obj == obj:
+                        iters, status = 1, "solved (full level)"
+                        guessed += 1
+            if not obj == obj:
+                x, lam, flag, iters, obj = self._daqp_piece(q, tol_p, tol_d,
+                                                            warm_start, stale)
+                if obj == obj:
+                    status = "solved (daqp)"
+                    guessed += 1
+                else:
+                    if self._osqp is None:
+                        self._setup_osqp()
+                    if solves == 0:
+                        z = self._cold_primal if plan is None else pl * (1.0 / unit)
+                        y = None if warm_y is None else warm_y * (1.0 / r)
+                    else:
+                        z, y = prev_x, prev_lam  # the last sign iteration's answer
+                    ok, x, lam, more, status, obj = self._solve_osqp(q, l, u, z, y)
+                    iters += more
+                    status = f"{status} (osqp: daqp exit {flag})"
+            if self.recorded is not None:
+                self.recorded.append(RecordedQp(q.copy(), l.copy(), u.copy(), unit,
+                                                solves == 0, bool(ok), x.copy() if ok else None,
+                                                status))
+            total_iter += iters
+            solves += 1
+            if not ok:
+                break
+            prev_x, prev_lam = x, lam
+            v, ebar_v, levels, new_signs = (np.empty(N) for _ in range(4))
+            changed, count = kern.advance(x, unit, out, ebar, self._k_Gdt, signs,
+                                          self._k_params, v, ebar_v, levels, new_signs)
+            if best is None or obj < best.objective:
+                best = QpSolution(True, v, ebar_v, signs.copy(), levels, total_iter, solves,
+                                  status, lam * r, obj)
+            if not changed or not count:  # same pattern, or v = 0 its only point
+                break
+            signs, ebar = new_signs, ebar_v
+        if best is None:
+            return QpSolution(False, np.zeros(N), out[:N].copy(), signs.copy(), np.zeros(N),
+                              total_iter, solves, status)
+        best.iterations, best.solves, best.active_set_solves = total_iter, solves, guessed
+        return best
+
+    def _daqp_piece(self, q: np.ndarray, tol_p: float, tol_d: float, warm: bool,
+                    stale: bool) -> tuple[np.ndarray, np.ndarray, int, int, float]:
+        """DAQP on the piece in ``_l``, ``_u``: (x, multipliers, exit flag,
+        iterations, certified objective or NaN). From the last working set
+        (``stale``: without its rows that lost their bound), and once more
+        from the empty set if that start ends unsolved or uncertified (a
+        stale start can end in a cycle or a false infeasibility)."""
+        model, l, u, sense = self._daqp, self._l, self._u, self._daqp_sense
+        iters = 0
+        for start in (("warm" if warm else "empty"), "empty"):
+            if start == "empty":
+                sense.fill(0)
+                model.update(f=q, bupper=u, blower=l, sense=sense)
+            elif stale:  # keep the working set's rows that still have their bound
+                lam = self._daqp_lam
+                np.copyto(sense, np.where((lam > 0.0) & (u < _INF), 1,
+                                          np.where((lam < 0.0) & (l > -_INF), 3, 0)))
+                model.update(f=q, bupper=u, blower=l, sense=sense)
+            else:
+                model.update(f=q, bupper=u, blower=l)
+            x, _fval, flag, info = model.solve()
+            iters += int(info["iterations"])
+            self._daqp_lam = lam = info["lam"]
+            obj = math.nan
+            if flag in (1, 2):  # optimal, or within DAQP's soft tolerance
+                obj = self._kern.certify(x, lam, q, l, u, self._A_dense, self._H_dense,
+                                         self._A_dense_t, tol_p, tol_d)
+            if obj == obj or start == "empty":
+                return x, lam, flag, iters, obj
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def reset_warm_start(self) -> None:
+        """Forget the solver's working set (a new run starts cold)."""
+        if self._daqp is not None:
+            self._daqp_sense.fill(0)
+            self._daqp.update(sense=self._daqp_sense)
+            self._daqp_lam = np.zeros(self._A_shape[0])
 
     def _solve_osqp(self, q, l, u, z, y):
         # The extension object directly: the Python wrapper's per-call
@@ -697,6 +902,8 @@ class DamperTorqueQp:
         y = solution.y
         if y is None:
             return None
+        if y.size == self._dual_shift.size:  # one gather (each group shifted)
+            return y.take(self._dual_shift)
         N = self.N
         groups = y.size // N
         out = np.empty_like(y)
