@@ -259,8 +259,9 @@ def test_effort_budget_is_kept():
 def test_solver_failure_falls_back_to_bang_bang_and_is_counted():
     """A wall-clock limit of 1 ns makes every OSQP solve stop unsolved: each
     period then applies the sampled control-1 law, and is counted (every
-    period asks OSQP: the active-set shortcut is off)."""
-    scenario = _short(["solve_time_limit=1e-9", "b_high=50", "qp_active_set=false"])
+    period asks OSQP: the osqp backend, its active-set shortcut off)."""
+    scenario = _short(["solve_time_limit=1e-9", "b_high=50", "qp_active_set=false",
+                       "qp_solver=osqp"])
     run = simulate(scenario, "mpc")
     assert run.status == "ok", run.error
     stats = run.stats

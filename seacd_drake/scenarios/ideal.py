@@ -16,7 +16,7 @@ from seacd_drake.scenarios.config import (
 )
 from seacd_drake.scenarios.faults import CommandFaultsConfig
 from seacd_drake.scenarios.lqr_config import LqrConfig
-from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.scenarios.mpc_config import MpcConfig, damper_torque_mpc
 
 
 def _ideal_simulation() -> SimulationConfig:
@@ -44,7 +44,7 @@ class IdealScenario:
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     lqr: LqrConfig = dc.field(default_factory=LqrConfig)
-    mpc: MpcConfig = dc.field(default_factory=MpcConfig)
+    mpc: MpcConfig = dc.field(default_factory=damper_torque_mpc)
     simulation: SimulationConfig = dc.field(default_factory=_ideal_simulation)
     faults: CommandFaultsConfig = dc.field(default_factory=CommandFaultsConfig)
 

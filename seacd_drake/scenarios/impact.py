@@ -46,7 +46,7 @@ from seacd_drake.scenarios.config import (
     register,
 )
 from seacd_drake.scenarios.lqr_config import LqrConfig
-from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.scenarios.mpc_config import MpcConfig, damper_torque_mpc
 
 
 @dc.dataclass
@@ -95,7 +95,7 @@ class ImpactScenario:
     reflex: ReflexConfig = dc.field(default_factory=ReflexConfig)
     control: ControlConfig = dc.field(default_factory=ControlConfig)
     lqr: LqrConfig = dc.field(default_factory=LqrConfig)
-    mpc: MpcConfig = dc.field(default_factory=MpcConfig)
+    mpc: MpcConfig = dc.field(default_factory=damper_torque_mpc)
     simulation: SimulationConfig = dc.field(default_factory=_impact_simulation)
 
     def damper_law(self) -> DamperLaw:

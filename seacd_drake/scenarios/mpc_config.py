@@ -10,10 +10,12 @@ import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
 
-#: QP backends: ``osqp`` is the package used directly (set up once, updated
-#: and warm-started every step); ``daqp-direct`` calls DAQP (dual active set)
-#: directly; the others go through ``qpsolvers`` (a new problem every step:
-#: for cross-checks, not for speed).
+#: QP backends: ``daqp-direct`` (the damper-torque MPC's default: DAQP's dual
+#: active set on one warm-started ``daqp.Model``, compiled preparation and
+#: KKT certificate, OSQP for a piece DAQP leaves uncertified); ``osqp`` is the
+#: package used directly (set up once, updated and warm-started every step,
+#: with its own active-set shortcut); the others go through ``qpsolvers`` (a
+#: new problem every step: for cross-checks, not for speed).
 QP_SOLVERS = ("osqp", "daqp-direct", "clarabel", "daqp", "proxqp", "piqp", "highs", "quadprog",
               "cvxopt", "ecos", "scs", "qpsolvers-osqp")
 
@@ -52,18 +54,19 @@ class MpcConfig:
         True, "", "predict with the planned motor motion (false: motor held)"
     )
     qp_solver: str = param(
-        "osqp", "", "QP backend (osqp direct; others through qpsolvers)",
+        "osqp", "", "QP backend (daqp-direct: warm-started DAQP, the default of the "
+        "ideal, impact and mr scenarios; osqp direct; others through qpsolvers)",
         choices=QP_SOLVERS,
     )
     max_iter: int = param(
-        400, "iterations", "OSQP iteration limit per solve (deterministic)", ge=1
+        400, "iterations", "OSQP (and DAQP) iteration limit per solve (deterministic)", ge=1
     )
     qp_tolerance: float = param(
         1e-4, "", "OSQP absolute and relative tolerance (scaled problem)",
         gt=0.0, le=1.0,
     )
     solve_time_limit: float = param(
-        0.0, "s", "OSQP wall-clock limit per solve (0: off; makes runs "
+        0.0, "s", "OSQP (and DAQP) wall-clock limit per solve (0: off; makes runs "
         "non-deterministic)", ge=0.0,
     )
     qp_active_set: bool = param(
@@ -94,3 +97,12 @@ class MpcConfig:
     def model_stiffness(self, plant_k: float) -> float:
         """The spring rate the prediction uses."""
         return self.model_k or plant_k
+
+
+def damper_torque_mpc() -> MpcConfig:
+    """The damper-torque MPC's defaults (ideal and impact scenarios): the
+    shared fields, solved with ``daqp-direct`` (replaying the 20 s ideal
+    run's periods: 13.7 µs per solve against the osqp backend's 31.4 µs,
+    same first torques to 4e-8 N·m; ``benchmarks/mpc_peers.py``). The test
+    bed keeps ``osqp``: its lever QP has no daqp-direct path."""
+    return MpcConfig(qp_solver="daqp-direct")
