@@ -18,10 +18,10 @@
      the solver's scaled units; the run poses one per period): DAQP
      (a warm-started ``daqp.Model`` as the project uses it, and ``daqp.solve``
      cold), OSQP directly (set up once, warm-started), proxsuite (dense,
-     warm-started with the previous result), PIQP (dense) and Clarabel (a
-     new problem per QP) and qpOASES through CasADi (warm-started with the
-     previous primal and dual), each where installed (a line says which is
-     not).
+     warm-started with the previous result), PIQP (dense) and Clarabel
+     (each a new problem per QP), and qpOASES through CasADi (warm-started
+     with the previous primal and dual), each where installed (a line says
+     which is not).
 
    Printed per solver: median and p99 wall time per QP, the ratio of the
    medians to the project's path, and the largest first-move difference
