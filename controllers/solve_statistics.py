@@ -2,10 +2,11 @@
 
 What ``seacd run --json`` reports for a controller that solves a QP each
 period: wall and CPU time of the update (median, p99), solver iterations
-(median; a QP an active-set shortcut answers counts one) of the periods
-that solved at least one QP, the fallbacks taken, the QP counts and the
-update counts. The CPU time is what the wall time would be on an
-idle machine (the wall time includes preemption by other work).
+(median; a QP an active-set shortcut or a closed-form vertex answers
+counts one, a DAQP solve its own iterations) of the periods that solved at
+least one QP, the fallbacks taken, the QP counts and the update counts.
+The CPU time is what the wall time would be on an idle machine (the wall
+time includes preemption by other work).
 """
 
 from __future__ import annotations
@@ -52,8 +53,9 @@ class SolveStatistics:
             "mpc_solve_cpu_us_median": stat(cpu, np.median),
             "mpc_solve_cpu_us_p99": stat(cpu, lambda v: np.percentile(v, 99)),
             "mpc_fallbacks": int(self.fallbacks),
-            # QPs solved, and those an exact active-set shortcut answered
-            # (KKT check) instead of the iterative solver
+            # QPs solved, and those answered exactly and certified by a KKT
+            # check (osqp backend: its active-set shortcut; daqp-direct: DAQP
+            # or a vertex) rather than by OSQP's iterations
             "mpc_qp_solves": int(self.qp_solves),
             "mpc_active_set_solves": int(self.active_set_solves),
             "mpc_solving_updates": int(times.size),
