@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 from seacd_drake.controllers.mpc_model import zero_order_hold
+from seacd_drake.controllers.testbed_kernels import follow_kernel, rollout_kernel
 
 DEG = 180.0 / math.pi
 #: modes of a step: slipping with ``edot`` > 0 / < 0, stuck
@@ -80,9 +81,7 @@ class ServoLag:
     def follow(self, lever: float, targets: np.ndarray) -> np.ndarray:
         """Lever levels per period while following ``targets`` (one per period)."""
         out = np.empty(len(targets))
-        for i, target in enumerate(targets):
-            lever = lever + min(max(target - lever, -self.step), self.step)
-            out[i] = lever
+        follow_kernel(float(lever), np.asarray(targets, dtype=float), float(self.step), out)
         return out
 
 
@@ -165,14 +164,25 @@ class TestbedPrediction:
         self._hold_z = tuple(float(v) for v in self.hold_of_z)
         self._duty_x = tuple(float(v) for v in self.duty_of_x)
         self._fast = {}
+        # the same, as arrays indexed [mode + 1, duty fixed] for the compiled rollout
+        trans, r_cols, d_cols = np.zeros((3, 2, 6, 6)), np.zeros((3, 2, 6)), np.zeros((3, 2, 6))
+        t_col = np.zeros(6)
+        t_col[:4] = self.slip_tau
         for key, A in self._transitions.items():
             duty_col, r_col = self._duty_columns[key]
-            t_col = np.zeros(6)
-            t_col[:4] = self.slip_tau
             d_col = np.zeros(6)
             d_col[:4] = duty_col
             self._fast[key] = (tuple(tuple(float(v) for v in row) for row in A),
                                (tuple(r_col), tuple(d_col), tuple(t_col)))
+            index = (key[0] + 1, int(key[1]))
+            trans[index], r_cols[index], d_cols[index] = A, r_col, d_col
+        self.transitions = trans
+        self._kernel_model = (
+            trans, r_cols, d_cols, t_col, np.array(self.duty_of_x), float(self.duty_of_r),
+            float(self.duty_limit), float(self.exponent), np.array(self.hold_of_z),
+            float(self.hold_of_duty), float(self.static), float(self.grip_margin),
+            float(self.kinetic), np.array(self._edot_row), self._edot_duty, self._edot_tau,
+            STUCK_SPEED)
 
     # ------------------------------------------------------------ pieces
     def force_fraction(self, lever: np.ndarray | float):
@@ -275,7 +285,23 @@ class TestbedPrediction:
 
     def rollout(self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray,
                 first_duty: float | None = None) -> Rollout:
-        """The hybrid model over ``len(levers)`` periods (references per period)."""
+        """The hybrid model over ``len(levers)`` periods (references per
+        period): :meth:`step` repeated, compiled
+        (:func:`~seacd_drake.controllers.testbed_kernels.rollout_kernel`)."""
+        N = len(levers)
+        roll = Rollout(np.empty((N + 1, 6)), np.empty(N, dtype=np.int64),
+                       np.empty(N, dtype=np.bool_), np.empty(N), np.empty(N), np.empty(N))
+        rollout_kernel(np.asarray(x0, dtype=float), np.asarray(levers, dtype=float),
+                       np.asarray(refs, dtype=float),
+                       0.0 if first_duty is None else float(first_duty),
+                       first_duty is not None, *self._kernel_model,
+                       roll.x, roll.modes, roll.duty_fixed, roll.duty, roll.hold, roll.force)
+        return roll
+
+    def rollout_by_steps(self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray,
+                         first_duty: float | None = None) -> Rollout:
+        """:meth:`rollout` as a Python loop over :meth:`step`: the readable
+        reference the compiled rollout is tested against."""
         N = len(levers)
         xs = [list(map(float, x0))]
         modes, fixed, duty, hold, force = [], [], [], [], []
@@ -289,8 +315,9 @@ class TestbedPrediction:
             duty.append(dt_)
             hold.append(hd)
             force.append(c)
-        return Rollout(np.array(xs), np.array(modes, dtype=int), np.array(fixed, dtype=bool),
-                       np.array(duty), np.array(hold), np.array(force))
+        return Rollout(np.array(xs), np.array(modes, dtype=np.int64),
+                       np.array(fixed, dtype=bool), np.array(duty), np.array(hold),
+                       np.array(force))
 
     def passive_A(self) -> np.ndarray:
         """``A`` of the open caliper with an unsaturated PID (the terminal

@@ -117,6 +117,29 @@ def test_prediction_matches_a_drake_simulation_of_the_linear_case(lever):
     np.testing.assert_allclose(roll.x[1:, 4], np.cumsum(errors) * T, atol=1e-6)
 
 
+@pytest.mark.parametrize("kick_margin", [False, True])
+def test_compiled_rollout_is_the_step_by_step_model_exactly(kick_margin):
+    """The compiled rollout (the controller's hot path) against the readable
+    Python step repeated, over the test bed's range of states, levers (open,
+    light, heavy, mixed), references and given or computed first duties:
+    the same states, modes, duties, holding torques and force fractions to
+    the last bit (same formulas, same order of operations)."""
+    model = Prediction(make_scenario("testbed"), T, kick_margin=kick_margin)
+    rng = np.random.default_rng(11)
+    modes_seen = set()
+    for i, (x0, _, _, _, duty, plan) in enumerate(_situations(60, seed=3)):
+        levers = [plan, np.zeros(40), np.ones(40), rng.uniform(0, 0.3, 40)][i % 4]
+        refs = np.full(40, rng.uniform(-0.5, 2.5))
+        first = duty if i % 3 else None
+        fast = model.rollout(x0, levers, refs, first)
+        slow = model.rollout_by_steps(x0, levers, refs, first)
+        for name in ("x", "modes", "duty_fixed", "duty", "hold", "force"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+        modes_seen.update(fast.modes.tolist())
+        modes_seen.update({"saturated"} if fast.duty_fixed[1:].any() else set())
+    assert modes_seen >= {-1, 0, 1, "saturated"}  # every branch exercised
+
+
 # ---- servo lag ---------------------------------------------------------------
 
 
