@@ -39,17 +39,24 @@ it (discrete Lyapunov equation of the passive closed loop), and the
 damping effort: ``damping_weight`` per second of full lever, the
 ``damping_effort_s`` metric's level.
 
-Solver: ``osqp``, set up once on a fixed sparsity pattern; each QP updates
-its matrices' values (the linearization moves with the plan, so OSQP
-refactors its KKT matrix, but never re-sets up), ``q``, the bounds, and
-warm-starts from the plan. Iteration limit, so runs are deterministic; an
-iterate stopped by it is used if nearly feasible (it is projected on the
+Solver: ``daqp-direct`` (the test bed's default): DAQP, a dual active-set
+method, exact on this small dense QP, one workspace for the run; each QP
+updates its data and starts from the working set the previous QP ended
+with. The QP's arrays are allocated once and filled in place by the
+compiled linearization (:mod:`~seacd_drake.controllers.testbed_kernels`);
+the box rows are DAQP's simple bounds, the rate and mode rows a view of
+the same buffer. Iteration limit ``max_iter``, so runs are deterministic.
+Where the prediction is stuck throughout with a heavy lever the QP is
+nearly a linear program (the error no longer depends on the lever): a dual
+method then adds and drops constraints for 100-200 iterations (about
+2.7 µs each) before it settles on the vertex, which bounds the slowest
+ticks. ``osqp`` is kept as a fallback (set up once on a fixed sparsity
+pattern; each QP updates the matrices' values, so OSQP refactors its KKT
+matrix, and warm-starts from the plan; an iterate stopped by the
+iteration limit is used if nearly feasible: it is projected on the
 servo's constraints and judged on the hybrid rollout anyway). Any
 ``qpsolvers`` backend (``qp_solver=clarabel``, ...) solves the same QPs as
-new problems, for cross-checks. Where the prediction is stuck throughout
-with a heavy lever, the QP is nearly a linear program (the error no longer
-depends on the lever) and OSQP converges slowly: the kept plan is then the
-best of the start and the nearly feasible iterates.
+new problems, for cross-checks.
 """
 
 from __future__ import annotations
@@ -69,6 +76,7 @@ from seacd_drake.controllers.mpc_qp import (
     QpSolution,
     SolverSettings,
 )
+from seacd_drake.controllers.testbed_kernels import linearize_kernel, plan_cost
 from seacd_drake.controllers.testbed_model import (
     DEG,
     STUCK,
@@ -110,9 +118,6 @@ class LeverQp:
         self.weights = weights
         self.settings = settings or SolverSettings()
         self._backend = self.settings.backend
-        if self._backend == "daqp-direct":
-            raise ValueError("qp_solver = 'daqp-direct' is not accepted on the test bed: "
-                             "accepted osqp or a qpsolvers backend")
         dt = model.dt
         self._q_error = dt * weights.error * DEG**2
         self._q_track = dt * weights.tracking * DEG**2
@@ -124,12 +129,34 @@ class LeverQp:
                      + self._q_track * np.outer([1.0, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0]))
                 P = solve_discrete_lyapunov(A.T, Q)
                 self._P_term = 0.5 * (P + P.T)
-        self._force_columns = {mode: model.force_input(mode) for mode in (1, -1)}
-        self._hold_free, self._hold_fixed = model.hold_row(False), model.hold_row(True)
+        # how c enters a slipping step, indexed [mode + 1]; the holding-torque
+        # row of a stuck step, indexed [duty fixed]
+        self._force_cols = np.zeros((3, 6))
+        for mode in (1, -1):
+            self._force_cols[mode + 1] = model.force_input(mode)
+        self._hold_rows = np.vstack([model.hold_row(False), model.hold_row(True)])
+        self._buffers()
         if self._backend == "osqp":
             self._setup_osqp()
+        elif self._backend == "daqp-direct":
+            self._setup_daqp()
         else:
             self._qpsolvers_name = self.settings.qpsolvers_name()
+
+    def _buffers(self) -> None:
+        """The QP's arrays, allocated once and filled in place by every
+        linearization: ``A`` (3N x N) holds the box and rate rows (fixed) and
+        the mode rows (rewritten); ``lo``/``up`` their bounds."""
+        N, d, step = self.N, self.servo.delay_ticks, self.servo.step
+        self._G = np.zeros((N + 1, 6, N))
+        self._Ge, self._Gt = np.zeros((N, N)), np.zeros((N, N))
+        self._H, self._q = np.zeros((N, N)), np.zeros(N)
+        self._A = np.vstack([np.eye(N), np.eye(N) - np.eye(N, k=-1), np.zeros((N, N))])
+        self._m = 3 * N
+        self._lo, self._up = np.full(self._m, -_INF), np.full(self._m, _INF)
+        self._lo[d:N], self._up[d:N] = 0.0, 1.0
+        if math.isfinite(step):
+            self._lo[N:2 * N], self._up[N:2 * N] = -step, step
 
     # ------------------------------------------------------------ solver
     def _pattern(self):
@@ -145,7 +172,6 @@ class LeverQp:
         A = sp.csc_matrix((ids, (rows, cols)), shape=dense.shape)
         perm = A.data.astype(int) - 1
         self._A_rows, self._A_cols = rows[perm], cols[perm]
-        self._A_base = dense
         self._A_sparse = A
         upper = np.triu(np.ones((N, N)))
         P = sp.csc_matrix(upper)
@@ -170,7 +196,18 @@ class LeverQp:
             P=P, q=np.zeros(N), A=A, l=np.full(m, -_INF), u=np.full(m, _INF),
             **s.osqp_options(scaling=0),
         )
-        self._m = m
+
+    def _setup_daqp(self) -> None:
+        """One DAQP workspace for the run: set up at the first QP, then each
+        QP updates its data and starts from the working set the last one
+        ended with (the plan moves little from one QP to the next)."""
+        import daqp
+
+        self._daqp = daqp.Model()
+        self._daqp_ready = False
+        #: the pipeline's levels are equalities (DAQP's sense 5: active, immutable)
+        self._sense = np.zeros(self._m, dtype=np.int32)
+        self._sense[:self.servo.delay_ticks] = 5
 
     # ------------------------------------------------------------ pieces
     def feasible_plan(self, lever: float, queue: np.ndarray, plan: np.ndarray) -> np.ndarray:
@@ -184,17 +221,9 @@ class LeverQp:
     def cost(self, roll: Rollout, levers: np.ndarray, refs: np.ndarray) -> float:
         """The objective of a rollout (module doc), deg²·s; ``refs``: the
         commanded arm angle at the N + 1 ticks of the horizon."""
-        x = roll.x
-        e = x[1:, 0] - x[1:, 2]
-        track = x[1:, 0] - refs[1:]
-        dev = x[-1] - self._equilibrium(refs[-1])
-        return float(self._q_error * e @ e + self._q_track * track @ track
-                     + dev @ self._P_term @ dev
-                     + self.model.dt * self.weights.damping * np.sum(levers))
-
-    @staticmethod
-    def _equilibrium(r: float) -> np.ndarray:
-        return np.array([r, 0.0, r, 0.0, 0.0, 0.0])
+        return float(plan_cost(roll.x, np.asarray(levers, dtype=float),
+                               np.asarray(refs, dtype=float), self._q_error, self._q_track,
+                               self._P_term, self.model.dt, float(self.weights.damping)))
 
     def _slope(self, lam: np.ndarray) -> np.ndarray:
         """d c / d lam of the linearization (tangent, or secant near 0)."""
@@ -205,83 +234,62 @@ class LeverQp:
                   / np.maximum(SECANT_LEVEL - lam, 1e-12))
         return np.where(low, secant, tangent)
 
-    def _sensitivities(self, roll: Rollout, slope: np.ndarray) -> np.ndarray:
-        """``G[k]`` (6 x N): d x[k] / d lam along the rollout's modes."""
-        m, N = self.model, self.N
-        G = np.zeros((N + 1, 6, N))
-        for k in range(N):
-            mode = int(roll.modes[k])
-            np.matmul(m.transition(mode, bool(roll.duty_fixed[k])), G[k], out=G[k + 1])
-            if mode != STUCK:
-                G[k + 1][:, k] += self._force_columns[mode] * slope[k]
-        return G
-
     # ------------------------------------------------------------ one QP
     def linearized(self, x0: np.ndarray, lever: float, queue: np.ndarray, refs: np.ndarray,
                    first_duty: float | None, plan: np.ndarray | None = None):
         """The first QP of :meth:`solve` (dense ``H``, ``q``, ``A``, ``l``,
-        ``u``: minimize ``z'Hz/2 + q'z`` subject to ``l <= Az <= u``) and the
-        plan it is linearized at: for cross-checks of the solvers."""
+        ``u``: minimize ``z'Hz/2 + q'z`` subject to ``l <= Az <= u``; copies)
+        and the plan it is linearized at: for cross-checks of the solvers."""
         lam = self.feasible_plan(lever, queue, np.zeros(self.N) if plan is None else plan)
         roll = self.model.rollout(x0, lam, refs[:-1], first_duty)
-        return self._qp(roll, lam, refs, lever), lam
+        return tuple(a.copy() for a in self._qp(roll, lam, refs, lever)), lam
 
     def _qp(self, roll: Rollout, lam: np.ndarray, refs: np.ndarray, lever: float):
-        """(H, q, A, l, u), dense, of the QP linearized at ``lam``."""
+        """(H, q, A, l, u) of the QP linearized at ``lam``: the preallocated
+        buffers, filled in place (valid until the next call)."""
         m, N, d = self.model, self.N, self.servo.delay_ticks
-        slope = self._slope(lam)
-        G = self._sensitivities(roll, slope)
-        Ge = G[1:, 0, :] - G[1:, 2, :]
-        Gt = G[1:, 0, :]
-        GN = G[N]
-        x = roll.x
-        e_bar = x[1:, 0] - x[1:, 2]
-        t_bar = x[1:, 0] - refs[1:]
-        dev = x[-1] - self._equilibrium(refs[-1])
-        PG = self._P_term @ GN
-        H = 2.0 * (self._q_error * Ge.T @ Ge + self._q_track * Gt.T @ Gt + GN.T @ PG)
-        g = 2.0 * (self._q_error * Ge.T @ e_bar + self._q_track * Gt.T @ t_bar + PG.T @ dev)
-        g = g + m.dt * self.weights.damping
-        scale = max(float(np.max(np.diag(H))), float(np.max(np.abs(g))), 1e-12)
-        H = H / scale + 2.0 * REGULARIZATION * np.eye(N)
-        q = g / scale - H @ lam
-        lo, up = np.full(self._m, -_INF), np.full(self._m, _INF)
-        lo[:N], up[:N] = 0.0, 1.0
+        lo, up = self._lo, self._up
+        linearize_kernel(
+            roll.modes, roll.duty_fixed, roll.hold, roll.force, roll.x, refs, lam,
+            self._slope(lam), m.transitions, self._force_cols, self._hold_rows, self._P_term,
+            self._q_error, self._q_track, m.dt, float(self.weights.damping), m.static,
+            m.grip_margin, REGULARIZATION, self._G, self._Ge, self._Gt, self._H, self._q,
+            self._A[2 * N:], lo[2 * N:], up[2 * N:], _INF)
         lo[:d] = up[:d] = lam[:d]  # the servo's pipeline
         step = self.servo.step
         if math.isfinite(step):
-            lo[N:2 * N], up[N:2 * N] = -step, step
-            lo[N] += lever
-            up[N] += lever
-        # one row per step: a stuck step's holding torque within the static
-        # friction of its lever; a slipping step's end speed not reversed
-        modes = roll.modes
-        stuck = modes == STUCK
-        sign = np.where(roll.hold >= 0.0, 1.0, -1.0)
-        hold_rows = np.where(roll.duty_fixed[:, None], self._hold_fixed, self._hold_free)
-        rows_hold = sign[:, None] * np.einsum("ki,kij->kj", hold_rows, G[:N])
-        rows_hold[np.arange(N), np.arange(N)] -= m.static * slope
-        rows_slip = modes[:, None] * (G[1:, 1, :] - G[1:, 3, :])
-        rows = np.where(stuck[:, None], rows_hold, rows_slip)
-        base = rows @ lam
-        edot_end = x[1:, 1] - x[1:, 3]
-        lo_m = np.where(~stuck & (modes * edot_end >= 0.0),  # friction may stop it only
-                        -modes * edot_end + base, -_INF)
-        up_m = np.where(stuck, m.static * roll.force - m.grip_margin - sign * roll.hold + base,
-                        _INF)
-        # rows in units of their largest coefficient (OSQP's own scaling is
-        # computed once, at setup, on the pattern)
-        norm = np.maximum(np.max(np.abs(rows), axis=1), 1e-12)
-        lo[2 * N:], up[2 * N:] = lo_m / norm, up_m / norm
-        A = self._A_base.copy()
-        A[2 * N:] = rows / norm[:, None]
-        return H, q, A, lo, up
+            lo[N], up[N] = lever - step, lever + step
+        return self._H, self._q, self._A, lo, up
 
     def solve_qp(self, H, q, A, lo, up, warm):
         """One QP with the configured backend: (ok, z, iterations, status)."""
+        if self._backend == "daqp-direct":
+            return self._solve_daqp(H, q, A, lo, up)
         if self._backend == "osqp":
             return self._solve_osqp(H, q, A, lo, up, warm)
         return self._solve_qpsolvers(H, q, A, lo, up)
+
+    def _solve_daqp(self, H, q, A, lo, up):
+        """DAQP (dual active set; exact on this dense QP): the box rows are
+        its simple bounds, the rate and mode rows ``A[N:]`` (a view) its
+        general rows. The iteration limit is ``max_iter``; after a failure
+        the next QP starts from the pipeline's equalities alone."""
+        solver, N = self._daqp, self.N
+        if not self._daqp_ready:
+            solver.setup(H, q, A[N:], up, lo, self._sense)
+            settings = {"iter_limit": int(self.settings.max_iter)}
+            if self.settings.time_limit > 0:
+                settings["time_limit"] = float(self.settings.time_limit)
+            solver.settings = settings
+            self._daqp_ready = True
+        else:
+            solver.update(H=H, f=q, A=A[N:], bupper=up, blower=lo)
+        x, _, flag, info = solver.solve()
+        x = np.array(x)  # its own copy, not the workspace's
+        ok = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+        if not ok:
+            self._daqp_ready = False
+        return ok, x, int(info.get("iterations", 0)), f"daqp {flag}" if not ok else "solved"
 
     def _solve_qpsolvers(self, H, q, A, lo, up):
         """A new problem through ``qpsolvers`` (cross-checks, not speed)."""

@@ -1,11 +1,12 @@
-"""Compiled loops of the test-bed MPC: the hybrid rollout and the servo's
-rate limit.
+"""Compiled loops of the test-bed MPC: the hybrid rollout, the servo's rate
+limit, the plan's cost and the linearization of one lever QP.
 
 Why compiled: each 5 ms tick rolls the hybrid model out over the horizon
 two to four times: sequential loops over 40 periods (each step's mode
 depends on the state the step before left), which numpy cannot vectorize
 and which cost ~5 µs a step as Python (a rollout ~180 µs, ~4.5 µs
-compiled). These are the same formulas as
+compiled); each QP's linearization is another such loop (the sensitivities
+d x[k] / d lam, one 6 x 6 product a period). These are the same formulas as
 :meth:`~seacd_drake.controllers.testbed_model.TestbedPrediction.step` (the
 readable reference, which the tests hold these to) in the same order of
 operations, compiled by numba (``cache=True``: compiled once per machine,
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: the ``STUCK`` mode (testbed_model.STUCK)
@@ -88,3 +90,118 @@ def follow_kernel(lever, targets, step, out):
     for i in range(targets.shape[0]):
         lever = lever + min(max(targets[i] - lever, -step), step)
         out[i] = lever
+
+
+@njit(cache=True)
+def plan_cost(xs, levers, refs, q_error, q_track, P_term, dt, damping):
+    """The QP's objective on a rollout, deg²·s (``LeverQp.cost``)."""
+    n = levers.shape[0]
+    total = 0.0
+    errors = 0.0
+    tracks = 0.0
+    for k in range(1, n + 1):
+        e = xs[k, 0] - xs[k, 2]
+        t = xs[k, 0] - refs[k]
+        errors += e * e
+        tracks += t * t
+    r = refs[n]
+    dev = np.empty(6)
+    for j in range(6):
+        dev[j] = xs[n, j]
+    dev[0] -= r
+    dev[2] -= r
+    quad = 0.0
+    for i in range(6):
+        for j in range(6):
+            quad += dev[i] * P_term[i, j] * dev[j]
+    total = q_error * errors + q_track * tracks + quad + dt * damping * np.sum(levers)
+    return total
+
+
+@njit(cache=True)
+def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, force_cols,
+                     hold_rows, P_term, q_error, q_track, dt, damping, static, grip_margin,
+                     regularization, G, Ge, Gt, H, q, rows, lo_m, up_m, infinity):
+    """One QP linearized along a rollout (``LeverQp._qp``), into the caller's
+    buffers: ``G`` (N + 1, 6, N) the sensitivities d x[k] / d lam, ``Ge`` and
+    ``Gt`` (N, N) those of the error and of the arm angle, ``H`` (N, N) and
+    ``q`` (N) the normalized cost, ``rows`` (N, N) the per-step mode rows and
+    ``lo_m``/``up_m`` their bounds, each row in units of its largest
+    coefficient. Causality: ``x[k]``
+    depends on ``lam[:k]`` only, so only those columns are computed."""
+    n = lam.shape[0]
+    G[0, :, :] = 0.0
+    for k in range(n):
+        m = modes[k] + 1
+        f = 1 if fixed[k] else 0
+        A = trans[m, f]
+        for i in range(6):
+            for j in range(k):
+                s = 0.0
+                for l in range(6):
+                    s += A[i, l] * G[k, l, j]
+                G[k + 1, i, j] = s
+            G[k + 1, i, k] = 0.0
+            for j in range(k + 1, n):
+                G[k + 1, i, j] = 0.0
+        if modes[k] != _STUCK:
+            for i in range(6):
+                G[k + 1, i, k] += force_cols[m, i] * slope[k]
+    for k in range(n):
+        for j in range(n):
+            Ge[k, j] = G[k + 1, 0, j] - G[k + 1, 2, j]
+            Gt[k, j] = G[k + 1, 0, j]
+    GN = G[n]
+    PG = P_term @ GN
+    H[:, :] = 2.0 * (q_error * (Ge.T @ Ge) + q_track * (Gt.T @ Gt) + GN.T @ PG)
+    e_bar = np.empty(n)
+    t_bar = np.empty(n)
+    for k in range(n):
+        e_bar[k] = xs[k + 1, 0] - xs[k + 1, 2]
+        t_bar[k] = xs[k + 1, 0] - refs[k + 1]
+    r = refs[n]
+    dev = xs[n].copy()
+    dev[0] -= r
+    dev[2] -= r
+    g = 2.0 * (q_error * (Ge.T @ e_bar) + q_track * (Gt.T @ t_bar) + PG.T @ dev)
+    g += dt * damping
+    scale = 1e-12
+    for i in range(n):
+        scale = max(scale, H[i, i], abs(g[i]))
+    for i in range(n):
+        for j in range(n):
+            H[i, j] /= scale
+        H[i, i] += 2.0 * regularization
+    q[:] = g / scale - H @ lam
+    # one row per step: a stuck step's holding torque within the static
+    # friction of its lever; a slipping step's end speed not reversed; each
+    # in units of its largest coefficient (infinite bounds stay infinite)
+    for k in range(n):
+        mode = modes[k]
+        sign = 1.0 if holds[k] >= 0.0 else -1.0
+        if mode == _STUCK:
+            hr = hold_rows[1 if fixed[k] else 0]
+            for j in range(n):
+                s = 0.0
+                for l in range(6):
+                    s += hr[l] * G[k, l, j]
+                rows[k, j] = sign * s
+            rows[k, k] -= static * slope[k]
+        else:
+            for j in range(n):
+                rows[k, j] = mode * (G[k + 1, 1, j] - G[k + 1, 3, j])
+        base = 0.0
+        norm = 1e-12
+        for j in range(n):
+            base += rows[k, j] * lam[j]
+            norm = max(norm, abs(rows[k, j]))
+        lo_m[k] = -infinity
+        up_m[k] = infinity
+        if mode == _STUCK:
+            up_m[k] = (static * forces[k] - grip_margin - sign * holds[k] + base) / norm
+        else:
+            edot_end = xs[k + 1, 1] - xs[k + 1, 3]
+            if mode * edot_end >= 0.0:  # friction may stop it only
+                lo_m[k] = (-mode * edot_end + base) / norm
+        for j in range(n):
+            rows[k, j] /= norm

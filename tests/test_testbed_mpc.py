@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
@@ -255,6 +256,103 @@ def test_qp_matches_clarabel_through_qpsolvers():
         assert np.sum((za > 1e-4) & (za < 1 - 1e-4)) > 10  # not a solution on the box
 
 
+def _reference_solve(H, q, A, lo, up) -> np.ndarray:
+    """Clarabel (interior point) at tolerances 1e-10: the tight reference."""
+    import qpsolvers
+
+    has_l, has_u = lo > -1e29, up < 1e29
+    eq = has_l & has_u & (lo == up)
+    G = sp.csc_matrix(np.vstack([A[has_u & ~eq], -A[has_l & ~eq]]))
+    h = np.concatenate([up[has_u & ~eq], -lo[has_l & ~eq]])
+    z = qpsolvers.solve_qp(sp.csc_matrix(H), q, G, h, sp.csc_matrix(A[eq]), up[eq],
+                           solver="clarabel", tol_gap_abs=1e-10, tol_gap_rel=1e-10,
+                           tol_feas=1e-10, max_iter=500)
+    assert z is not None
+    return z
+
+
+def test_daqp_matches_a_tight_clarabel_on_qps_recorded_from_a_run(monkeypatch):
+    """The controller's QPs, recorded from a test-bed run through the move
+    (every QP of the crossing, the clamps and the release), solved by the
+    default DAQP workspace (warm-started from QP to QP, as in the run) and
+    by Clarabel at tolerances 1e-10: the same plan to 1e-5 of full lever
+    (6e-4 degrees of servo travel), the same objective, DAQP's plan
+    feasible."""
+    recorded = []
+    solve_qp = LeverQp.solve_qp
+
+    def record(self, H, q, A, lo, up, warm):
+        out = solve_qp(self, H, q, A, lo, up, warm)
+        recorded.append((H.copy(), q.copy(), A.copy(), lo.copy(), up.copy(), out))
+        return out
+
+    monkeypatch.setattr(LeverQp, "solve_qp", record)
+    run = simulate(make_scenario("testbed", None, ["duration=1.6"]), "mpc")
+    assert run.status == "ok" and run.summary()["mpc_fallbacks"] == 0
+    assert len(recorded) > 150
+    moving = 0
+    for H, q, A, lo, up, (ok, z, _, status) in recorded[::3]:
+        assert ok and status == "solved", status
+        ref = _reference_solve(H, q, A, lo, up)
+        np.testing.assert_allclose(z, ref, atol=1e-5, rtol=0)
+        # DAQP meets its active rows to its primal tolerance (1e-6): with the
+        # normalized multipliers of order 10 that moves the objective by up
+        # to ~1e-6 of its size (seen: 6e-7 on 5), the plan by far less
+        objective, best = 0.5 * z @ H @ z + q @ z, 0.5 * ref @ H @ ref + q @ ref
+        assert objective == pytest.approx(best, abs=1e-6 * (1.0 + abs(best)))
+        r = A @ z
+        assert np.all(r >= lo - 1e-6) and np.all(r <= up + 1e-6)
+        moving += bool(np.any((z > 1e-3) & (z < 1 - 1e-3)))
+    assert moving > 10  # plans off the box, not only "release throughout"
+
+
+def test_linearized_qp_is_the_rollouts_cost_where_the_model_is_affine():
+    """With the lever map linear (``lever_exponent = 1``) and a plan whose
+    mode sequence a small change keeps (and levels off the clip at 0 and 1),
+    the hybrid model is affine in the levers, so the QP's objective is the
+    rollout's cost exactly: for every step ``z - lam``,
+    ``scale * (f(z) - f(lam) - reg |z - lam|^2)`` equals
+    ``cost(z) - cost(lam)`` for one scale. The sensitivities, the Hessian
+    and the gradient of the compiled linearization are all in it; the
+    cost kernel is checked against its formula."""
+    scenario = make_scenario("testbed", None, ["lever_exponent=1"])
+    qp = _qp(scenario, kick_margin=True, backend="daqp-direct")
+    # the cost's formula, without the terminal cost (a Lyapunov solution)
+    plain = LeverQp(qp.model, qp.servo, 40, LeverWeights(error=1.0, tracking=0.5,
+                                                         damping=2000.0, terminal=False))
+    rng = np.random.default_rng(4)
+    checked = 0
+    for x0, lever, queue, refs, duty, _ in _situations(40, seed=9):
+        plan = rng.uniform(0.3, 0.7, 40)
+        (H, q, A, lo, up), lam = qp.linearized(x0, lever, queue, refs, duty, plan)
+        roll = qp.model.rollout(x0, lam, refs[:-1], duty)
+        inside = np.all((lam > 1e-3) & (lam < 1 - 1e-3))  # the steps below: no clipping
+        x = roll.x
+        direct = (T * DEG**2 * (np.sum((x[1:, 0] - x[1:, 2]) ** 2)
+                                + 0.5 * np.sum((x[1:, 0] - refs[1:]) ** 2))
+                  + T * 2000.0 * np.sum(lam))
+        assert plain.cost(roll, lam, refs) == pytest.approx(direct, rel=1e-12)
+        ratios = []
+        for _ in range(3 if inside else 0):
+            step = rng.uniform(-1e-4, 1e-4, 40)
+            step[:qp.servo.delay_ticks] = 0.0
+            z = lam + step
+            moved = qp.model.rollout(x0, z, refs[:-1], duty)
+            if not (np.array_equal(moved.modes, roll.modes)
+                    and np.array_equal(moved.duty_fixed, roll.duty_fixed)):
+                break
+            model_change = (0.5 * z @ H @ z + q @ z - 0.5 * lam @ H @ lam - q @ lam
+                            - 1e-7 * step @ step)
+            ratios.append((qp.cost(moved, z, refs) - qp.cost(roll, lam, refs)) / model_change)
+        else:
+            if not ratios:
+                continue
+            assert ratios[0] > 0
+            np.testing.assert_allclose(ratios, ratios[0], rtol=1e-6)
+            checked += 1
+    assert checked > 10
+
+
 @pytest.mark.parametrize("kick_margin", [False, True])
 def test_plan_and_command_are_realizable(kick_margin):
     """Whatever the state: the plan keeps the servo's pipeline, its rate limit
@@ -287,7 +385,6 @@ def test_mpc_name_dispatches_on_the_scenario():
 
 @pytest.mark.parametrize("assignment, field", [
     ("mpc_period=0.001", "mpc_period"),
-    ("qp_solver=daqp-direct", "qp_solver"),
     ("terminal_cost=locked", "terminal_cost"),
 ])
 def test_bad_testbed_mpc_fields_are_refused_in_one_line(assignment, field):

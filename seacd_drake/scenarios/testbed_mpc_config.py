@@ -3,23 +3,24 @@
 The test-bed MPC (``controllers/testbed_mpc.py``) runs on the bench's 5 ms
 controller clock and plans the caliper lever; these are the shared
 :class:`~seacd_drake.scenarios.mpc_config.MpcConfig` fields with the test
-bed's defaults, plus ``servo_aware`` (plan with the servo's lag, or as if
-the lever followed at once: the comparison that shows what the lag costs)
-and ``kick_margin`` (a predicted stuck joint keeps the grip the PID's
-encoder-line kicks need). The damping weight (500 deg²·s per second of full
-lever) was chosen on seeds 0 and 2 among 100, 200, 300, 500, 1000, 2000, on
-the bench's calibration before the present one: the largest error after
-the crossing moved by about 1.5° between them (as much as from seed to
-seed), the effort stayed below 0.12 s. On the present defaults it gives
-9.7-11.6° and 0.32-0.36 s of effort over seeds 0-4 (``python
-benchmarks/mpc_targets.py --part testbed``); it was not re-chosen.
+bed's defaults (its QPs solved by DAQP, warm-started), plus ``servo_aware``
+(plan with the servo's lag, or as if the lever followed at once: the
+comparison that shows what the lag costs) and ``kick_margin`` (a
+predicted stuck joint keeps the grip the PID's encoder-line kicks need).
+The damping weight (500 deg²·s per second of full lever) was chosen on
+seeds 0 and 2 among 100, 200, 300, 500, 1000, 2000, on the bench's
+calibration before the present one: the largest error after the crossing
+moved by about 1.5° between them (as much as from seed to seed), the
+effort stayed below 0.12 s. On the present defaults it gives 9.7-11.6° and
+0.32-0.36 s of effort over seeds 0-4 (``python benchmarks/mpc_targets.py
+--part testbed``); it was not re-chosen.
 """
 
 
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
-from seacd_drake.scenarios.mpc_config import MpcConfig
+from seacd_drake.scenarios.mpc_config import QP_SOLVERS, MpcConfig
 
 
 @dc.dataclass
@@ -33,6 +34,14 @@ class TestbedMpcConfig(MpcConfig):
     damping_weight: float = param(
         500.0, "deg²·s per s", "cost of one second of full lever (effort): "
         "what keeps the joint compliant when precision is not at stake", ge=0.0,
+    )
+    qp_solver: str = param(
+        "daqp-direct", "", "QP backend: daqp-direct (DAQP, warm-started, exact), osqp "
+        "(direct, refactors every QP) or a qpsolvers backend (cross-checks)",
+        choices=QP_SOLVERS,
+    )
+    max_iter: int = param(
+        400, "iterations", "iteration limit per QP of DAQP or OSQP (deterministic)", ge=1
     )
     qp_tolerance: float = param(
         1e-3, "", "OSQP absolute and relative tolerance (lever levels in [0, 1]: "
