@@ -76,7 +76,12 @@ from seacd_drake.controllers.mpc_qp import (
     QpSolution,
     SolverSettings,
 )
-from seacd_drake.controllers.testbed_kernels import linearize_kernel, plan_cost
+from seacd_drake.controllers.testbed_kernels import (
+    feasible_kernel,
+    linearize_kernel,
+    plan_cost,
+    slope_kernel,
+)
 from seacd_drake.controllers.testbed_model import (
     DEG,
     STUCK,
@@ -213,10 +218,11 @@ class LeverQp:
     def feasible_plan(self, lever: float, queue: np.ndarray, plan: np.ndarray) -> np.ndarray:
         """``plan`` moved onto the servo's constraints: the pipeline's levels
         first, then each level within one rate step of the one before."""
-        d = self.servo.delay_ticks
-        targets = np.concatenate([np.asarray(queue, dtype=float)[:d],
-                                  np.clip(np.asarray(plan, dtype=float)[d:], 0.0, 1.0)])
-        return np.clip(self.servo.follow(lever, targets), 0.0, 1.0)
+        out = np.empty(self.N)
+        feasible_kernel(float(lever), np.asarray(queue, dtype=float),
+                        np.asarray(plan, dtype=float), self.servo.delay_ticks,
+                        float(self.servo.step), out)
+        return out
 
     def cost(self, roll: Rollout, levers: np.ndarray, refs: np.ndarray) -> float:
         """The objective of a rollout (module doc), deg²·s; ``refs``: the
@@ -227,12 +233,9 @@ class LeverQp:
 
     def _slope(self, lam: np.ndarray) -> np.ndarray:
         """d c / d lam of the linearization (tangent, or secant near 0)."""
-        p = self.model.exponent
-        tangent = p * np.maximum(lam, 1e-12) ** (p - 1.0)
-        low = lam < SECANT_LEVEL
-        secant = ((SECANT_LEVEL**p - np.clip(lam, 0.0, None) ** p)
-                  / np.maximum(SECANT_LEVEL - lam, 1e-12))
-        return np.where(low, secant, tangent)
+        out = np.empty(len(lam))
+        slope_kernel(np.asarray(lam, dtype=float), float(self.model.exponent), SECANT_LEVEL, out)
+        return out
 
     # ------------------------------------------------------------ one QP
     def linearized(self, x0: np.ndarray, lever: float, queue: np.ndarray, refs: np.ndarray,

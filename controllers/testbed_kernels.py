@@ -93,6 +93,30 @@ def follow_kernel(lever, targets, step, out):
 
 
 @njit(cache=True)
+def feasible_kernel(lever, queue, plan, d, step, out):
+    """``plan`` moved onto the servo's constraints (``LeverQp.feasible_plan``):
+    the pipeline's ``d`` levels ``queue`` first, then each level of ``plan``
+    (clipped to [0, 1]) followed within ``step`` of the one before; the
+    levels clipped to [0, 1], into ``out``."""
+    for i in range(out.shape[0]):
+        target = queue[i] if i < d else min(max(plan[i], 0.0), 1.0)
+        lever = lever + min(max(target - lever, -step), step)
+        out[i] = min(max(lever, 0.0), 1.0)
+
+
+@njit(cache=True)
+def slope_kernel(lam, p, secant_level, out):
+    """d c / d lam of ``c = lam^p`` as the QP linearizes it: the tangent, or
+    below ``secant_level`` the secant to it (``LeverQp`` module doc)."""
+    for i in range(lam.shape[0]):
+        v = lam[i]
+        if v < secant_level:
+            out[i] = (secant_level**p - max(v, 0.0) ** p) / max(secant_level - v, 1e-12)
+        else:
+            out[i] = p * max(v, 1e-12) ** (p - 1.0)
+
+
+@njit(cache=True)
 def plan_cost(xs, levers, refs, q_error, q_track, P_term, dt, damping):
     """The QP's objective on a rollout, deg²·s (``LeverQp.cost``)."""
     n = levers.shape[0]
