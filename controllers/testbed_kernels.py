@@ -159,12 +159,13 @@ def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, f
         m = modes[k] + 1
         f = 1 if fixed[k] else 0
         A = trans[m, f]
+        g0, g1, g2, g3, g4, g5 = G[k, 0], G[k, 1], G[k, 2], G[k, 3], G[k, 4], G[k, 5]
         for i in range(6):
-            for j in range(k):
-                s = 0.0
-                for l in range(6):
-                    s += A[i, l] * G[k, l, j]
-                G[k + 1, i, j] = s
+            a0, a1, a2, a3, a4, a5 = A[i, 0], A[i, 1], A[i, 2], A[i, 3], A[i, 4], A[i, 5]
+            out = G[k + 1, i]
+            for j in range(k):  # contiguous in j: vectorized
+                out[j] = (a0 * g0[j] + a1 * g1[j] + a2 * g2[j] + a3 * g3[j] + a4 * g4[j]
+                          + a5 * g5[j])
             G[k + 1, i, k] = 0.0
             for j in range(k + 1, n):
                 G[k + 1, i, j] = 0.0
@@ -177,7 +178,10 @@ def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, f
             Gt[k, j] = G[k + 1, 0, j]
     GN = G[n]
     PG = P_term @ GN
-    H[:, :] = 2.0 * (q_error * (Ge.T @ Ge) + q_track * (Gt.T @ Gt) + GN.T @ PG)
+    H[:, :] = q_error * (Ge.T @ Ge) + GN.T @ PG
+    if q_track != 0.0:  # (the test bed's default tracking weight is 0)
+        H += q_track * (Gt.T @ Gt)
+    H *= 2.0
     e_bar = np.empty(n)
     t_bar = np.empty(n)
     for k in range(n):
@@ -206,10 +210,9 @@ def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, f
         if mode == _STUCK:
             hr = hold_rows[1 if fixed[k] else 0]
             for j in range(n):
-                s = 0.0
-                for l in range(6):
-                    s += hr[l] * G[k, l, j]
-                rows[k, j] = sign * s
+                rows[k, j] = sign * (hr[0] * G[k, 0, j] + hr[1] * G[k, 1, j] + hr[2] * G[k, 2, j]
+                                     + hr[3] * G[k, 3, j] + hr[4] * G[k, 4, j]
+                                     + hr[5] * G[k, 5, j])
             rows[k, k] -= static * slope[k]
         else:
             for j in range(n):
