@@ -11,9 +11,10 @@ The damping weight (500 deg²·s per second of full lever) was chosen on
 seeds 0 and 2 among 100, 200, 300, 500, 1000, 2000, on the bench's
 calibration before the present one: the largest error after the crossing
 moved by about 1.5° between them (as much as from seed to seed), the
-effort stayed below 0.12 s. On the present defaults it gives 9.7-11.6° and
-0.32-0.36 s of effort over seeds 0-4 (``python benchmarks/mpc_targets.py
---part testbed``); it was not re-chosen.
+effort stayed below 0.12 s. On the present defaults it gives 9.6-10.2° and
+0.335-0.361 s of effort over seeds 0-4 (``python benchmarks/mpc_targets.py
+--part testbed``; 9.0-11.1° and 0.322-0.375 s with the former OSQP
+solver); it was not re-chosen.
 """
 
 
