@@ -147,6 +147,19 @@ class LeverQp:
             self._setup_daqp()
         else:
             self._qpsolvers_name = self.settings.qpsolvers_name()
+        self._load_kernels()
+
+    def _load_kernels(self) -> None:
+        """Run every compiled kernel once, at rest, so that numba loads them
+        (~0.3 s, more on a busy machine) here and not in the first 5 ms tick.
+        The QP buffers it fills are rewritten by every linearization."""
+        N, d = self.N, self.servo.delay_ticks
+        lam = self.feasible_plan(0.0, np.zeros(d), np.zeros(N))
+        refs = np.zeros(N + 1)
+        roll = self.model.rollout(np.zeros(6), lam, refs[:-1], 0.0)
+        self.cost(roll, lam, refs)
+        self._qp(roll, lam, refs, 0.0)
+        self.servo.follow(0.0, np.zeros(1))
 
     def _buffers(self) -> None:
         """The QP's arrays, allocated once and filled in place by every
