@@ -18,14 +18,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from seacd_drake.report.labels import columns, label  # noqa: E402
 from seacd_drake.report.plots import save_figure  # noqa: E402
 
 #: (key, axis label) of the bar panels
-BAR_METRICS = [
-    ("max_overshoot_deg", "max overshoot (deg)"),
-    ("ringing_time_s", "ringing time (s)"),
-    ("ise_deg2s", "ISE (deg²·s)"),
-]
+BAR_METRICS = columns(["max_overshoot_deg", "ringing_time_s", "ise_deg2s"])
 
 
 def _number(value) -> float | None:
@@ -56,7 +53,7 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8),
                              squeeze=False)
     x = np.arange(len(rows))
-    for ax, (key, label) in zip(axes.ravel(), metrics, strict=True):
+    for ax, (key, axis_label) in zip(axes.ravel(), metrics, strict=True):
         values = [_number(r.get(key)) for r in rows]
         heights = [v if v is not None else 0.0 for v in values]
         bars = ax.bar(x, heights, color=[_color_of(n, i, order) for i, n in enumerate(names)])
@@ -66,7 +63,7 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
             ax.text(bar.get_x() + bar.get_width() / 2, (v or 0.0) + 0.01 * top, text,
                     ha="center", va="bottom", fontsize=7)
         ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
-        ax.set_ylabel(label)
+        ax.set_ylabel(axis_label)
         ax.set_ylim(0, 1.15 * top)
         ax.grid(axis="y", alpha=0.3)
     if title:
@@ -99,19 +96,20 @@ def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str |
             ax.plot(*zip(*curve, strict=True), "k--", lw=1.2, marker=".",
                     label="offline optimum")
         ax.set_title(kind)
-        ax.set_xlabel("damping effort (s of full damping, 4 s window)")
-        ax.set_ylabel("ISE of arm-motor error (deg²·s)")
+        ax.set_xlabel(label("damping_effort_s"))
+        ax.set_ylabel(label("ise_deg2s"))
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     for ax in axes.ravel()[len(kinds):]:
         ax.set_visible(False)
-    fig.suptitle("Precision (ISE) against compliance (damping effort)")
+    fig.suptitle("Precision (ISE of the arm-motor error) against compliance "
+                 "(damping effort: s of full damping)")
     return save_figure(fig, path)
 
 
 #: (key, axis label) of the distribution panels
-DISTRIBUTION_METRICS = [*BAR_METRICS, ("damping_effort_s", "damping effort (s)")]
+DISTRIBUTION_METRICS = [*BAR_METRICS, *columns(["damping_effort_s"])]
 
 
 def plot_distributions(rows: Sequence[Mapping], path: str | Path,
@@ -126,7 +124,7 @@ def plot_distributions(rows: Sequence[Mapping], path: str | Path,
         [s for s in present if s not in (order or [])]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.4 * len(metrics), 4.0),
                              squeeze=False)
-    for ax, (key, label) in zip(axes.ravel(), metrics, strict=True):
+    for ax, (key, axis_label) in zip(axes.ravel(), metrics, strict=True):
         data, ticks = [], []
         for name in strategies:
             values = [_number(r.get(key)) for r in rows if str(r["strategy"]) == name
@@ -138,7 +136,7 @@ def plot_distributions(rows: Sequence[Mapping], path: str | Path,
         ax.boxplot(data, showfliers=True)
         ax.set_xticks(range(1, len(strategies) + 1), ticks, rotation=30, ha="right",
                       fontsize=8)
-        ax.set_ylabel(label)
+        ax.set_ylabel(axis_label)
         ax.grid(axis="y", alpha=0.3)
     if title:
         fig.suptitle(title)

@@ -11,19 +11,14 @@ import io
 from collections.abc import Sequence
 from typing import Any
 
-#: default columns of a comparison table, with their headers
-METRIC_COLUMNS: list[tuple[str, str]] = [
-    ("crossing_time_s", "crossing (s)"),
-    ("max_overshoot_deg", "overshoot (deg)"),
-    ("ringing_time_s", "ringing (s)"),
-    ("settling_time_s", "settling (s)"),
-    ("ise_deg2s", "ISE (deg²·s)"),
-    ("damping_effort_s", "effort (s)"),
-    ("damper_energy_j", "damper energy (J)"),
-    ("peak_spring_torque_nm", "peak spring (N·m)"),
-    ("peak_damper_torque_nm", "peak damper (N·m)"),
-    ("damper_switches", "switches"),
-]
+from seacd_drake.report.labels import columns
+
+#: default columns of a comparison table, with their labels (report.labels)
+METRIC_COLUMNS: list[tuple[str, str]] = columns([
+    "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
+    "ise_deg2s", "damping_effort_s", "damper_energy_j", "peak_spring_torque_nm",
+    "peak_damper_torque_nm", "damper_switches",
+])
 
 
 def _fmt(value: Any) -> str:
@@ -62,7 +57,8 @@ def to_csv(rows: Sequence[dict], keys: Sequence[str]) -> str:
 LOWER_IS_BETTER = frozenset({
     "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
     "ise_deg2s", "damping_effort_s", "peak_spring_torque_nm", "peak_damper_torque_nm",
-    "damper_switches", "late_peak_to_peak_deg", "late_tracking_peak_to_peak_deg",
+    "damper_switches", "largest_error_deg", "late_peak_to_peak_deg",
+    "late_tracking_peak_to_peak_deg",
     "peak_contact_torque_nm",
     "contact_energy_j",
 })

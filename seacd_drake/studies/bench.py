@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from seacd_drake.report.labels import columns
 from seacd_drake.report.progress import ProgressBar
 from seacd_drake.studies.workers import resilient_map
 
@@ -52,13 +53,10 @@ ID_COLUMNS = ["scenario", "strategy", "variant", "status"]
 #: columns of results.csv that only say how long things took
 TIMING_COLUMNS = ["wall_s", "sim_wall_s"]
 #: metrics shown in results.md beyond the standard ones, when any row has them
-EXTRA_TABLE_COLUMNS: list[tuple[str, str]] = [
-    ("stick_time_s", "stick (s)"),
-    ("late_peak_to_peak_deg", "late p-p (deg)"),
-    ("late_tracking_peak_to_peak_deg", "late arm p-p (deg)"),
-    ("peak_contact_torque_nm", "peak contact (N·m)"),
-    ("contact_energy_j", "contact energy (J)"),
-]
+EXTRA_TABLE_COLUMNS: list[tuple[str, str]] = columns([
+    "stick_time_s", "largest_error_deg", "late_peak_to_peak_deg",
+    "late_tracking_peak_to_peak_deg", "peak_contact_torque_nm", "contact_energy_j",
+])
 #: effort budgets (s of full damping) of the offline optimum's curve
 OPTIMUM_BUDGETS = (0.25, 0.5, 1.0, 2.0, 3.0, 4.0)
 

@@ -10,15 +10,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seacd_drake.report.labels import columns
+
 #: the strategies compared, in table order
 COMPARED = ("passive", "locked", "bang-bang", "trajectory-aware", "mpc")
 
 #: extra columns of the MPC and the optimum
-EXTRA_COLUMNS = [
-    ("mpc_solve_us_median", "MPC solve median (µs)"),
-    ("mpc_fallbacks", "MPC fallbacks"),
-    ("sim_wall_s", "wall (s)"),
-]
+EXTRA_COLUMNS = columns(["mpc_solve_us_median", "mpc_fallbacks", "sim_wall_s"])
 
 
 def compare(scenario, strategies=COMPARED, with_optimal: bool = True,

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seacd_drake.report.labels import columns
 from seacd_drake.report.tables import markdown, to_csv
 
 CASES: list[tuple[str, tuple[str, ...]]] = [
@@ -45,13 +46,8 @@ EXTRA_ROWS: list[tuple[str, str, tuple[str, ...]]] = [
 
 COLUMNS = [
     ("case", "case"), ("label", "strategy"),
-    ("impact_speed_deg_s", "impact speed (deg/s)"),
-    ("peak_contact_torque_nm", "peak contact (N·m)"),
-    ("contact_energy_j", "contact energy (J)"),
-    ("press_torque_nm", "press at end (N·m)"),
-    ("contacts", "contacts"),
-    ("peak_joint_torque_nm", "peak joint (N·m)"),
-    ("damping_effort_s", "effort (s)"),
+    *columns(["impact_speed_deg_s", "peak_contact_torque_nm", "contact_energy_j",
+              "press_torque_nm", "contacts", "peak_joint_torque_nm", "damping_effort_s"]),
 ]
 
 COMMAND = "seacd reproduce impact --out docs/analysis"

@@ -20,6 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from seacd_drake.metrics.trace import stick_intervals
+from seacd_drake.report.labels import columns
 from seacd_drake.report.plots import plot_response
 from seacd_drake.report.tables import markdown
 from seacd_drake.scenarios import apply_overrides, make_scenario
@@ -33,8 +34,7 @@ MR_STRATEGIES = (("locked", "locked"), ("bang-bang", "control 1"),
 
 STICK_COLUMNS = [
     ("case", "case"),
-    ("stick_time_s", "stick time (s)"),
-    ("mode_switches", "mode switches"),
+    *columns(["stick_time_s", "mode_switches"]),
     ("intervals", "stick intervals after the move start (s)"),
 ]
 
@@ -80,8 +80,7 @@ def reproduce_mr(out: Path, overrides: list[str]) -> str:
     plot_response([passive, *control2], out / "responses_control2.png",
                   "MR damper, control 2 (trajectory-aware)", t_max)
     table = write_tables(
-        out, rows, [("case", "case"), ("stick_time_s", "stick (s)"),
-                    ("mode_switches", "mode switches")],
+        out, rows, [("case", "case"), *columns(["stick_time_s", "mode_switches"])],
     )
     stick_rows = [{"case": row["case"], "stick_time_s": row.get("stick_time_s"),
                    "mode_switches": row.get("mode_switches"),

@@ -62,6 +62,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from seacd_drake.report.labels import columns
 from seacd_drake.report.tables import markdown, to_csv
 from seacd_drake.report.testbed_plots import plot_encoder_runs
 from seacd_drake.scenarios import apply_overrides, make_scenario
@@ -75,17 +76,11 @@ SEEDS = (0, 1, 2, 3, 4)
 #: not the thesis' clamp-at-the-peaks resonance (see module doc)
 RESONANCE_KI = 6.0
 #: metrics summarized over the seeds, with their headers
-SUMMARY = [
-    ("crossing_time_s", "crossing (s)"),
-    ("max_overshoot_deg", "largest error (deg)"),
-    ("ringing_time_s", "ringing (s)"),
-    ("oscillations", "oscillations"),
-    ("settling_time_s", "settling (s)"),
-    ("ise_deg2s", "ISE (deg²·s)"),
-    ("late_peak_to_peak_deg", "late p-p (deg)"),
-    ("late_tracking_peak_to_peak_deg", "late arm p-p (deg)"),
-    ("damper_energy_j", "damper energy (J)"),
-]
+SUMMARY = columns([
+    "crossing_time_s", "max_overshoot_deg", "largest_error_deg", "ringing_time_s",
+    "oscillations", "settling_time_s", "ise_deg2s", "late_peak_to_peak_deg",
+    "late_tracking_peak_to_peak_deg", "damper_energy_j",
+])
 
 
 class Spread(NamedTuple):
@@ -171,8 +166,8 @@ def reproduce_testbed(out: Path, overrides: list[str]) -> str:
     summary = _summary_rows(rows)
     columns = [("case", "case"), ("runs", "runs"), *SUMMARY]
     table = markdown(summary, columns)
-    table += "\n" + markdown(res_rows, [("case", "case"), *SUMMARY[:4],
-                                         ("late_peak_to_peak_deg", "late p-p (deg)")])
+    table += "\n" + markdown(res_rows, [("case", "case"), *SUMMARY[:5],
+                                         *columns(["late_peak_to_peak_deg"])])
     (out / "table.md").write_text(table)
     csv_keys = ["case", "runs"] + [f"{k}_{s}" for k, _ in SUMMARY for s in ("mean", "std")]
     (out / "table.csv").write_text(to_csv(summary, csv_keys))
