@@ -295,6 +295,36 @@ def test_sampled_metrics_on_a_synthetic_record():
     assert m["oscillations"] == 2.0
 
 
+def test_largest_error_is_the_whole_move_not_the_overshoot():
+    # A hand-built record (5 ms samples, 120 deg move at 1 s): a -20 deg spike
+    # before the move (outside the window), the lag reaching -14 deg at
+    # 1.1 s, the crossing at 1.2 s, the overshoot peak +9.74 deg at 1.3 s,
+    # then a swing back to -11 deg at 1.4 s and zero from 1.5 s on.
+    knots_t = [0.0, 0.5, 0.505, 0.51, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 3.0]
+    knots_e = [0.0, 0.0, -20.0, 0.0, 0.0, -14.0, 0.0, 9.74, -11.0, 0.0, 0.0]
+    t = np.round(np.arange(0.0, 3.0 + 1e-9, T), 9)
+    error = np.radians(np.interp(t, knots_t, knots_e))
+    tracking = np.zeros_like(t)
+    m = sampled_metrics(t, error, tracking, move_start=1.0, move=D(120.0), window=4.0)
+    assert m["largest_error_deg"] == pytest.approx(14.0)
+    assert m["max_overshoot_deg"] == pytest.approx(9.74)
+    # A mirrored move (error of the other sign) gives the same numbers.
+    mirrored = sampled_metrics(t, -error, tracking, move_start=1.0, move=-D(120.0),
+                               window=4.0)
+    assert mirrored["largest_error_deg"] == pytest.approx(14.0)
+    assert mirrored["max_overshoot_deg"] == pytest.approx(9.74)
+    # Past the crossing on the lag side it counts too: a -16 deg swing back.
+    error2 = np.radians(np.interp(t, knots_t, [*knots_e[:8], -16.0, 0.0, 0.0]))
+    m2 = sampled_metrics(t, error2, tracking, move_start=1.0, move=D(120.0), window=4.0)
+    assert m2["largest_error_deg"] == pytest.approx(16.0)
+    assert m2["max_overshoot_deg"] == pytest.approx(9.74)
+    # No sample after the move: no largest error.
+    early = t < 1.0
+    none = sampled_metrics(t[early], error[early], tracking[early], move_start=1.0,
+                           move=D(120.0), window=4.0)
+    assert none["largest_error_deg"] is None
+
+
 def test_oscillations_count_swings_across_the_band():
     # 120 deg move: the band is 6 deg. By hand, after the move: beyond -6,
     # inside, +10 (swing 1), back inside and out on the same side (+8: none),
@@ -352,7 +382,8 @@ def test_whole_testbed_diagram_locked_short_run():
     first = int(np.argmax(after))
     assert s["duty"][first] == 0.0 and s["duty"][first + 1] == 100.0
     summary = run.summary()
-    for key in ("crossing_time_s", "max_overshoot_deg", "ringing_time_s",
+    for key in ("crossing_time_s", "max_overshoot_deg", "largest_error_deg",
+                "ringing_time_s",
                 "settling_time_s", "ise_deg2s", "damping_effort_s", "damper_energy_j",
                 "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches",
                 "energy_balance_error_j", "late_peak_to_peak_deg",

@@ -9,7 +9,12 @@ model is judged the way the thesis judged the bench:
 
 * crossing: first sample after the move starts where the error goes from
   negative to non-negative (``sign(move) * e``);
-* max overshoot: the largest error sample after that crossing;
+* max overshoot: the largest error sample after that crossing (the
+  overshoot side only, so not the largest error of the run);
+* largest error: the largest ``abs`` error sample from the start of the move
+  to the end of the run, on either side of the crossing (usually the lag
+  before it, while the motor runs ahead of the arm); ``None`` without
+  samples after the move;
 * ringing / settling: the last sample outside 5 % (error) / 2 % (tracking)
   of the move; ``None`` when the last sample is still outside;
 * ISE: the sum of squared error samples times the period over the window;
@@ -82,6 +87,7 @@ def sampled_metrics(
     tracking_late = np.asarray(tracking, dtype=float)[late]
     late_tracking_p2p = (math.degrees(float(np.ptp(tracking_late)))
                          if tracking_late.size else None)
+    largest = math.degrees(float(np.max(np.abs(ea)))) if ea.size else None
     oscillations = None
     if ea.size:
         band = ringing_fraction * amplitude
@@ -91,6 +97,7 @@ def sampled_metrics(
     return {
         "crossing_time_s": crossing,
         "max_overshoot_deg": overshoot,
+        "largest_error_deg": largest,
         "ringing_time_s": ringing,
         "settling_time_s": settling,
         "ise_deg2s": ise,
