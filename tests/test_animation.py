@@ -5,7 +5,9 @@ from __future__ import annotations
 import base64
 import math
 import re
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from seacd_drake.cli.main import main
@@ -78,3 +80,56 @@ def test_bad_output_name_is_bad_input(capsys):
     assert main(["animate", "--scenario", "ideal", "--strategy", "passive",
                  "--out", "x.png"]) == 2
     assert ".html" in capsys.readouterr().err
+
+
+CHROMIUM = Path("/usr/bin/chromium")
+
+
+def test_caption_names_the_run_with_its_labels():
+    title, line = animation.caption_text(
+        "ideal", "bang-bang", {"max_overshoot_deg": 34.02, "ise_deg2s": None,
+                               "damping_effort_s": float("nan"), "crossing_time_s": 0.391})
+    assert title == "ideal / bang-bang"
+    assert line == "crossing (s) 0.391 · overshoot (deg) 34"  # missing and NaN left out
+
+
+def test_camera_frames_the_swept_arm():
+    # The arm sweeps 0..90 deg: the box is x in [-hub, reach], y in [-hub, reach];
+    # the camera looks at its centre from a distance that just fits it.
+    position, target = animation.camera_pose(np.radians([0.0, 45.0, 90.0]), aspect=1.0,
+                                             margin=1.0)
+    reach = animation.ARM_LENGTH + 0.04
+    centre = 0.5 * (reach - animation.HUB_RADIUS)
+    assert target == pytest.approx([centre, centre, 0.0])
+    half = 0.5 * (reach + animation.HUB_RADIUS)
+    distance = half / math.tan(math.radians(animation.CAMERA_FOV_DEG / 2))
+    assert np.linalg.norm(position - target) == pytest.approx(distance)
+    assert position[2] > 0.9 * distance  # from above
+
+
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="needs /usr/bin/chromium (Debian package "
+                    "chromium) for a headless screenshot")
+def test_page_draws_the_scene_with_caption_time_and_controls(tmp_path):
+    from PIL import Image
+
+    run = simulate(make_scenario("impact", overrides=["duration=1.6"]), "passive")
+    path, _ = animation.record_html(run, tmp_path / "a.html", fps=25)
+    html = path.read_text()
+    assert 'id="seacd-play"' in html and 'id="seacd-replay"' in html
+    png = animation.screenshot(path, tmp_path / "a.png", at_seconds=5.0, size=(1200, 800))
+    image = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    assert image.shape == (800, 1200, 3)
+    canvas = image[80:740].mean(axis=2)  # between the caption and the controls
+    # a blank canvas is one colour; the drawn scene is not, and the arm
+    # (orange bar) is there, large
+    assert canvas.std() > 15.0
+    rgb = image[80:740]
+    arm = (rgb[..., 0] > 200) & (rgb[..., 1] > 80) & (rgb[..., 1] < 150) & (rgb[..., 2] < 110)
+    assert arm.sum() > 5000
+    assert (canvas < 235).mean() > 0.04  # the scene covers a good part of the view
+    # the caption is drawn: dark text pixels in its strip
+    assert (image[:55, :900].mean(axis=2) < 100).sum() > 500
+    # and the script ran: the DOM after the page's time holds the readout
+    dom = animation.rendered_dom(path, at_seconds=5.0)
+    assert "impact / passive" in dom
+    assert "from the move start" in dom

@@ -12,11 +12,22 @@ to the arm, so it visibly stretches with the arm-motor error; the arm is a
 bar at ``thl``; in the impact scenario the obstacle is a block at its angle,
 with a red
 marker on its face while the arm touches it.
+
+The page gets a small overlay (:func:`overlay_html`, injected before
+``</body>``): a caption (scenario, strategy, key metrics with their labels
+from report.labels), a readout of the simulated time, and Play/Pause and
+Replay buttons driving Meshcat's animator (the stock control sits under
+"Open Controls -> Animations"). The camera looks down on the box the arm
+sweeps in the animated window (:func:`camera_pose`), so the arm fills the
+view.
 """
 
 from __future__ import annotations
 
+import html as html_text
+import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
 
@@ -25,6 +36,7 @@ from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from seacd_drake.metrics.dense import DenseTrace
+from seacd_drake.report.labels import label
 
 ARM_LENGTH, HUB_RADIUS, SPRING_RADIUS, COILS = 0.5, 0.08, 0.12, 14
 
@@ -71,8 +83,105 @@ def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
     meshcat.SetProperty("/Background", "visible", False)
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
-    # from above and in front, framing the arm's half circle (y >= 0)
-    meshcat.SetCameraPose(np.array([0.0, -0.45, 1.15]), np.array([0.0, 0.18, 0.0]))
+
+
+#: Meshcat's vertical field of view (three.js PerspectiveCamera), degrees
+CAMERA_FOV_DEG = 75.0
+
+
+def camera_pose(thl: np.ndarray, obstacle_angle: float | None = None,
+                aspect: float = 1.5, margin: float = 1.5
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Camera position and target (m) that frame the hub and every arm pose
+    of ``thl`` (rad; and the obstacle): the box they span, seen from above
+    and a little in front, at the distance where it just fits the view."""
+    angles = np.concatenate([np.asarray(thl, dtype=float),
+                             [] if obstacle_angle is None else [obstacle_angle]])
+    reach = ARM_LENGTH + 0.04
+    xs = np.concatenate([reach * np.cos(angles), [-HUB_RADIUS, HUB_RADIUS]])
+    ys = np.concatenate([reach * np.sin(angles), [-HUB_RADIUS, HUB_RADIUS]])
+    centre = np.array([0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max()), 0.0])
+    half_height = 0.5 * (ys.max() - ys.min())
+    half_width = 0.5 * (xs.max() - xs.min())
+    half = margin * max(half_height, half_width / aspect)
+    distance = half / math.tan(math.radians(CAMERA_FOV_DEG) / 2)
+    tilt = math.radians(15.0)  # from the vertical, towards -y: depth cues
+    position = centre + distance * np.array([0.0, -math.sin(tilt), math.cos(tilt)])
+    return position, centre
+
+
+#: metrics in the caption, when the run has them
+CAPTION_METRICS = ("crossing_time_s", "max_overshoot_deg", "largest_error_deg",
+                   "ringing_time_s", "ise_deg2s", "damping_effort_s",
+                   "peak_contact_torque_nm", "peak_spring_torque_nm")
+
+
+def caption_text(scenario_kind: str, strategy: str, metrics: Mapping) -> tuple[str, str]:
+    """The caption's title and its line of key metrics (labels as in every
+    table; metrics that do not exist for the run are left out)."""
+    parts = []
+    for key in CAPTION_METRICS:
+        value = metrics.get(key)
+        if isinstance(value, int | float) and not isinstance(value, bool) \
+                and math.isfinite(value):
+            parts.append(f"{label(key)} {value:.3g}")
+    return f"{scenario_kind} / {strategy}", " · ".join(parts)
+
+
+def overlay_html(title: str, line: str, t_start: float, move_start: float) -> str:
+    """The caption, time readout and play/replay buttons, as HTML and a
+    script that drives the page's Meshcat animator (``viewer.animator``)."""
+    config = json.dumps({"t0": t_start, "move": move_start})
+    box = ("position:fixed;left:0;right:0;z-index:20;padding:8px 14px;"
+           "font:15px/1.35 sans-serif;background:rgba(255,255,255,0.9);color:#111")
+    button = "font:15px sans-serif;padding:4px 14px;margin-right:8px;cursor:pointer"
+    return f"""
+<div id="seacd-caption" style="{box};top:0">
+  <b id="seacd-title">{html_text.escape(title)}</b>
+  <div id="seacd-metrics">{html_text.escape(line)}</div>
+</div>
+<div id="seacd-controls" style="{box};bottom:0">
+  <button id="seacd-play" type="button" style="{button}">Pause</button>
+  <button id="seacd-replay" type="button" style="{button}">Replay</button>
+  <span id="seacd-time" style="font-variant-numeric:tabular-nums">t = {t_start:.2f} s</span>
+</div>
+<script>
+(function () {{
+  const cfg = {config};
+  const play = document.getElementById("seacd-play");
+  const replay = document.getElementById("seacd-replay");
+  const readout = document.getElementById("seacd-time");
+  function animator() {{
+    return (typeof viewer !== "undefined" && viewer.animator) ? viewer.animator : null;
+  }}
+  play.onclick = function () {{
+    const a = animator();
+    if (!a) return;
+    if (a.playing) {{ a.pause(); return; }}
+    if (a.duration > 0 && a.time >= a.duration - 1e-6) a.reset();
+    a.play();
+  }};
+  replay.onclick = function () {{
+    const a = animator();
+    if (!a) return;
+    a.reset();
+    a.play();
+  }};
+  function tick() {{
+    const a = animator();
+    if (a) {{
+      const t = cfg.t0 + a.time;
+      const since = t - cfg.move;
+      readout.textContent = "t = " + t.toFixed(2) + " s (" + (since >= 0 ? "+" : "")
+        + since.toFixed(2) + " s from the move start)";
+      play.textContent = a.playing ? "Pause" : "Play";
+    }}
+    window.requestAnimationFrame(tick);
+  }}
+  window.requestAnimationFrame(tick);
+}})();
+</script>
+"""
 
 
 class AnimationFile(NamedTuple):
@@ -100,6 +209,8 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
     meshcat = Meshcat(params)
     try:
         _scene(meshcat, obstacle)
+        position, target = camera_pose(frames["thl"], obstacle)
+        meshcat.SetCameraPose(position, target)
         meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
         for i in range(frames["t"].size):
             # Meshcat files a pose under frame floor(time * fps): a time of
@@ -127,10 +238,14 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
         html = meshcat.StaticHtml()
     finally:
         del meshcat  # closes the server
+    title, line = caption_text(scenario.kind, run.strategy, run.metrics)
+    overlay = overlay_html(title, line, float(frames["t"][0]), move_start)
+    cut = html.rfind("</body>")
+    html = html[:cut] + overlay + html[cut:] if cut >= 0 else html + overlay
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(html)
-    return path, int(frames["t"].size)
+    return AnimationFile(path, int(frames["t"].size))
 
 
 #: headless Chromium on this kind of machine: no sandbox as root, no GPU, and
@@ -140,10 +255,10 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-component-update", "--disable-sync")
 
 
-def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
-               size: tuple[int, int] = (640, 480)) -> Path | None:
-    """A PNG of the page ``at_seconds`` into its animation, by headless
-    Chromium; None when no ``chromium`` is installed."""
+def _chromium(html: str | Path, extra: list[str], at_seconds: float,
+              size: tuple[int, int], timeout: float) -> str | None:
+    """Run headless Chromium on ``html`` with ``extra`` flags; its stdout,
+    or None when no ``chromium`` is installed."""
     import shutil
     import subprocess
     import tempfile
@@ -151,13 +266,29 @@ def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         return None
-    png = Path(png)
-    png.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
+        done = subprocess.run(
             [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
              f"--window-size={size[0]},{size[1]}",
-             f"--virtual-time-budget={int(at_seconds * 1000)}",
-             f"--screenshot={png.resolve()}", Path(html).resolve().as_uri()],
-            check=True, capture_output=True, timeout=180)
+             f"--virtual-time-budget={int(at_seconds * 1000)}", *extra,
+             Path(html).resolve().as_uri()],
+            check=True, capture_output=True, text=True, timeout=timeout)
+    return done.stdout
+
+
+def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
+               size: tuple[int, int] = (640, 480), timeout: float = 180.0) -> Path | None:
+    """A PNG of the page ``at_seconds`` into its animation, by headless
+    Chromium; None when no ``chromium`` is installed."""
+    png = Path(png)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    if _chromium(html, [f"--screenshot={png.resolve()}"], at_seconds, size, timeout) is None:
+        return None
     return png
+
+
+def rendered_dom(html: str | Path, at_seconds: float = 1.4, timeout: float = 180.0
+                 ) -> str | None:
+    """The page's DOM ``at_seconds`` in (after its scripts ran), by headless
+    Chromium's ``--dump-dom``; None when no ``chromium`` is installed."""
+    return _chromium(html, ["--dump-dom"], at_seconds, (1200, 800), timeout)
