@@ -108,34 +108,46 @@ def plot_impact(rows, outcomes, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     from seacd_drake.metrics.trace import resample
+    from seacd_drake.report.labels import label
     from seacd_drake.report.plots import save_figure
+    from seacd_drake.report.styles import styles_for
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.6))
     first = CASES[0][0]
     shown = ("passive", "bang-bang", "trajectory-aware", "clipped-lqr", "mpc", "locked",
              "locked, b_high 200", "locked + reflex")
-    for row, outcome in zip(rows, outcomes, strict=True):
-        if row["case"] != first or row["label"] not in shown or outcome.trace is None:
-            continue
+    drawn = [(row, outcome) for row, outcome in zip(rows, outcomes, strict=True)
+             if row["case"] == first and row["label"] in shown and outcome.trace is not None]
+    # each line in its strategy's style ("locked, b_high 200" is a locked shade)
+    bases = [row["label"].split(",")[0].split(" +")[0] for row, _ in drawn]
+    for (row, outcome), style in zip(drawn, styles_for(bases), strict=True):
         c = resample(outcome.trace, ["contact_torque"], 2e-4)
         keep = (c["t"] >= 1.0) & (c["t"] <= 1.6)
-        ax1.plot(c["t"][keep], c["contact_torque"][keep], lw=1.1, label=row["label"])
+        ax1.plot(c["t"][keep], c["contact_torque"][keep], **style.line(),
+                 label=row["label"])
     ax1.set_title(f"{first}: torque on the obstacle")
     ax1.set_xlabel("time (s)")
-    ax1.set_ylabel("contact torque (N·m)")
+    ax1.set_ylabel("contact torque (N·m)")  # a trace, not a metric key
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=7)
     labels = list(dict.fromkeys(r["label"] for r in rows))
     width = 0.8 / len(CASES)
     x = np.arange(len(labels))
+    marks = []
     for i, (case, _) in enumerate(CASES):
         peaks = [next((r.get("peak_contact_torque_nm") for r in rows
-                       if r["case"] == case and r["label"] == lab), None) or np.nan
-                 for lab in labels]
-        ax2.bar(x + (i - (len(CASES) - 1) / 2) * width, peaks, width, label=case)
+                       if r["case"] == case and r["label"] == lab), None) for lab in labels]
+        at = x + (i - (len(CASES) - 1) / 2) * width
+        ax2.bar(at, [p if p else np.nan for p in peaks], width, label=case)
+        # a log axis cannot draw 0 (no contact) or a missing run: say which
+        marks += [(a, "0" if p == 0 else "n/a") for a, p in zip(at, peaks, strict=True)
+                  if not p]
     ax2.set_yscale("log")
+    for a, text in marks:
+        ax2.annotate(text, (a, 0.01), xycoords=("data", "axes fraction"), ha="center",
+                     fontsize=6)
     ax2.set_xticks(x, labels, rotation=35, ha="right", fontsize=8)
-    ax2.set_ylabel("peak contact torque (N·m, log)")
+    ax2.set_ylabel(f"{label('peak_contact_torque_nm')}, log scale")
     ax2.set_title("peak contact torque per strategy")
     ax2.grid(alpha=0.3, axis="y")
     ax2.legend(fontsize=7)
