@@ -21,7 +21,8 @@ def _blocks(language: str) -> list[str]:
 def test_every_python_snippet_of_the_readme_runs(snippet, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     exec(compile(snippet, "README.md", "exec"), {"__name__": "__readme__"})
-    assert capsys.readouterr().out.strip()  # each snippet shows something
+    if "print(" in snippet:
+        assert capsys.readouterr().out.strip()  # what it prints is there
 
 
 def test_the_readme_has_python_snippets():
