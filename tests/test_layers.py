@@ -19,3 +19,7 @@ def test_import_linter_contracts_are_kept():
 
 def test_no_private_name_is_imported_from_another_module():
     assert check_imports.private_imports() == []
+
+
+def test_nothing_below_the_cli_prints():
+    assert check_imports.prints_below_cli() == []

@@ -1,6 +1,6 @@
 """Check the package's import rules: the import-linter contracts of
-``pyproject.toml`` (layers, no cycles, no argparse below the CLI) and no
-private name imported from another module.
+``pyproject.toml`` (layers, no cycles, no argparse below the CLI), no
+private name imported from another module, and no ``print()`` below the CLI.
 
     python tools/check_imports.py
 
@@ -42,6 +42,20 @@ def private_imports() -> list[str]:
     return found
 
 
+def prints_below_cli() -> list[str]:
+    """``file:line`` of every ``print()`` call outside ``seacd_drake/cli/``:
+    studies and reports return data, log, or drive a progress bar."""
+    found = []
+    for folder in SOURCES.values():
+        for path in sorted(folder.rglob("*.py")):
+            if (SOURCES[""] / "cli") in path.parents:
+                continue
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "print":
+                    found.append(f"{path.relative_to(ROOT)}:{node.lineno}: print()")
+    return found
+
+
 def stage(into: Path) -> Path:
     """The package as installed, of symbolic links, under ``into``."""
     pkg = into / "seacd_drake"
@@ -76,7 +90,11 @@ def main() -> int:
     for line in private:
         print(line)
     print(f"private names imported across modules: {len(private)}")
-    return 0 if ok and not private else 1
+    prints = prints_below_cli()
+    for line in prints:
+        print(line)
+    print(f"print() calls below the cli layer: {len(prints)}")
+    return 0 if ok and not private and not prints else 1
 
 
 if __name__ == "__main__":

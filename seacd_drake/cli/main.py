@@ -83,8 +83,17 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def configure_logging(verbose: bool) -> None:
-    """Drake's INFO lines only under ``--verbose``; its warnings always."""
+    """Drake's INFO lines only under ``--verbose``; its warnings always. The
+    package's own notes (studies and reports log, never print) go to stderr
+    as plain lines."""
     logging.getLogger("drake").setLevel(logging.INFO if verbose else logging.WARNING)
+    package = logging.getLogger("seacd_drake")
+    if not package.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        package.addHandler(handler)
+        package.propagate = False
+    package.setLevel(logging.INFO)
 
 
 def main(argv: list[str] | None = None) -> int:

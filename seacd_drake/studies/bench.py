@@ -32,6 +32,7 @@ in the parent.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import sys
@@ -44,6 +45,9 @@ from typing import TYPE_CHECKING, Any
 from seacd_drake.report.labels import columns
 from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
 from seacd_drake.studies.workers import resilient_map
+
+#: what a study says beside its results (the CLI prints it on stderr)
+_log = logging.getLogger(__name__)
 
 if TYPE_CHECKING:
     from seacd_drake.systems.recording import Trace
@@ -391,7 +395,7 @@ def _write_figures(out: Path, outcomes: Sequence[CaseOutcome],
             written.append(plot_response(plain, out / f"{kind}_response.png",
                                          f"{kind}: every strategy", t_max))
         except (KeyError, ValueError) as err:
-            print(f"bench: no response plot for {kind}: {err}", file=sys.stderr)
+            _log.warning("bench: no response plot for %s: %s", kind, err)
         written.append(plot_metric_bars([o.row | {"strategy": o.label} for o in runs],
                                         out / f"{kind}_bars.png", kind, order=order))
     written.append(plot_tradeoff(

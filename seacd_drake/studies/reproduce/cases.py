@@ -3,12 +3,15 @@ write its table as Markdown and CSV."""
 
 from __future__ import annotations
 
-import sys
+import logging
 from pathlib import Path
 
 from seacd_drake.report.progress import ProgressBar, typical_run_s
 from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 from seacd_drake.simulation.experiment import RunResult, simulate
+
+#: the study's notes when no bar is up (the CLI prints them on stderr)
+_log = logging.getLogger(__name__)
 
 
 class _Study:
@@ -22,7 +25,7 @@ def report_progress(i: int, n: int, text: str) -> None:
     if _Study.bar is not None:
         _Study.bar.note(text)
     else:
-        print(f"[{i}/{n}] {text}", file=sys.stderr, flush=True)
+        _log.info("[%d/%d] %s", i, n, text)
 
 
 def run_case(scenario, strategy: str, label: str, i: int, n: int) -> RunResult:
