@@ -1,73 +1,20 @@
 """The MPC's quadratic program over the extra damper torque, and its solvers.
 
 Decision: the extra torque ``v[k]`` over the damper's lowest setting for the
-``N`` periods of the horizon (see :mod:`~seacd_drake.controllers.mpc.model`),
-condensed (the states are affine in ``v``). A semi-active damper can only
-push against the relative velocity, between its lowest and highest setting::
+``N`` periods of the horizon (:mod:`~seacd_drake.controllers.mpc.model`),
+condensed. For one fixed sign pattern of the predicted relative velocity the
+semi-active constraints are linear and exactly that pattern's realizable
+set; each QP searches one such convex piece, ``v = 0`` is feasible in every
+piece, so no solution asks for energy injection or for more than the damper
+can do. Objective in deg²·s: the horizon's ISE, the cost-to-go of the best
+constant level, ``damping_weight`` per second of full damping.
 
-    0 <= s[k] v[k] <= dY + dC * s[k] ebar[k]          (s[k] = sign ebar[k])
-
-with ``ebar[k] = (e[k+1] - e[k]) / dt`` the predicted mean relative velocity
-over period ``k`` (affine in ``v``), ``dY``/``dC`` the yield torque and the
-viscous coefficient added at full level (a yield damper also needs
-``s[k] ebar[k] >= 0`` where it pushes: friction cannot drive the motion).
-
-**Non-convexity, handled soundly.** For one *fixed* sign pattern ``s`` the
-constraints are linear and are exactly the realizable set of that pattern;
-the true set is the union over all patterns. Each QP searches one convex
-piece exactly. The pattern comes from the previous period's plan (shifted
-by one period and predicted again from the measured state), then from each
-solution's own predicted signs, re-solving while they change (at most
-``sign_iterations`` QPs). Steps whose speed is in a dead band, or whose sign
-disagrees with the prediction at ``v = 0``, get ``s = 0`` and ``v = 0`` (the
-lowest setting, realizable whatever the sign). So ``v = 0`` is feasible in
-every piece: every QP is feasible, and every solution lies inside the true
-set: it never asks for energy injection or for more than the damper's
-range. The best objective over the iterations is kept. Finally, the applied
-command is converted from the first torque at the measured state and
-clipped to the device range, so the plant only receives realizable
-commands (and the plant enforces the physics regardless).
-
-Objective (in deg²·s, the ISE's unit): ``sum dt*q*e[k]^2`` over the
-horizon, the exact cost-to-go of a constant damping level after the horizon
-(Lyapunov equation: a short horizon then behaves like a long one),
-``damping_weight`` per second of full damping, and a tiny regularization
-that makes the solution unique (so two solvers can be compared). The
-damping level of a torque is ``s v / (dY + dC |ebar|)`` at the speeds of the
-current iterate (the effort is not linear in the torque); the controller
-accounts the applied level exactly.
-
-Solvers: ``daqp-direct`` (the default of the ideal, impact and mr
-scenarios; :meth:`DamperTorqueQp._solve_compiled`): the preparation (the
-prediction, the sign pattern, the torque unit, the piece's bounds), the
-KKT certificate and the next sign pattern are compiled steps
-(:mod:`~seacd_drake.controllers.mpc.kernels`); a piece whose optimum is
-``v = 0`` or full level over the whole horizon is answered by that vertex
-once certified, any other by one warm-started ``daqp.Model`` (dual active
-set: ``H`` factored once, each QP only updates ``f`` and the bounds and
-starts from the last working set), certified the same way; OSQP solves a
-piece DAQP leaves unsolved or uncertified. ``osqp`` directly (set up once;
-each solve only updates ``q``, ``l``, ``u`` and warm-starts: ``P`` and
-``A`` never change, so the KKT matrix is factored once; fixed iteration
-limit, so results are deterministic): the documented fallback, also a
-backend of its own. Or any
-``qpsolvers`` backend (a new problem per solve, for cross-checks). Torques
-are solved in units of the largest torque the damper can add at the
-predicted speeds, with the cost divided accordingly, which keeps ``P`` and
-the factorization fixed while every problem stays well scaled.
-
-Active-set shortcut (osqp backend only, ``active_set_guess``): before OSQP runs,
-three candidate active sets are tried: no extra torque (every sign-box row
-active), full level over the whole horizon (every realizability row
-active), and the previous period's set (the rows its shifted duals mark,
-repaired by up to ``ACTIVE_SET_REPAIRS`` primal-dual active-set steps). A
-candidate's equality-constrained QP is solved directly (a vertex is two
-triangular solves) and kept only if the KKT conditions hold to
-``ACTIVE_SET_TOL``, which certifies the optimum of the convex piece, a
-thousand times tighter than OSQP's tolerance; otherwise OSQP solves it as
-before. In a receding horizon the active set rarely changes from one
-period to the next, so most periods need no OSQP iteration. Deterministic:
-no clock, only the data decide.
+Solvers: ``daqp-direct`` (default; one warm-started ``daqp.Model`` with the
+preparation and the KKT certificate compiled in
+:mod:`~seacd_drake.controllers.mpc.kernels`, OSQP for what it leaves
+uncertified), ``osqp`` (set up once, warm-started; with the active-set
+shortcut) or any ``qpsolvers`` backend. The design, its soundness argument,
+the scaling and the shortcut are in ``docs/mpc.md`` §3-9.
 """
 
 from __future__ import annotations
