@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.dampers import DamperLaw
 from seacd_drake.systems.motion import PiecewiseLinearMotion
 
@@ -35,7 +36,7 @@ class StrategySetup:
     #: strategy fields of the scenario (hold_window, arm_delay, ...)
     params: Any
     #: the whole scenario (for model-based strategies)
-    scenario: Any = None
+    scenario: Scenario = None
     #: controller period, s, when the strategy sees only sampled measurements
     #: (input ``measured_error``); None: continuous signals, exact events
     sample_period: float | None = None

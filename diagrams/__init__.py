@@ -18,6 +18,8 @@ from seacd_drake.diagrams.impact import build_impact
 from seacd_drake.diagrams.prescribed import build_prescribed
 from seacd_drake.diagrams.testbed import build_testbed
 
+from seacd_drake.scenarios.base import Scenario
+
 BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {
     "ideal": build_prescribed,
     "mr": build_prescribed,
@@ -28,7 +30,7 @@ BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {
 __all__ = ["BUILDERS", "BuiltDiagram", "build"]
 
 
-def build(scenario: Any, strategy_name: str) -> BuiltDiagram:
+def build(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     """Wire ``scenario`` with the strategy called ``strategy_name``.
 
     Simulate it with :func:`seacd_drake.simulation.experiment.make_simulator`:

@@ -10,10 +10,11 @@ from typing import Any
 from pydrake.systems.framework import Diagram, LeafSystem
 
 from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
 
 
-def metrics_spec(scenario: Any, command_low: float, command_high: float) -> MetricsSpec:
+def metrics_spec(scenario: Scenario, command_low: float, command_high: float) -> MetricsSpec:
     """What the metrics need from a scenario with a ``move`` and a spring ``k``."""
     return MetricsSpec(
         move_start=scenario.move.move_start,

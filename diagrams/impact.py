@@ -18,10 +18,11 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from seacd_drake.diagrams.built import BuiltDiagram
 from seacd_drake.diagrams.prescribed import LoadWiring, build_prescribed
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.contact import CONTACT_COLUMNS, CollisionReflex, ObstacleContact
 
 
-def _obstacle_load(builder: DiagramBuilder, plant, motor, scenario: Any,
+def _obstacle_load(builder: DiagramBuilder, plant, motor, scenario: Scenario,
                    command_port: OutputPort) -> LoadWiring:
     cfg = scenario.impact
     pulse = None
@@ -48,7 +49,7 @@ def _obstacle_load(builder: DiagramBuilder, plant, motor, scenario: Any,
     return LoadWiring(contact.get_external_torque_output_port(), command, groups, systems)
 
 
-def derive_contact_columns(columns: dict, scenario: Any) -> None:
+def derive_contact_columns(columns: dict, scenario: Scenario) -> None:
     """Arm acceleration and contact torque rate (for Hermite peaks) from the
     logged state, damper torque and contact (after the prescribed columns)."""
     side = scenario.side()
@@ -62,7 +63,7 @@ def derive_contact_columns(columns: dict, scenario: Any) -> None:
     columns["contact_torque_rate"] = np.where(pushing, rate, 0.0)
 
 
-def build_impact(scenario: Any, strategy_name: str) -> BuiltDiagram:
+def build_impact(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     """Wire the impact ``scenario`` with the strategy ``strategy_name``."""
     built = build_prescribed(scenario, strategy_name, load=_obstacle_load)
     prescribed_columns = built.derive_columns

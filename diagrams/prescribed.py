@@ -25,6 +25,7 @@ from pydrake.systems.primitives import (
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.faults import insert_command_faults
 from seacd_drake.systems.motion import PrescribedMotorMotion
 from seacd_drake.systems.plant import SeaPlant
@@ -39,7 +40,7 @@ MOTION_COLUMNS = ["thm", "wm", "am"]
 ENERGY_COLUMNS = STATE_COLUMNS[2:]
 
 
-def energy_unit(scenario: Any) -> float:
+def energy_unit(scenario: Scenario) -> float:
     """The plant's energy counter unit, J: the spring energy at the full move
     (at least 1 J), so the counters' absolute error target is relative to the
     energies of the run (see ``SeaPlant``'s ``energy_unit``)."""
@@ -83,7 +84,7 @@ class LoadWiring:
 LoadFactory = Callable[[DiagramBuilder, Any, Any, Any, OutputPort], LoadWiring]
 
 
-def build_prescribed(scenario: Any, strategy_name: str,
+def build_prescribed(scenario: Scenario, strategy_name: str,
                      load: LoadFactory | None = None) -> BuiltDiagram:
     """Wire ``scenario`` (ideal or mr) with the strategy ``strategy_name``.
 

@@ -33,7 +33,6 @@ there is no algebraic loop.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
@@ -44,6 +43,7 @@ from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_sp
 
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.scenarios.config import ConfigError
 from seacd_drake.systems.coil_driver import CoilDriver
 from seacd_drake.systems.encoders import QuantizedEncoder
@@ -68,7 +68,7 @@ SAMPLE_COLUMNS = ["reference", "arm_reading", "motor_reading", "measured_error",
                   "command"]
 
 
-def derive_columns(columns: dict, scenario: Any) -> None:
+def derive_columns(columns: dict, scenario: Scenario) -> None:
     """Angles, rates and stored energy from the recorded plant state."""
     columns["thl"] = columns["thm"] + columns["e"]
     columns["edot"] = columns["wl"] - columns["wm"]
@@ -89,7 +89,7 @@ def _measure(trace: Trace, spec: MetricsSpec, late_span: float) -> dict:
     return metrics
 
 
-def build_testbed(scenario: Any, strategy_name: str) -> BuiltDiagram:
+def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     """Wire the test bed of ``scenario`` with the strategy ``strategy_name``."""
     builder = DiagramBuilder()
     chance = scenario.variation()

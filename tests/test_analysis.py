@@ -19,7 +19,7 @@ from seacd_drake.analysis.linearization import (
     operating_point,
 )
 from seacd_drake.cli.main import main
-from seacd_drake.scenarios import SCENARIOS, Scenario, make_scenario
+from seacd_drake.scenarios import SCENARIOS, Scenario, SimulationConfig, make_scenario
 from seacd_drake.systems.dampers import DamperLaw, ViscousDamper
 from seacd_drake.systems.plant import SeaPlant
 
@@ -142,6 +142,8 @@ class _FakeScenario(Scenario):  # an outside scenario subclasses the base, as th
     Jl: float = 1.0
     k: float = 2.0
     law: DamperLaw = dc.field(default_factory=lambda: BinghamLike(0.6))
+    # every Scenario has its simulation settings (validate checks their caps)
+    simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
 
     def damper_law(self):
         return self.law

@@ -17,6 +17,7 @@ from seacd_drake.controllers.mpc.model import (
 from seacd_drake.controllers.mpc.qp import DamperTorqueQp, QpWeights, SolverSettings
 
 from seacd_drake.scenarios import IdealScenario, field_index, make_scenario
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.dampers import MrDamper, ViscousDamper
 
@@ -312,7 +313,7 @@ def test_mpc_needs_its_scenario_fields():
     scenario = make_scenario("ideal")
     low, high = scenario.command_range()
 
-    class Bare:
+    class Bare(Scenario):  # a scenario without an mpc part (the base's None)
         kind = "ideal"
 
     setup = StrategySetup(scenario.damper_law(), low, high, scenario.move.motion(),

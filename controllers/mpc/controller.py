@@ -325,7 +325,7 @@ def make_mpc(setup: StrategySetup) -> MpcDamperController:
     from seacd_drake.analysis.linearization import NotLinearizableError
 
     scenario = setup.scenario
-    config = getattr(scenario, "mpc", None)
+    config = scenario.mpc
     if scenario.kind not in PREDICTION_MODELS:
         raise NotLinearizableError(
             f"strategy 'mpc' has no prediction model for scenario {scenario.kind!r} "
@@ -368,5 +368,5 @@ def make_mpc(setup: StrategySetup) -> MpcDamperController:
     p = setup.params
     fallback = FallbackLaw(p.hold_window, setup.move_start + p.arm_delay)
     motion = setup.motion if config.preview else None
-    qp = wrap_qp_faults(qp, getattr(scenario, "faults", None))  # a selected QP fault
+    qp = wrap_qp_faults(qp, scenario.faults)  # a selected QP fault
     return MpcDamperController(model, damper, qp, window, fallback, motion)

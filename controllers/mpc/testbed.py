@@ -58,6 +58,7 @@ from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import advance_sampled_window
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.faults import wrap_qp_faults
 from seacd_drake.systems.motion import PiecewiseLinearMotion
 
@@ -221,7 +222,7 @@ class TestbedMpcController(LeafSystem):
 
 # ---------------------------------------------------------------- factory
 
-def _servo_model(scenario: Any) -> Any:
+def _servo_model(scenario: Scenario) -> Any:
     """The scenario the servo-lag model is read from: the scenario itself, or
     (``servo_model = datasheet``) with the servo's data-sheet travel time
     and dead time (the :class:`ServoConfig` defaults) in place of its own."""
@@ -270,7 +271,7 @@ def make_testbed_mpc(setup: StrategySetup) -> TestbedMpcController:
     window = EffortWindow(setup.move_start, scenario.simulation.metrics_window, budget)
     p = setup.params
     fallback = FallbackLaw(p.hold_window, setup.move_start + p.arm_delay)
-    qp = wrap_qp_faults(qp, getattr(scenario, "faults", None))
+    qp = wrap_qp_faults(qp, scenario.faults)
     return TestbedMpcController(
         model, qp, gain, pid, setup.motion, config.preview, setup.command_high, window,
         fallback, math.radians(p.crossing_hysteresis_deg))

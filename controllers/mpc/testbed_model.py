@@ -40,11 +40,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from seacd_drake.controllers.mpc.model import zero_order_hold
 from seacd_drake.controllers.mpc.testbed_kernels import follow_kernel, rollout_kernel
+
+from seacd_drake.scenarios.base import Scenario
 
 DEG = 180.0 / math.pi
 #: modes of a step: slipping with ``edot`` > 0 / < 0, stuck
@@ -63,7 +64,7 @@ class ServoLag:
     delay_ticks: int
 
     @classmethod
-    def of_scenario(cls, scenario: Any, period: float) -> ServoLag:
+    def of_scenario(cls, scenario: Scenario, period: float) -> ServoLag:
         servo = scenario.servo
         frame_ticks = max(1, round(servo.servo_frame_period / period))
         dead_frames = round(servo.servo_dead_time / servo.servo_frame_period)
@@ -102,7 +103,7 @@ class TestbedPrediction:
 
     num_states = 6
 
-    def __init__(self, scenario: Any, period: float, Jl: float | None = None,
+    def __init__(self, scenario: Scenario, period: float, Jl: float | None = None,
                  k: float | None = None, kick_margin: bool = False) -> None:
         """The model of ``scenario``'s test bed; ``Jl`` and ``k`` given: the
         prediction's own arm inertia and spring rate (a controller designed

@@ -45,6 +45,7 @@ import numpy as np
 from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from pydrake.systems.primitives import Linearize
 
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.dampers import DamperLaw, ViscousDamper
 from seacd_drake.systems.plant import SeaPlant
 
@@ -118,7 +119,7 @@ class LevelAnalysis:
 # ---------------------------------------------------------------- plant
 
 
-def linearization_obstacle(scenario: Any) -> str | None:
+def linearization_obstacle(scenario: Scenario) -> str | None:
     """Why ``scenario`` cannot be linearized in slip, or None if it can.
 
     The scenario may say it itself (:meth:`Scenario.linearization_obstacle`);
@@ -159,7 +160,7 @@ def _find_field(obj: Any, name: str, depth: int = 3) -> float | None:
     return None
 
 
-def damping_levels(scenario: Any) -> list[float]:
+def damping_levels(scenario: Scenario) -> list[float]:
     """Viscous coefficients in slip at the released and the damping command.
 
     Viscous damper: ``[b0, b0 + b_high]``; MR: the viscous term alone (the same
@@ -174,7 +175,7 @@ def damping_levels(scenario: Any) -> list[float]:
     return levels
 
 
-def bode_levels(scenario: Any) -> list[float]:
+def bode_levels(scenario: Scenario) -> list[float]:
     """Damping levels of the Bode figure: the scenario's, plus the thesis'
     strong-damper cases where the damper can reach any coefficient."""
     levels = damping_levels(scenario)
@@ -241,7 +242,7 @@ def linearize(plant, context, input_port, output_port) -> LinearModel:
     return LinearModel(xdot[:, :n], xdot[:, n:], y[:, :n], y[:, n:])
 
 
-def bare_plant(scenario: Any):
+def bare_plant(scenario: Scenario):
     """The scenario's prescribed-motion ``SeaPlant`` without energy counters."""
     reason = linearization_obstacle(scenario)
     if reason:
@@ -299,7 +300,7 @@ def analyze_level(plant, damping: float) -> LevelAnalysis:
 class Analysis:
     """Linear analysis of one scenario (see module doc)."""
 
-    scenario: Any
+    scenario: Scenario
     levels: list[LevelAnalysis]
     bode: list[LevelAnalysis]
 
@@ -330,7 +331,7 @@ class Analysis:
         }
 
 
-def analyze(scenario: Any) -> Analysis:
+def analyze(scenario: Scenario) -> Analysis:
     """Linearize ``scenario``'s plant at each damping level; NotLinearizableError if it
     cannot be."""
     plant = bare_plant(scenario)

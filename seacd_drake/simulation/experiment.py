@@ -26,6 +26,7 @@ from pydrake.systems.analysis import (
 from seacd_drake.controllers import resolve_strategy
 from seacd_drake.diagrams import BuiltDiagram, build
 from seacd_drake.scenarios import validate
+from seacd_drake.scenarios.base import Scenario
 from seacd_drake.simulation.isolation import (
     Monitor,
     WitnessStepLimiter,
@@ -41,7 +42,7 @@ from seacd_drake.systems.recording import Trace
 class RunResult:
     """Everything one run produced."""
 
-    scenario: Any
+    scenario: Scenario
     strategy: str
     built: BuiltDiagram
     trace: Trace
@@ -64,7 +65,7 @@ class RunResult:
         return out
 
 
-def make_simulator(built: BuiltDiagram, scenario: Any,
+def make_simulator(built: BuiltDiagram, scenario: Scenario,
                    monitors: Sequence[Monitor] = ()) -> Simulator:
     """A simulator with the scenario's integrator; accuracy set on both the
     integrator (error control) and the root context (witness isolation).
@@ -92,7 +93,7 @@ def make_simulator(built: BuiltDiagram, scenario: Any,
     return simulator
 
 
-def simulate(scenario: Any, strategy: str) -> RunResult:
+def simulate(scenario: Scenario, strategy: str) -> RunResult:
     """Build and run ``scenario`` with ``strategy``; never raises for a
     failure inside the simulation (see :attr:`RunResult.status`).
 
