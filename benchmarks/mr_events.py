@@ -18,7 +18,6 @@ import statistics
 from collections import Counter
 
 from seacd_drake.controllers.switching import BangBangDamperController
-
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.crossings import ErrorCrossingDetector

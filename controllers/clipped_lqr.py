@@ -24,7 +24,6 @@ from typing import NamedTuple
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
-from seacd_drake.controllers.strategy_setup import StrategySetup
 
 from seacd_drake.analysis.linearization import (
     bare_plant,
@@ -32,6 +31,7 @@ from seacd_drake.analysis.linearization import (
     linearize,
     operating_point,
 )
+from seacd_drake.controllers.strategy_setup import StrategySetup
 from seacd_drake.scenarios.lqr_config import LqrConfig
 from seacd_drake.systems.dampers import DamperLaw
 from seacd_drake.systems.signals import ArmMotorError

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
+
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
 

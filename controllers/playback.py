@@ -13,6 +13,7 @@ from contextlib import contextmanager
 
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem, State
+
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
 

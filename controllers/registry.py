@@ -37,10 +37,10 @@ from types import ModuleType
 from typing import Protocol
 
 from pydrake.systems.framework import LeafSystem, System
+
 from seacd_drake.controllers.constant import make_locked, make_passive
 from seacd_drake.controllers.strategy_setup import StrategySetup
 from seacd_drake.controllers.switching import make_bang_bang, make_trajectory_aware
-
 from seacd_drake.entry_points import first_line, plugin_entry_points
 
 #: entry-point group of third-party strategies

@@ -32,9 +32,9 @@ from pydrake.systems.framework import (
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
 from seacd_drake.controllers.strategy_setup import StrategySetup
-
 from seacd_drake.systems.crossings import ErrorCrossingDetector
 from seacd_drake.systems.signals import ArmMotorError
 

@@ -17,7 +17,6 @@ from seacd_drake.diagrams.built import BuiltDiagram
 from seacd_drake.diagrams.impact import build_impact
 from seacd_drake.diagrams.prescribed import build_prescribed
 from seacd_drake.diagrams.testbed import build_testbed
-
 from seacd_drake.scenarios.base import Scenario
 
 BUILDERS: dict[str, Callable[[Any, str], BuiltDiagram]] = {

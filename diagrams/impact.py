@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, OutputPort
+
 from seacd_drake.diagrams.built import BuiltDiagram
 from seacd_drake.diagrams.prescribed import LoadWiring, build_prescribed
-
 from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.contact import CONTACT_COLUMNS, CollisionReflex, ObstacleContact
 

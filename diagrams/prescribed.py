@@ -22,9 +22,9 @@ from pydrake.systems.primitives import (
     FirstOrderLowPassFilter,
     Multiplexer,
 )
+
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
-
 from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.faults import insert_command_faults
 from seacd_drake.systems.motion import PrescribedMotorMotion

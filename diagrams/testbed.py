@@ -37,10 +37,10 @@ import math
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
+
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
-
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
 from seacd_drake.scenarios.base import Scenario

@@ -8,9 +8,9 @@ import sys
 
 import pytest
 from pydrake.systems.framework import BasicVector, LeafSystem
-from seacd_drake.controllers import STRATEGIES
 
 from seacd_drake.cli.main import main
+from seacd_drake.controllers import STRATEGIES
 from seacd_drake.report.tables import mark_best
 from seacd_drake.studies import bench
 

@@ -13,9 +13,9 @@ from importlib.metadata import version
 
 import pytest
 from seacd_cli import run_cli, seacd_command
-from seacd_drake.controllers import STRATEGIES
 
 from seacd_drake.cli.main import COMMANDS, configure_logging, main, make_parser
+from seacd_drake.controllers import STRATEGIES
 from seacd_drake.scenarios import SCENARIOS, field_index, scenario_class
 from seacd_drake.scenarios.config import describe_range, get_value
 

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
-from seacd_drake.controllers.clipped_lqr import lqr_gain, semi_active_command
 
 from seacd_drake.cli.main import main
+from seacd_drake.controllers.clipped_lqr import lqr_gain, semi_active_command
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.scenarios.lqr_config import LqrConfig
 from seacd_drake.systems.dampers import MrDamper, ViscousDamper

@@ -17,8 +17,8 @@ import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, Multiplexer
-from seacd_drake.controllers.switching import BangBangDamperController
 
+from seacd_drake.controllers.switching import BangBangDamperController
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.simulation.isolation import WitnessStepLimiter, stop_sources

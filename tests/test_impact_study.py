@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from seacd_drake.controllers import STRATEGIES
-
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.studies.reproduce import STUDIES
 from seacd_drake.studies.reproduce.impact import CASES, EXTRA_ROWS, _section, rows_plan

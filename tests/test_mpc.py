@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from scipy.signal import cont2discrete
+
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.mpc.model import (
     DamperRange,
@@ -15,7 +16,6 @@ from seacd_drake.controllers.mpc.model import (
     zero_order_hold,
 )
 from seacd_drake.controllers.mpc.qp import DamperTorqueQp, QpWeights, SolverSettings
-
 from seacd_drake.scenarios import IdealScenario, field_index, make_scenario
 from seacd_drake.scenarios.base import Scenario
 from seacd_drake.simulation.experiment import simulate

@@ -11,10 +11,10 @@ import clarabel
 import numpy as np
 import pytest
 import scipy.sparse as sp
+
 from seacd_drake.controllers.mpc import kernels as mpc_kernels
 from seacd_drake.controllers.mpc.model import DamperRange, prescribed_prediction
 from seacd_drake.controllers.mpc.qp import DamperTorqueQp, QpWeights, SolverSettings
-
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.studies.qp_recording import record_mpc_run, split_rows

@@ -20,9 +20,9 @@ import math
 import numpy as np
 import pytest
 from seacd_cli import run_cli
-from seacd_drake.diagrams import build
 
 from seacd_drake.analysis.closed_form import solve_scenario
+from seacd_drake.diagrams import build
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.simulation.stiffness import (

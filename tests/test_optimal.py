@@ -7,8 +7,8 @@ import itertools
 
 import numpy as np
 import pytest
-from seacd_drake.controllers.playback import registered_strategy, schedule_factory
 
+from seacd_drake.controllers.playback import registered_strategy, schedule_factory
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.studies import optimal as opt

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from seacd_drake.controllers import STRATEGIES, StrategySpecError, registry, resolve_strategy
 
 from seacd_drake.cli.main import main
+from seacd_drake.controllers import STRATEGIES, StrategySpecError, registry, resolve_strategy
 from seacd_drake.scenarios import SCENARIOS, make_scenario, register
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.recording import STEP_START

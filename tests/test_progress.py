@@ -12,9 +12,9 @@ import sys
 
 import pytest
 from seacd_cli import run_cli, seacd_command
-from seacd_drake.controllers import STRATEGIES
 
 from seacd_drake.cli.main import main
+from seacd_drake.controllers import STRATEGIES
 from seacd_drake.report import progress
 from seacd_drake.report.progress import ProgressBar, estimate_s, format_duration
 from seacd_drake.scenarios import SCENARIOS

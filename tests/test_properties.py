@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
-from seacd_drake.controllers import STRATEGIES
 
+from seacd_drake.controllers import STRATEGIES
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.recording import STEP_END

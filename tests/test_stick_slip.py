@@ -39,8 +39,8 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.linalg import expm
 from scipy.optimize import brentq
-from seacd_drake.controllers.switching import BangBangDamperController
 
+from seacd_drake.controllers.switching import BangBangDamperController
 from seacd_drake.metrics.trace import DenseTrace
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.scenarios.mr import MrScenario

@@ -7,8 +7,8 @@ import sys
 
 import numpy as np
 import pytest
-from seacd_drake.controllers import STRATEGIES
 
+from seacd_drake.controllers import STRATEGIES
 from seacd_drake.report import bench_plots
 from seacd_drake.report.plots import same_as
 from seacd_drake.report.styles import STRATEGY_STYLES, strategy_style, styles_for

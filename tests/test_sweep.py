@@ -218,6 +218,7 @@ def test_an_existing_dask_cluster_by_address_gives_the_same_rows(tmp_path):
 
 def test_a_pair_the_builder_rejects_is_a_skipped_row(tmp_path, monkeypatch):
     from pydrake.systems.framework import BasicVector, LeafSystem
+
     from seacd_drake.controllers import STRATEGIES
 
     class ReadsUnknown(LeafSystem):

@@ -16,9 +16,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
+
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
-
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.scenarios import ConfigError, make_scenario
 from seacd_drake.systems.encoders import QuantizedEncoder, quantize

@@ -13,6 +13,7 @@ import scipy.sparse as sp
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.mpc import testbed as testbed_mpc
 from seacd_drake.controllers.mpc.controller import MpcDamperController
@@ -21,7 +22,6 @@ from seacd_drake.controllers.mpc.servo_qp import LeverQp, LeverWeights
 from seacd_drake.controllers.mpc.testbed_model import DEG, ServoLag
 from seacd_drake.controllers.mpc.testbed_model import TestbedPrediction as Prediction
 from seacd_drake.controllers.pid import DiscretePid
-
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion, ramp_move

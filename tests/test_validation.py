@@ -13,10 +13,10 @@ import re
 
 import pytest
 from seacd_cli import run_cli
-from seacd_drake.controllers import STRATEGIES
-from seacd_drake.diagrams import build
 
 from seacd_drake.analysis.linearization import NotLinearizableError
+from seacd_drake.controllers import STRATEGIES
+from seacd_drake.diagrams import build
 from seacd_drake.scenarios import (
     SCENARIOS,
     ConfigError,

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+
 from seacd_drake.controllers.mpc.model import (
     DamperRange,
     LinearPrediction,
@@ -55,7 +56,6 @@ from seacd_drake.controllers.mpc.model import (
 from seacd_drake.controllers.mpc.qp import DamperTorqueQp, QpWeights, SolverSettings
 from seacd_drake.controllers.mpc.statistics import SolveStatistics
 from seacd_drake.controllers.strategy_setup import StrategySetup
-
 from seacd_drake.systems.faults import wrap_qp_faults
 from seacd_drake.systems.motion import PiecewiseLinearMotion
 from seacd_drake.systems.signals import ArmMotorError, MotorMotion

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg.lapack import dtrtrs as _trtrs
+
 from seacd_drake.controllers.mpc.model import DamperRange, LinearPrediction
 
 #: OSQP's infinity; bounds at or beyond it are absent

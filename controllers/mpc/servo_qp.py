@@ -67,6 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import solve_discrete_lyapunov
+
 from seacd_drake.controllers.mpc.qp import (
     ACCEPT_RESIDUAL,
     OSQP_INFINITY,

@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from scipy.linalg import solve_discrete_are
+
 from seacd_drake.controllers.mpc.controller import EffortWindow, FallbackLaw
 from seacd_drake.controllers.mpc.qp import SolverSettings
 from seacd_drake.controllers.mpc.servo_qp import LeverQp, LeverWeights
@@ -57,7 +58,6 @@ from seacd_drake.controllers.mpc.testbed_model import DEG, ServoLag, TestbedPred
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import advance_sampled_window
 from seacd_drake.controllers.strategy_setup import StrategySetup
-
 from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.faults import wrap_qp_faults
 from seacd_drake.systems.motion import PiecewiseLinearMotion

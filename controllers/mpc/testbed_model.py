@@ -42,9 +42,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from seacd_drake.controllers.mpc.model import zero_order_hold
 from seacd_drake.controllers.mpc.testbed_kernels import follow_kernel, rollout_kernel
-
 from seacd_drake.scenarios.base import Scenario
 
 DEG = 180.0 / math.pi

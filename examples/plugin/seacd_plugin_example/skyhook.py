@@ -22,6 +22,7 @@ also runs unpackaged: ``--strategy path/to/skyhook.py:make_skyhook``.
 from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
 from seacd_drake.controllers import StrategySetup
 
 #: sample period of the law, s
