@@ -77,8 +77,16 @@ def scipy_bang_bang(scenario, rtol: float, atol: float):
         if window_end > t:
             stops.append(window_end)
         t_stop = min(stops)
-        sol = solve_ivp(rhs, (t, t_stop), y, method="RK45", rtol=rtol, atol=atol,
-                        events=[crossing if armed else rearm], args=(wm, b))
+        sol = solve_ivp(
+            rhs,
+            (t, t_stop),
+            y,
+            method="RK45",
+            rtol=rtol,
+            atol=atol,
+            events=[crossing if armed else rearm],
+            args=(wm, b),
+        )
         nfev += sol.nfev
         ts.extend(sol.t[1:])
         es.extend(sol.y[0, 1:])
@@ -131,16 +139,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--set", dest="overrides", action="append", default=[])
-    parser.add_argument("--rtol", type=float, default=1e-7,
-                        help="scipy relative tolerance (default: matches Drake's accuracy)")
+    parser.add_argument(
+        "--rtol",
+        type=float,
+        default=1e-7,
+        help="scipy relative tolerance (default: matches Drake's accuracy)",
+    )
     parser.add_argument("--atol", type=float, default=1e-9, help="scipy absolute tolerance")
     args = parser.parse_args(argv)
 
     scenario = make_scenario("ideal", overrides=args.overrides)
     exact = solve_scenario(scenario, "bang-bang")
     threshold = math.radians(scenario.control.crossing_hysteresis_deg)
-    valid_until = exact.ambiguous_rearm_time(threshold, scenario.simulation.max_step,
-                                             scenario.move.move_start)
+    valid_until = exact.ambiguous_rearm_time(
+        threshold, scenario.simulation.max_step, scenario.move.move_start
+    )
 
     settings = [(args.rtol, args.atol), (10 * args.rtol, 10 * args.atol)]
     drake_walls, scipy_walls = [], {tol: [] for tol in settings}
@@ -156,29 +169,41 @@ def main(argv=None) -> int:
     d_med = statistics.median(drake_walls)
     sim = scenario.simulation
 
-    print(f"ideal bang-bang, {sim.duration:g} s simulated, median of {args.repeats}; "
-          f"accuracy vs exact over t < {valid_until:.3f} s")
+    print(
+        f"ideal bang-bang, {sim.duration:g} s simulated, median of {args.repeats}; "
+        f"accuracy vs exact over t < {valid_until:.3f} s"
+    )
     print()
-    print("| solver | settings | wall (s) | derivative evals | max abs e error (rad) "
-          "| max crossing error (s) |")
+    print(
+        "| solver | settings | wall (s) | derivative evals | max abs e error (rad) "
+        "| max crossing error (s) |"
+    )
     print("|---|---|---|---|---|---|")
     scheme = drake_run.stats["integrator"]
-    print(f"| Drake | {scheme}, accuracy {sim.accuracy:g}, max step {sim.max_step:g} "
-          f"| {d_med:.4f} | {drake_run.stats['derivative_evaluations']} | {d_acc[0]:.2e} "
-          f"| {d_acc[1]:.2e} |")
+    print(
+        f"| Drake | {scheme}, accuracy {sim.accuracy:g}, max step {sim.max_step:g} "
+        f"| {d_med:.4f} | {drake_run.stats['derivative_evaluations']} | {d_acc[0]:.2e} "
+        f"| {d_acc[1]:.2e} |"
+    )
     for rtol, atol in settings:
         t, e, crossings, _, nfev = scipy_out[(rtol, atol)]
         s_acc = accuracy(exact, t, e, crossings, valid_until)
         s_med = statistics.median(scipy_walls[(rtol, atol)])
-        print(f"| scipy solve_ivp | RK45, rtol {rtol:g}, atol {atol:g} | {s_med:.4f} "
-              f"| {nfev} | {s_acc[0]:.2e} | {s_acc[1]:.2e} |")
+        print(
+            f"| scipy solve_ivp | RK45, rtol {rtol:g}, atol {atol:g} | {s_med:.4f} "
+            f"| {nfev} | {s_acc[0]:.2e} | {s_acc[1]:.2e} |"
+        )
     print()
     s_med = statistics.median(scipy_walls[settings[0]])
-    print(f"Drake / scipy (rtol {settings[0][0]:g}: max e error no larger than Drake's) "
-          f"wall ratio: {d_med / s_med:.2f} (target <= 1.5)")
+    print(
+        f"Drake / scipy (rtol {settings[0][0]:g}: max e error no larger than Drake's) "
+        f"wall ratio: {d_med / s_med:.2f} (target <= 1.5)"
+    )
     wall = seacd_run_wall(max(3, args.repeats // 2), args.overrides)
-    print(f"`seacd run --strategy bang-bang --json` wall, import included: {wall:.3f} s "
-          "(median, target well under 2 s)")
+    print(
+        f"`seacd run --strategy bang-bang --json` wall, import included: {wall:.3f} s "
+        "(median, target well under 2 s)"
+    )
     return 0
 
 

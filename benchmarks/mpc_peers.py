@@ -89,12 +89,19 @@ def peer_daqp_model(H, A):
 
     N, m = H.shape[0], A.shape[0]
     model = daqp.Model()
-    model.setup(H, np.zeros(N), np.ascontiguousarray(A[N:]), np.full(m, INF),
-                np.full(m, -INF), np.zeros(m, dtype=np.int32))
+    model.setup(
+        H,
+        np.zeros(N),
+        np.ascontiguousarray(A[N:]),
+        np.full(m, INF),
+        np.full(m, -INF),
+        np.zeros(m, dtype=np.int32),
+    )
 
     def solve(qp):
         model.update(f=qp.q, bupper=qp.u, blower=qp.l)
         return model.solve()[0]
+
     return solve
 
 
@@ -107,6 +114,7 @@ def peer_daqp_cold(H, A):
     def solve(qp):
         sense = np.zeros(qp.u.size, dtype=np.int32)
         return daqp.solve(H, qp.q, Ag, qp.u, qp.l, sense)[0]
+
     return solve
 
 
@@ -116,13 +124,24 @@ def peer_osqp(H, A):
 
     N, m = H.shape[0], A.shape[0]
     solver = osqp.OSQP()
-    solver.setup(P=sp.csc_matrix(np.triu(H)), q=np.zeros(N), A=sp.csc_matrix(A),
-                 l=np.full(m, -INF), u=np.full(m, INF), verbose=False, warm_starting=True,
-                 polishing=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000)
+    solver.setup(
+        P=sp.csc_matrix(np.triu(H)),
+        q=np.zeros(N),
+        A=sp.csc_matrix(A),
+        l=np.full(m, -INF),
+        u=np.full(m, INF),
+        verbose=False,
+        warm_starting=True,
+        polishing=False,
+        eps_abs=1e-6,
+        eps_rel=1e-6,
+        max_iter=20000,
+    )
 
     def solve(qp):
         solver.update(q=qp.q, l=qp.l, u=qp.u)
         return solver.solve().x.copy()
+
     return solve
 
 
@@ -137,14 +156,14 @@ def peer_proxsuite(H, A):
         if state["qp"] is None:
             p = proxsuite.proxqp.dense.QP(N, 0, m)
             p.settings.eps_abs = 1e-9
-            p.settings.initial_guess = (
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT)
+            p.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             p.init(H, qp.q, None, None, A, l, u)
             state["qp"] = p
         else:
             state["qp"].update(g=qp.q, l=l, u=u)
         state["qp"].solve()
         return np.array(state["qp"].results.x)
+
     return solve
 
 
@@ -161,10 +180,10 @@ def peer_piqp(H, A):
         rows = N + np.flatnonzero(np.isfinite(l[N:]) | np.isfinite(u[N:]))
         s = piqp.DenseSolver()
         s.settings.verbose = False
-        s.setup(P, qp.q, None, None, np.asfortranarray(A[rows]), l[rows], u[rows],
-                l[:N], u[:N])
+        s.setup(P, qp.q, None, None, np.asfortranarray(A[rows]), l[rows], u[rows], l[:N], u[:N])
         s.solve()
         return np.array(s.result.x)
+
     return solve
 
 
@@ -182,6 +201,7 @@ def peer_clarabel(H, A):
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         return np.array(clarabel.DefaultSolver(P, qp.q, M, b, cones, settings).solve().x)
+
     return solve
 
 
@@ -190,20 +210,35 @@ def peer_qpoases(H, A):
 
     N = H.shape[0]
     Ag = A[N:]
-    solver = casadi.conic("qp", "qpoases", {"h": casadi.DM(H).sparsity(),
-                                            "a": casadi.DM(Ag).sparsity()},
-                          {"printLevel": "none", "error_on_fail": False})
+    solver = casadi.conic(
+        "qp",
+        "qpoases",
+        {"h": casadi.DM(H).sparsity(), "a": casadi.DM(Ag).sparsity()},
+        {"printLevel": "none", "error_on_fail": False},
+    )
     Hd, Ad = casadi.DM(H), casadi.DM(Ag)
     state = {"x": np.zeros(N), "lam_x": np.zeros(N), "lam_a": np.zeros(Ag.shape[0])}
 
     def solve(qp):
         l, u = _finite(qp.l), _finite(qp.u)
-        out = solver(h=Hd, g=qp.q, a=Ad, lbx=l[:N], ubx=u[:N], lba=l[N:], uba=u[N:],
-                     x0=state["x"], lam_x0=state["lam_x"], lam_a0=state["lam_a"])
+        out = solver(
+            h=Hd,
+            g=qp.q,
+            a=Ad,
+            lbx=l[:N],
+            ubx=u[:N],
+            lba=l[N:],
+            uba=u[N:],
+            x0=state["x"],
+            lam_x0=state["lam_x"],
+            lam_a0=state["lam_a"],
+        )
         x = np.array(out["x"]).ravel()
-        state.update(x=x, lam_x=np.array(out["lam_x"]).ravel(),
-                     lam_a=np.array(out["lam_a"]).ravel())
+        state.update(
+            x=x, lam_x=np.array(out["lam_x"]).ravel(), lam_a=np.array(out["lam_a"]).ravel()
+        )
         return x
+
     return solve
 
 
@@ -247,13 +282,18 @@ def run_peers(recording: MpcRecording, passes: int) -> list[tuple[str, float, fl
                 start = time.perf_counter()
                 x = solve(qp)
                 times.append(time.perf_counter() - start)
-                worst = max(worst, abs(float(x[0]) - float(qp.x[0])) * qp.unit
-                            if np.all(np.isfinite(x)) else math.inf)
+                worst = max(
+                    worst,
+                    abs(float(x[0]) - float(qp.x[0])) * qp.unit
+                    if np.all(np.isfinite(x))
+                    else math.inf,
+                )
         rows.append((name, *_stats(times), worst))
     return rows
 
 
 # ---------------------------------------------------------------- do-mpc
+
 
 def _ideal_mpc():
     """The ideal scenario's MPC controller (as ``seacd run`` builds it)."""
@@ -261,8 +301,15 @@ def _ideal_mpc():
 
     scenario = make_scenario("ideal")
     low, high = scenario.command_range()
-    setup = StrategySetup(scenario.damper_law(), low, high, scenario.move.motion(),
-                          scenario.move.move_start, scenario.control, scenario)
+    setup = StrategySetup(
+        scenario.damper_law(),
+        low,
+        high,
+        scenario.move.motion(),
+        scenario.move.move_start,
+        scenario.control,
+        scenario,
+    )
     return scenario, make_strategy("mpc", setup)
 
 
@@ -286,7 +333,7 @@ def compare_do_mpc(steps: int) -> None:
 
     def horizon(k: int) -> np.ndarray:
         w = np.zeros((N, model.num_inputs))
-        w[:, col] = wm[k:k + N]
+        w[:, col] = wm[k : k + N]
         return w
 
     def closed_loop(step: Callable[[int, np.ndarray], float]) -> tuple[list[float], float]:
@@ -309,8 +356,10 @@ def compare_do_mpc(steps: int) -> None:
     qp.reset_warm_start()
     ours, our_cost = closed_loop(project_step)
     our_med, our_p99 = _stats(ours)
-    print(f"   project solve(): median {our_med:.1f} µs, p99 {our_p99:.1f} µs; "
-          f"closed-loop cost {our_cost:.4f} deg²·s")
+    print(
+        f"   project solve(): median {our_med:.1f} µs, p99 {our_p99:.1f} µs; "
+        f"closed-loop cost {our_cost:.4f} deg²·s"
+    )
     if not (_installed("do_mpc") and _installed("casadi")):
         print("   do-mpc: skipped (do-mpc or casadi is not installed; pip install '.[bench]')")
         return
@@ -339,7 +388,7 @@ def compare_do_mpc(steps: int) -> None:
     mpc.set_objective(lterm=dt * q_error * x[0] ** 2, mterm=casadi.bilin(casadi.DM(P), x, x))
     mpc.set_rterm(v=0.0)
     mpc.set_nl_cons("passive", -v * ebar, ub=0.0)
-    mpc.set_nl_cons("range", v ** 2 - dC ** 2 * ebar ** 2, ub=0.0)
+    mpc.set_nl_cons("range", v**2 - dC**2 * ebar**2, ub=0.0)
     template = mpc.get_tvp_template()
     clock = {"k": 0}
 
@@ -347,6 +396,7 @@ def compare_do_mpc(steps: int) -> None:
         for i in range(N + 1):
             template["_tvp", i, "wm"] = wm[min(clock["k"] + i, wm.size - 1)]
         return template
+
     mpc.set_tvp_fun(tvp)
     mpc.setup()
     mpc.x0 = np.zeros(2)
@@ -358,10 +408,11 @@ def compare_do_mpc(steps: int) -> None:
 
     theirs, their_cost = closed_loop(do_mpc_step)
     med, p99 = _stats(theirs)
-    print(f"   do-mpc make_step (IPOPT): median {med:.1f} µs, p99 {p99:.1f} µs; "
-          f"closed-loop cost {their_cost:.4f} deg²·s")
-    print(f"   project is {med / our_med:.0f}x faster per step (median; p99 "
-          f"{p99 / our_p99:.0f}x)")
+    print(
+        f"   do-mpc make_step (IPOPT): median {med:.1f} µs, p99 {p99:.1f} µs; "
+        f"closed-loop cost {their_cost:.4f} deg²·s"
+    )
+    print(f"   project is {med / our_med:.0f}x faster per step (median; p99 {p99 / our_p99:.0f}x)")
 
 
 def compare_closed_loop(duration: float, runs: int) -> None:
@@ -370,21 +421,28 @@ def compare_closed_loop(duration: float, runs: int) -> None:
     (median over the runs of each run's median and p99)."""
     from seacd_drake.simulation.experiment import simulate
 
-    keys = ("mpc_solve_us_median", "mpc_solve_us_p99", "mpc_solve_cpu_us_median",
-            "mpc_solve_cpu_us_p99")
+    keys = (
+        "mpc_solve_us_median",
+        "mpc_solve_us_p99",
+        "mpc_solve_cpu_us_median",
+        "mpc_solve_cpu_us_p99",
+    )
     figures: dict[str, list[list[float]]] = {"daqp-direct": [], "osqp": []}
     for _ in range(runs):
         for backend, rows in figures.items():
-            scenario = make_scenario("ideal", overrides=[f"duration={duration:g}",
-                                                         f"qp_solver={backend}"])
+            scenario = make_scenario(
+                "ideal", overrides=[f"duration={duration:g}", f"qp_solver={backend}"]
+            )
             summary = simulate(scenario, "mpc").summary()
             rows.append([summary[k] for k in keys] + [summary["sim_wall_s"]])
     base = np.median(np.array(figures["osqp"]), axis=0)
     for backend, rows in figures.items():
         med = np.median(np.array(rows), axis=0)
-        print(f"   qp_solver={backend:12s} update+solve wall median {med[0]:6.1f} µs, p99 "
-              f"{med[1]:7.1f} µs; CPU median {med[2]:6.1f} µs, p99 {med[3]:7.1f} µs; "
-              f"sim wall {med[4]:.2f} s  (median / osqp's: {med[0] / base[0]:.2f})")
+        print(
+            f"   qp_solver={backend:12s} update+solve wall median {med[0]:6.1f} µs, p99 "
+            f"{med[1]:7.1f} µs; CPU median {med[2]:6.1f} µs, p99 {med[3]:7.1f} µs; "
+            f"sim wall {med[4]:.2f} s  (median / osqp's: {med[0] / base[0]:.2f})"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -392,34 +450,47 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=20.0, help="ideal run, s")
     parser.add_argument("--passes", type=int, default=3, help="replays of the QPs")
     parser.add_argument("--steps", type=int, default=200, help="do-mpc closed-loop steps")
-    parser.add_argument("--runs", type=int, default=3,
-                        help="closed-loop runs per backend (0: skip that part)")
+    parser.add_argument(
+        "--runs", type=int, default=3, help="closed-loop runs per backend (0: skip that part)"
+    )
     args = parser.parse_args(argv)
     if not (args.duration > 1.0 and args.passes >= 1 and args.steps >= 1 and args.runs >= 0):
-        print("mpc_peers: --duration must be > 1 s, --passes >= 1, --steps >= 1, "
-              "--runs >= 0", file=sys.stderr)
+        print(
+            "mpc_peers: --duration must be > 1 s, --passes >= 1, --steps >= 1, --runs >= 0",
+            file=sys.stderr,
+        )
         return 2
     import os
 
     if args.runs:
-        print(f"== closed loop: {args.duration:g} s ideal run, MPC at 1 kHz, N = 40, "
-              f"{args.runs} runs per backend alternated (machine load "
-              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+        print(
+            f"== closed loop: {args.duration:g} s ideal run, MPC at 1 kHz, N = 40, "
+            f"{args.runs} runs per backend alternated (machine load "
+            f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
+        )
         compare_closed_loop(args.duration, args.runs)
-    print(f"== ideal MPC QPs, {args.duration:g} s run, N = 40 (machine load "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    print(
+        f"== ideal MPC QPs, {args.duration:g} s run, N = 40 (machine load "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
+    )
     sets = [f"duration={args.duration:g}"]
     default = record_mpc_run(make_scenario("ideal", overrides=sets))
     osqp = record_mpc_run(make_scenario("ideal", overrides=[*sets, "qp_solver=osqp"]))
-    print(f"   recorded {len(default.solves)} solving periods, {len(default.qps)} QPs "
-          f"(run: update+solve median {default.summary['mpc_solve_us_median']:.1f} µs)")
+    print(
+        f"   recorded {len(default.solves)} solving periods, {len(default.qps)} QPs "
+        f"(run: update+solve median {default.summary['mpc_solve_us_median']:.1f} µs)"
+    )
     ours = _stats(replay_project(default, args.passes))
     before = _stats(replay_project(osqp, args.passes))
-    rows = [("project solve(), daqp-direct (default)", *ours, 0.0),
-            ("project solve(), qp_solver=osqp", *before, math.nan)]
+    rows = [
+        ("project solve(), daqp-direct (default)", *ours, 0.0),
+        ("project solve(), qp_solver=osqp", *before, math.nan),
+    ]
     rows += run_peers(default, args.passes)
-    print(f"   {'solver':46s} {'median µs':>10s} {'p99 µs':>9s} {'/ project':>10s} "
-          f"{'max |dv0| N·m':>14s}")
+    print(
+        f"   {'solver':46s} {'median µs':>10s} {'p99 µs':>9s} {'/ project':>10s} "
+        f"{'max |dv0| N·m':>14s}"
+    )
     for name, med, p99, worst in rows:
         print(f"   {name:46s} {med:10.1f} {p99:9.1f} {med / ours[0]:10.2f} {worst:14.2e}")
     print(f"== the same MPC in do-mpc, {args.steps} steps from the move's start")

@@ -44,8 +44,9 @@ def main() -> None:
     args = parser.parse_args()
     _counting(SeaPlant, "_on_relative_stop", "plant: relative motion stops")
     _counting(SeaPlant, "_on_breakaway", "plant: breakaway")
-    _counting(ErrorCrossingDetector, "_on_crossing",
-              "crossing of e (each detector: recorder, controller)")
+    _counting(
+        ErrorCrossingDetector, "_on_crossing", "crossing of e (each detector: recorder, controller)"
+    )
     _counting(BangBangDamperController, "_on_window_end", "hold window ends")
     overrides = ["duration=10", "yield_stress_on=10000", *args.overrides]
     scenario = make_scenario("mr", overrides=overrides)
@@ -57,15 +58,19 @@ def main() -> None:
         runs.append((run, dict(COUNTS)))
     run, counts = runs[-1]
     print(f"mr {args.strategy}, {' '.join(overrides)}: status {run.status}")
-    print(f"  sim wall (AdvanceTo), median of {args.repeats}: {statistics.median(walls):.3f} s "
-          f"(min {min(walls):.3f}, max {max(walls):.3f})")
+    print(
+        f"  sim wall (AdvanceTo), median of {args.repeats}: {statistics.median(walls):.3f} s "
+        f"(min {min(walls):.3f}, max {max(walls):.3f})"
+    )
     for key in ("integrator_steps", "derivative_evaluations", "unrestricted_updates"):
         print(f"  {key}: {run.stats[key]}")
     print(f"  witness events: {sum(counts.values())}")
     for label, n in sorted(counts.items()):
         print(f"    {label}: {n}")
-    print(f"  stick_time_s {run.metrics['stick_time_s']:.6f}, "
-          f"mode_switches {run.metrics['mode_switches']}")
+    print(
+        f"  stick_time_s {run.metrics['stick_time_s']:.6f}, "
+        f"mode_switches {run.metrics['mode_switches']}"
+    )
 
 
 if __name__ == "__main__":

@@ -62,14 +62,21 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for strategy in STRATEGIES:
         for integrator in ("auto", "runge_kutta5", "radau3"):
-            scenario = make_scenario("ideal", overrides=[
-                f"b_high={args.b_high}", f"integrator={integrator}",
-                f"wall_time_limit={args.budget}"])
+            scenario = make_scenario(
+                "ideal",
+                overrides=[
+                    f"b_high={args.b_high}",
+                    f"integrator={integrator}",
+                    f"wall_time_limit={args.budget}",
+                ],
+            )
             run, cpu, wall = timed(scenario, strategy)
             err = error_vs_exact(scenario, strategy, run) if run.status == "ok" else math.nan
-            print(f"| {strategy} | {integrator} | {run.stats['integrator']} | {run.status} | "
-                  f"{cpu:.2f} | {wall:.2f} | {run.stats['integrator_steps']} | {err:.2e} |",
-                  flush=True)
+            print(
+                f"| {strategy} | {integrator} | {run.stats['integrator']} | {run.status} | "
+                f"{cpu:.2f} | {wall:.2f} | {run.stats['integrator_steps']} | {err:.2e} |",
+                flush=True,
+            )
 
     if args.no_sweep:
         return
@@ -79,16 +86,26 @@ def main() -> None:
     for b_high in (1e3, 3e3, 1e4, 3e4, 1e5, 1e6):
         walls = {}
         for integrator in ("runge_kutta5", "radau3"):
-            scenario = make_scenario("ideal", overrides=[
-                f"b_high={b_high}", f"integrator={integrator}",
-                f"wall_time_limit={args.budget}"])
+            scenario = make_scenario(
+                "ideal",
+                overrides=[
+                    f"b_high={b_high}",
+                    f"integrator={integrator}",
+                    f"wall_time_limit={args.budget}",
+                ],
+            )
             walls[integrator] = statistics.median(
-                timed(scenario, "bang-bang")[2] for _ in range(args.repeats))
-        run = simulate(make_scenario("ideal", overrides=[f"b_high={b_high}", "duration=1.1"]),
-                       "passive")
+                timed(scenario, "bang-bang")[2] for _ in range(args.repeats)
+            )
+        run = simulate(
+            make_scenario("ideal", overrides=[f"b_high={b_high}", "duration=1.1"]), "passive"
+        )
         rate = fastest_rate(run.built.plant)
-        print(f"| {b_high:g} | {rate:.3g} | {walls['runge_kutta5']:.2f} | "
-              f"{walls['radau3']:.2f} | {run.stats['integrator']} |", flush=True)
+        print(
+            f"| {b_high:g} | {rate:.3g} | {walls['runge_kutta5']:.2f} | "
+            f"{walls['radau3']:.2f} | {run.stats['integrator']} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -30,8 +30,13 @@ from seacd_drake.studies.sweep import parse_spec, run_sweep
 def spec_of(runs: int):
     n = max(runs // 2, 1)
     b_high = [round(10.0 * (200.0 / 10.0) ** (i / max(n - 1, 1)), 3) for i in range(n)]
-    return parse_spec({"scenario": "ideal", "strategies": ["bang-bang", "trajectory-aware"],
-                       "grid": {"b_high": b_high}})
+    return parse_spec(
+        {
+            "scenario": "ideal",
+            "strategies": ["bang-bang", "trajectory-aware"],
+            "grid": {"b_high": b_high},
+        }
+    )
 
 
 def _burn(n: int) -> int:
@@ -60,8 +65,7 @@ def main() -> None:
     parser.add_argument("--dask", action="store_true", help="also an embedded LocalCluster")
     args = parser.parse_args()
     spec = spec_of(args.runs)
-    modes = {"1 worker (in-process)": dict(workers=1),
-             "2 worker processes": dict(workers=2)}
+    modes = {"1 worker (in-process)": dict(workers=1), "2 worker processes": dict(workers=2)}
     if args.dask:
         modes["Dask LocalCluster, 2 workers"] = dict(workers=2, scheduler="local")
     rates: dict[str, list[float]] = {name: [] for name in modes}
@@ -77,12 +81,17 @@ def main() -> None:
                 wall = time.perf_counter() - start
                 assert report.complete and report.failed == 0, report
                 rates[name].append(report.ran / wall)
-                print(f"  repeat {r}: {name}: {report.ran} runs in {wall:.2f} s = "
-                      f"{report.ran / wall:.3f} runs/s", flush=True)
+                print(
+                    f"  repeat {r}: {name}: {report.ran} runs in {wall:.2f} s = "
+                    f"{report.ran / wall:.3f} runs/s",
+                    flush=True,
+                )
     base = statistics.median(rates["1 worker (in-process)"])
     print(f"load average at end {os.getloadavg()}")
-    print(f"machine ceiling (CPU loop, 2 processes vs 1): median "
-          f"{statistics.median(ceilings):.2f} of {[round(c, 2) for c in ceilings]}")
+    print(
+        f"machine ceiling (CPU loop, 2 processes vs 1): median "
+        f"{statistics.median(ceilings):.2f} of {[round(c, 2) for c in ceilings]}"
+    )
     for name, values in rates.items():
         median = statistics.median(values)
         print(f"{name}: median {median:.3f} runs/s, ratio to 1 worker {median / base:.2f}")

@@ -24,5 +24,13 @@ from seacd_drake.controllers.registry import (
 )
 from seacd_drake.controllers.strategy_setup import StrategySetup
 
-__all__ = ["BUILTIN_STRATEGIES", "STRATEGIES", "StrategyFactory", "StrategySetup",
-           "StrategySpecError", "deferred", "make_strategy", "resolve_strategy"]
+__all__ = [
+    "BUILTIN_STRATEGIES",
+    "STRATEGIES",
+    "StrategyFactory",
+    "StrategySetup",
+    "StrategySpecError",
+    "deferred",
+    "make_strategy",
+    "resolve_strategy",
+]

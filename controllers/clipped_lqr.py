@@ -45,8 +45,9 @@ def semi_active_command(law: DamperLaw, desired: float, edot: float) -> float:
     low, high = law.command_range
     if edot == 0.0:
         return low  # nothing to dissipate; stay compliant
-    t_low, t_high = (law.yield_torque(c) + law.viscous_coefficient(c) * abs(edot)
-                     for c in (low, high))
+    t_low, t_high = (
+        law.yield_torque(c) + law.viscous_coefficient(c) * abs(edot) for c in (low, high)
+    )
     wanted = desired * np.sign(edot)  # magnitude wanted against edot
     if t_high == t_low:
         return low
@@ -67,10 +68,15 @@ def lqr_gain(scenario, cfg: LqrConfig) -> LqrDesign:
     """The :class:`LqrDesign` on ``scenario``'s linearized plant."""
     plant = bare_plant(scenario)
     context = operating_point(plant, damping_levels(scenario)[0])
-    motion = linearize(plant, context, plant.get_motor_motion_input_port(),
-                       plant.get_arm_motor_error_output_port())
-    torque = linearize(plant, context, plant.get_external_torque_input_port(),
-                       plant.get_arm_motor_error_output_port())
+    motion = linearize(
+        plant, context, plant.get_motor_motion_input_port(), plant.get_arm_motor_error_output_port()
+    )
+    torque = linearize(
+        plant,
+        context,
+        plant.get_external_torque_input_port(),
+        plant.get_arm_motor_error_output_port(),
+    )
     A, B = motion.A, -torque.B
     Q = np.diag([cfg.lqr_error_weight, cfg.lqr_rate_weight])
     # Imported here: pydrake.systems.controllers loads multibody (~0.2 s on
@@ -88,11 +94,13 @@ class ClippedLqrDamperController(LeafSystem):
         super().__init__()
         self._law, self._K = law, np.asarray(K, dtype=float).reshape(1, 2)
         self._error_port = self.DeclareVectorInputPort(
-            "arm_motor_error", BasicVector(ArmMotorError.size))
+            "arm_motor_error", BasicVector(ArmMotorError.size)
+        )
         self._command_index = self.DeclareDiscreteState([law.command_range[0]])
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._on_tick)
         self._damper_command_port = self.DeclareStateOutputPort(
-            "damper_command", self._command_index)
+            "damper_command", self._command_index
+        )
 
     @property
     def gain(self) -> np.ndarray:

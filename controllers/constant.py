@@ -21,7 +21,8 @@ class ConstantDamperCommand(Diagram):
         builder = DiagramBuilder()
         source = builder.AddNamedSystem("command", ConstantVectorSource([float(command)]))
         self._damper_command_index = builder.ExportOutput(
-            source.get_output_port(), "damper_command")
+            source.get_output_port(), "damper_command"
+        )
         builder.BuildInto(self)
 
     def get_damper_command_output_port(self) -> OutputPort:

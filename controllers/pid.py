@@ -35,9 +35,16 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 class DiscretePid(LeafSystem):
     """Inputs ``reference`` and ``measured`` (rad); output ``duty`` (percent)."""
 
-    def __init__(self, kp: float, ki: float, kd: float, period: float,
-                 output_limit: float = 100.0, slew_rate: float | None = None,
-                 offset: float = 0.0) -> None:
+    def __init__(
+        self,
+        kp: float,
+        ki: float,
+        kd: float,
+        period: float,
+        output_limit: float = 100.0,
+        slew_rate: float | None = None,
+        offset: float = 0.0,
+    ) -> None:
         super().__init__()
         for name, value in (("kp", kp), ("ki", ki), ("kd", kd)):
             if not math.isfinite(value):
@@ -90,8 +97,9 @@ class DiscretePid(LeafSystem):
         )
         state.get_mutable_discrete_state(self._duty_index).SetAtIndex(0, 0.0)
 
-    def step(self, error: float, integral: float, previous: float,
-             duty: float) -> tuple[float, float]:
+    def step(
+        self, error: float, integral: float, previous: float, duty: float
+    ) -> tuple[float, float]:
         """One tick from the error in degrees: (new integral, new duty)."""
         integral = integral + error * self.period
         u = self.kp * error + self.ki * integral + self.kd * (error - previous) / self.period

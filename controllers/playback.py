@@ -21,8 +21,9 @@ class ScheduledDamperCommand(LeafSystem):
     """``commands[i]`` on ``[start + i*step, start + (i+1)*step)``; output
     ``damper_command``."""
 
-    def __init__(self, start: float, step: float, commands: Sequence[float],
-                 command_low: float) -> None:
+    def __init__(
+        self, start: float, step: float, commands: Sequence[float], command_low: float
+    ) -> None:
         super().__init__()
         if not step > 0:
             raise ValueError(f"schedule step = {step} is out of range: accepted > 0 s")
@@ -52,9 +53,11 @@ class ScheduledDamperCommand(LeafSystem):
         )
 
 
-def schedule_factory(start: float, step: float, commands: Sequence[float]
-                     ) -> Callable[[StrategySetup], ScheduledDamperCommand]:
+def schedule_factory(
+    start: float, step: float, commands: Sequence[float]
+) -> Callable[[StrategySetup], ScheduledDamperCommand]:
     """A strategy factory that plays back ``commands``."""
+
     def factory(setup: StrategySetup) -> ScheduledDamperCommand:
         return ScheduledDamperCommand(start, step, commands, setup.command_low)
 

@@ -101,11 +101,15 @@ def load_entry_point(ep: EntryPoint) -> StrategyFactory:
     try:
         factory = ep.load()
     except Exception as err:  # noqa: BLE001 (any failure of third-party code)
-        raise StrategySpecError(f"strategy = {ep.name!r} (entry point {ep.value}) cannot be "
-                                f"loaded: {type(err).__name__}: {first_line(err)}") from None
+        raise StrategySpecError(
+            f"strategy = {ep.name!r} (entry point {ep.value}) cannot be "
+            f"loaded: {type(err).__name__}: {first_line(err)}"
+        ) from None
     if not callable(factory):
-        raise StrategySpecError(f"strategy = {ep.name!r} (entry point {ep.value}) is not "
-                                f"callable: accepted a factory taking a StrategySetup")
+        raise StrategySpecError(
+            f"strategy = {ep.name!r} (entry point {ep.value}) is not "
+            f"callable: accepted a factory taking a StrategySetup"
+        )
     return factory
 
 
@@ -143,8 +147,9 @@ def _load_source(spec: str, source: str) -> ModuleType:
             module_spec.loader.exec_module(module)
         except Exception as err:  # noqa: BLE001 (any failure of the user's file)
             del sys.modules[name]
-            raise StrategySpecError(f"strategy = {spec!r}: {source} raised "
-                                    f"{type(err).__name__}: {first_line(err)}") from None
+            raise StrategySpecError(
+                f"strategy = {spec!r}: {source} raised {type(err).__name__}: {first_line(err)}"
+            ) from None
         return module
     cwd = os.getcwd()
     if cwd not in sys.path and "" not in sys.path:
@@ -152,11 +157,15 @@ def _load_source(spec: str, source: str) -> ModuleType:
     try:
         return import_module(source)
     except ModuleNotFoundError as err:
-        raise StrategySpecError(f"strategy = {spec!r}: no module {err.name!r} "
-                                f"(accepted an importable module or a .py file)") from None
+        raise StrategySpecError(
+            f"strategy = {spec!r}: no module {err.name!r} "
+            f"(accepted an importable module or a .py file)"
+        ) from None
     except Exception as err:  # noqa: BLE001
-        raise StrategySpecError(f"strategy = {spec!r}: importing {source} raised "
-                                f"{type(err).__name__}: {first_line(err)}") from None
+        raise StrategySpecError(
+            f"strategy = {spec!r}: importing {source} raised "
+            f"{type(err).__name__}: {first_line(err)}"
+        ) from None
 
 
 def _factory_name(factory: Callable, attr: str) -> str:
@@ -175,21 +184,30 @@ def _resolve_spec(spec: str) -> str:
     source, _, attr = spec.rpartition(":")
     module = _load_source(spec, source)
     if not hasattr(module, attr):
-        defined = sorted(n for n, v in vars(module).items() if callable(v)
-                         and not n.startswith("_")
-                         and getattr(v, "__module__", None) == module.__name__)
-        raise StrategySpecError(f"strategy = {spec!r}: {source} has no attribute {attr!r} "
-                                f"(callables there: {', '.join(defined) or 'none'})")
+        defined = sorted(
+            n
+            for n, v in vars(module).items()
+            if callable(v)
+            and not n.startswith("_")
+            and getattr(v, "__module__", None) == module.__name__
+        )
+        raise StrategySpecError(
+            f"strategy = {spec!r}: {source} has no attribute {attr!r} "
+            f"(callables there: {', '.join(defined) or 'none'})"
+        )
     factory = getattr(module, attr)
     if not callable(factory):
-        raise StrategySpecError(f"strategy = {spec!r}: {attr} is not callable: accepted a "
-                                f"factory taking a StrategySetup")
+        raise StrategySpecError(
+            f"strategy = {spec!r}: {attr} is not callable: accepted a "
+            f"factory taking a StrategySetup"
+        )
     name = _factory_name(factory, attr)
     taken = STRATEGIES.get(name)
     if taken is not None and taken is not factory:
         owner = RESOLVED_SPECS.get(name, "a registered strategy")
-        raise StrategySpecError(f"strategy = {spec!r}: the name {name!r} is taken by {owner}; "
-                                f"rename the factory")
+        raise StrategySpecError(
+            f"strategy = {spec!r}: the name {name!r} is taken by {owner}; rename the factory"
+        )
     STRATEGIES[name] = factory
     _remember(name, spec)
     return name
@@ -203,8 +221,10 @@ def resolve_strategy(spec: str) -> str:
     Raises StrategySpecError (a ValueError) with one line naming the spec.
     """
     if not isinstance(spec, str) or not spec:
-        raise StrategySpecError(f"strategy = {spec!r} is unknown: accepted "
-                                f"{', '.join(STRATEGIES)}, FILE.py:FACTORY or module:FACTORY")
+        raise StrategySpecError(
+            f"strategy = {spec!r} is unknown: accepted "
+            f"{', '.join(STRATEGIES)}, FILE.py:FACTORY or module:FACTORY"
+        )
     for name, known in RESOLVED_SPECS.items():
         if known == spec:
             return name
@@ -218,24 +238,31 @@ def resolve_strategy(spec: str) -> str:
         return _resolve_spec(inherited[spec])
     if is_spec(spec):
         return _resolve_spec(spec)
-    raise StrategySpecError(f"strategy = {spec!r} is unknown: accepted "
-                            f"{', '.join(STRATEGIES)}, FILE.py:FACTORY or module:FACTORY")
+    raise StrategySpecError(
+        f"strategy = {spec!r} is unknown: accepted "
+        f"{', '.join(STRATEGIES)}, FILE.py:FACTORY or module:FACTORY"
+    )
 
 
 def check_strategy_system(system: object, name: str) -> None:
     """StrategySpecError unless ``system`` is a Drake system with a
     ``damper_command`` output port of size 1."""
     if not isinstance(system, System):
-        raise StrategySpecError(f"strategy = {name!r}: its factory returned "
-                                f"{type(system).__name__}, not a Drake LeafSystem")
+        raise StrategySpecError(
+            f"strategy = {name!r}: its factory returned "
+            f"{type(system).__name__}, not a Drake LeafSystem"
+        )
     if not system.HasOutputPort("damper_command"):
         ports = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
-        raise StrategySpecError(f"strategy = {name!r}: its system has no 'damper_command' "
-                                f"output port (it has: {', '.join(ports) or 'none'})")
+        raise StrategySpecError(
+            f"strategy = {name!r}: its system has no 'damper_command' "
+            f"output port (it has: {', '.join(ports) or 'none'})"
+        )
     size = system.GetOutputPort("damper_command").size()
     if size != 1:
-        raise StrategySpecError(f"strategy = {name!r}: its 'damper_command' output has size "
-                                f"{size}: accepted 1")
+        raise StrategySpecError(
+            f"strategy = {name!r}: its 'damper_command' output has size {size}: accepted 1"
+        )
 
 
 def make_strategy(name: str, setup: StrategySetup) -> LeafSystem:
@@ -258,7 +285,8 @@ def make_strategy(name: str, setup: StrategySetup) -> LeafSystem:
     except ValueError as err:
         raise ValueError(f"strategy = {shown!r}: {first_line(err)}") from None
     except Exception as err:  # noqa: BLE001 (any failure of third-party code)
-        raise StrategySpecError(f"strategy = {shown!r}: its factory raised "
-                                f"{type(err).__name__}: {first_line(err)}") from None
+        raise StrategySpecError(
+            f"strategy = {shown!r}: its factory raised {type(err).__name__}: {first_line(err)}"
+        ) from None
     check_strategy_system(system, shown)
     return system

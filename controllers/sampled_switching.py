@@ -27,9 +27,15 @@ from collections.abc import Sequence
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 
-def advance_sampled_window(side: float, window_end: float, e: float, t: float,
-                           threshold: float, arm_time: float,
-                           hold_window: float) -> tuple[float, float]:
+def advance_sampled_window(
+    side: float,
+    window_end: float,
+    e: float,
+    t: float,
+    threshold: float,
+    arm_time: float,
+    hold_window: float,
+) -> tuple[float, float]:
     """The sampled crossing rule of the module doc, one sample ``e`` at ``t``:
     the new (sign of the last counted side, window end). A sample counts
     once ``|e| >= threshold``; one on the other side from the last counted
@@ -88,8 +94,9 @@ class SampledBangBangController(LeafSystem):
         t = context.get_time()
         side, window_end = context.get_discrete_state(self._memory_index).value()
         e = self._error_port.Eval(context)[0]
-        side, window_end = advance_sampled_window(side, window_end, e, t, self._threshold,
-                                                  self._arm_time, self._hold_window)
+        side, window_end = advance_sampled_window(
+            side, window_end, e, t, self._threshold, self._arm_time, self._hold_window
+        )
         high = t < window_end or any(a <= t < b for a, b in self._scheduled)
         state.get_mutable_discrete_state(self._memory_index).SetFromVector([side, window_end])
         state.get_mutable_discrete_state(self._command_index).SetAtIndex(

@@ -47,12 +47,13 @@ def build(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     built-in diagram); ``strategy_name`` may be a plugin spec
     (:func:`seacd_drake.controllers.resolve_strategy`).
     """
-    kind = scenario.kind if scenario.kind in BUILDERS else (scenario.diagram_kind
-                                                            or scenario.kind)
+    kind = scenario.kind if scenario.kind in BUILDERS else (scenario.diagram_kind or scenario.kind)
     try:
         builder = BUILDERS[kind]
     except KeyError:
-        raise ValueError(f"no diagram builder for scenario kind {scenario.kind!r}: "
-                         f"accepted {', '.join(BUILDERS)} (or a diagram_kind naming "
-                         f"one)") from None
+        raise ValueError(
+            f"no diagram builder for scenario kind {scenario.kind!r}: "
+            f"accepted {', '.join(BUILDERS)} (or a diagram_kind naming "
+            f"one)"
+        ) from None
     return builder(scenario, resolve_strategy(strategy_name))

@@ -22,24 +22,33 @@ from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.contact import CONTACT_COLUMNS, CollisionReflex, ObstacleContact
 
 
-def _obstacle_load(builder: DiagramBuilder, plant, motor, scenario: Scenario,
-                   command_port: OutputPort) -> LoadWiring:
+def _obstacle_load(
+    builder: DiagramBuilder, plant, motor, scenario: Scenario, command_port: OutputPort
+) -> LoadWiring:
     cfg = scenario.impact
     pulse = None
     if cfg.pulse_torque != 0.0:
         pulse = (cfg.pulse_start, cfg.pulse_duration, cfg.pulse_torque)
-    contact = builder.AddNamedSystem("obstacle", ObstacleContact(
-        scenario.obstacle_angle(), scenario.side(), cfg.contact_stiffness,
-        cfg.contact_damping, plant.num_continuous_states(), pulse=pulse))
+    contact = builder.AddNamedSystem(
+        "obstacle",
+        ObstacleContact(
+            scenario.obstacle_angle(),
+            scenario.side(),
+            cfg.contact_stiffness,
+            cfg.contact_damping,
+            plant.num_continuous_states(),
+            pulse=pulse,
+        ),
+    )
     builder.Connect(plant.get_state_output_port(), contact.get_plant_state_input_port())
-    builder.Connect(motor.get_motor_motion_output_port(),
-                    contact.get_motor_motion_input_port())
+    builder.Connect(motor.get_motor_motion_output_port(), contact.get_motor_motion_input_port())
     command = command_port
     systems: dict[str, Any] = {"obstacle": contact}
     if scenario.reflex.collision_reflex:
         low, _ = scenario.command_range()
         reflex = builder.AddNamedSystem(
-            "collision_reflex", CollisionReflex(low, scenario.reflex.reflex_delay))
+            "collision_reflex", CollisionReflex(low, scenario.reflex.reflex_delay)
+        )
         builder.Connect(command_port, reflex.get_damper_command_input_port())
         builder.Connect(contact.get_contact_output_port(), reflex.get_contact_input_port())
         command = reflex.get_damper_command_output_port()
@@ -58,8 +67,7 @@ def derive_contact_columns(columns: dict, scenario: Scenario) -> None:
     columns["arm_acceleration"] = accel
     pushing = (columns["in_contact"] > 0.5) & (columns["contact_torque"] > 0.0)
     cfg = scenario.impact
-    rate = cfg.contact_stiffness * columns["penetration_rate"] \
-        + cfg.contact_damping * side * accel
+    rate = cfg.contact_stiffness * columns["penetration_rate"] + cfg.contact_damping * side * accel
     columns["contact_torque_rate"] = np.where(pushing, rate, 0.0)
 
 

@@ -33,8 +33,7 @@ from seacd_drake.systems.recording import TraceRecorder
 from seacd_drake.systems.signals import MotorMotion
 
 #: recorded columns of the plant's state port (with energy accounting)
-STATE_COLUMNS = ["e", "wl", "motor_work", "damper_energy", "external_work",
-                 "friction_energy"]
+STATE_COLUMNS = ["e", "wl", "motor_work", "damper_energy", "external_work", "friction_energy"]
 MOTION_COLUMNS = ["thm", "wm", "am"]
 #: energy counters among STATE_COLUMNS, recorded in units of the plant's energy_unit
 ENERGY_COLUMNS = STATE_COLUMNS[2:]
@@ -84,8 +83,9 @@ class LoadWiring:
 LoadFactory = Callable[[DiagramBuilder, Any, Any, Any, OutputPort], LoadWiring]
 
 
-def build_prescribed(scenario: Scenario, strategy_name: str,
-                     load: LoadFactory | None = None) -> BuiltDiagram:
+def build_prescribed(
+    scenario: Scenario, strategy_name: str, load: LoadFactory | None = None
+) -> BuiltDiagram:
     """Wire ``scenario`` (ideal or mr) with the strategy ``strategy_name``.
 
     ``load`` replaces the zero external torque (see :class:`LoadWiring`).
@@ -93,8 +93,14 @@ def build_prescribed(scenario: Scenario, strategy_name: str,
     builder = DiagramBuilder()
     damper = scenario.damper_law()
     plant = builder.AddNamedSystem(
-        "sea_plant", SeaPlant(damper, scenario.Jl, scenario.k, energy_accounting=True,
-                              energy_unit=energy_unit(scenario))
+        "sea_plant",
+        SeaPlant(
+            damper,
+            scenario.Jl,
+            scenario.k,
+            energy_accounting=True,
+            energy_unit=energy_unit(scenario),
+        ),
     )
     motion = scenario.move.motion()
     motor = builder.AddNamedSystem("motor_motion", PrescribedMotorMotion(motion))
@@ -164,24 +170,31 @@ def build_prescribed(scenario: Scenario, strategy_name: str,
     # that name, wired above) with the same threshold, as bang-bang and
     # trajectory-aware do, lends the recorder its detector: one witness.
     detector = getattr(strategy, "crossing_detector", None)
-    if detector is not None and (detector.threshold != threshold
-                                 or detector.error_port.get_name() != "arm_motor_error"):
+    if detector is not None and (
+        detector.threshold != threshold or detector.error_port.get_name() != "arm_motor_error"
+    ):
         detector = None
     recorder = builder.AddNamedSystem(
-        "recorder", TraceRecorder(columns, threshold, marker_times=[window_end],
-                                  shared_detector=detector)
+        "recorder",
+        TraceRecorder(columns, threshold, marker_times=[window_end], shared_detector=detector),
     )
     builder.Connect(mux.get_output_port(), recorder.get_signals_input_port())
     if recorder.get_arm_motor_error_input_port() is not None:
-        builder.Connect(plant.get_arm_motor_error_output_port(),
-                        recorder.get_arm_motor_error_input_port())
+        builder.Connect(
+            plant.get_arm_motor_error_output_port(), recorder.get_arm_motor_error_input_port()
+        )
     diagram = builder.Build()
     diagram.set_name(f"{scenario.kind}_{strategy_name}")
     spec = metrics_spec(scenario, low, high)
     return BuiltDiagram(
-        diagram, plant, strategy, recorder, spec,
-        derive_columns=lambda columns: derive_columns(columns, scenario.Jl, scenario.k,
-                                                      plant.energy_unit),
+        diagram,
+        plant,
+        strategy,
+        recorder,
+        spec,
+        derive_columns=lambda columns: derive_columns(
+            columns, scenario.Jl, scenario.k, plant.energy_unit
+        ),
         set_initial_state=lambda root: _set_initial_state(root, plant, motor),
         systems={"motor_motion": motor, **wiring.systems},
     )

@@ -61,11 +61,18 @@ from seacd_drake.systems.servo import CaliperServo, LeverForceMap
 from seacd_drake.systems.slack import SlackCoupling
 
 #: recorded columns of the plant's state port (two-inertia, energy accounting)
-STATE_COLUMNS = ["e", "wl", "thm", "wm", "motor_work", "damper_energy", "external_work",
-                 "friction_energy"]
+STATE_COLUMNS = [
+    "e",
+    "wl",
+    "thm",
+    "wm",
+    "motor_work",
+    "damper_energy",
+    "external_work",
+    "friction_energy",
+]
 #: what the 5 ms logger records (what the bench's PC saw and sent)
-SAMPLE_COLUMNS = ["reference", "arm_reading", "motor_reading", "measured_error", "duty",
-                  "command"]
+SAMPLE_COLUMNS = ["reference", "arm_reading", "motor_reading", "measured_error", "duty", "command"]
 
 
 def derive_columns(columns: dict, scenario: Scenario) -> None:
@@ -82,10 +89,17 @@ def _measure(trace: Trace, spec: MetricsSpec, late_span: float) -> dict:
     """Physics metrics from the trace, the thesis' figures from the samples."""
     metrics = compute_metrics(trace, spec)
     s = trace.samples
-    metrics.update(sampled_metrics(
-        s["t"], s["measured_error"], s["arm_reading"] - s["reference"],
-        spec.move_start, spec.move, spec.window, late_span=late_span,
-    ))
+    metrics.update(
+        sampled_metrics(
+            s["t"],
+            s["measured_error"],
+            s["arm_reading"] - s["reference"],
+            spec.move_start,
+            spec.move,
+            spec.window,
+            late_span=late_span,
+        )
+    )
     return metrics
 
 
@@ -96,56 +110,99 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     period = scenario.pid.control_period
     damper = scenario.damper_law()
 
-    plant = builder.AddNamedSystem("sea_plant", SeaPlant(
-        damper, scenario.Jl, scenario.k, Jm=scenario.shaft_inertia,
-        bm=scenario.shaft_friction, energy_accounting=True,
-    ))
+    plant = builder.AddNamedSystem(
+        "sea_plant",
+        SeaPlant(
+            damper,
+            scenario.Jl,
+            scenario.k,
+            Jm=scenario.shaft_inertia,
+            bm=scenario.shaft_friction,
+            energy_accounting=True,
+        ),
+    )
     gear_cfg = scenario.gearmotor
-    gearmotor = builder.AddNamedSystem("gearmotor", (
-        DcGearmotor(gear_cfg.parameters()) if gear_cfg.motor_backdrivable
-        else SelfLockingGearmotor(gear_cfg.parameters(), gear_cfg.worm())))
-    slack = builder.AddNamedSystem("slack", SlackCoupling(
-        math.radians(scenario.slack.slack_deg), scenario.slack.contact_stiffness,
-        scenario.slack.contact_dissipation,
-    ))
+    gearmotor = builder.AddNamedSystem(
+        "gearmotor",
+        (
+            DcGearmotor(gear_cfg.parameters())
+            if gear_cfg.motor_backdrivable
+            else SelfLockingGearmotor(gear_cfg.parameters(), gear_cfg.worm())
+        ),
+    )
+    slack = builder.AddNamedSystem(
+        "slack",
+        SlackCoupling(
+            math.radians(scenario.slack.slack_deg),
+            scenario.slack.contact_stiffness,
+            scenario.slack.contact_dissipation,
+        ),
+    )
     mr_damper = scenario.testbed_damper == "mr"
     if mr_damper:
         # the MR damper's field through its coil current driver (no servo)
-        actuator = builder.AddNamedSystem("coil_driver", CoilDriver(
-            scenario.mr.coil_time_constant, period))
+        actuator = builder.AddNamedSystem(
+            "coil_driver", CoilDriver(scenario.mr.coil_time_constant, period)
+        )
         actuator_in = actuator.get_command_input_port()
         actuator_out = actuator.get_yield_stress_output_port()
         actuator_groups = [(actuator_out, ["yield_stress"])]
     else:
         servo_cfg = scenario.servo
-        actuator = builder.AddNamedSystem("servo", CaliperServo(
-            servo_cfg.rate,
-            LeverForceMap(math.radians(servo_cfg.lever_full_deg), scenario.caliper.Fn_max,
-                          servo_cfg.lever_exponent),
-            frame_period=servo_cfg.servo_frame_period, dead_time=servo_cfg.servo_dead_time,
-            clock_period=period, frame_phase=chance.servo_frame_phase,
-        ))
+        actuator = builder.AddNamedSystem(
+            "servo",
+            CaliperServo(
+                servo_cfg.rate,
+                LeverForceMap(
+                    math.radians(servo_cfg.lever_full_deg),
+                    scenario.caliper.Fn_max,
+                    servo_cfg.lever_exponent,
+                ),
+                frame_period=servo_cfg.servo_frame_period,
+                dead_time=servo_cfg.servo_dead_time,
+                clock_period=period,
+                frame_phase=chance.servo_frame_phase,
+            ),
+        )
         actuator_in = actuator.get_lever_command_input_port()
         actuator_out = actuator.get_normal_force_output_port()
-        actuator_groups = [(actuator.get_lever_angle_output_port(), ["lever_angle"]),
-                           (actuator_out, ["normal_force"])]
+        actuator_groups = [
+            (actuator.get_lever_angle_output_port(), ["lever_angle"]),
+            (actuator_out, ["normal_force"]),
+        ]
     pid = builder.AddNamedSystem("pid", DiscretePid.of_config(scenario.pid))
     motion = scenario.move.motion()
     reference = builder.AddNamedSystem("commanded_arm_angle", MotionReference(motion))
     enc = scenario.encoders
     noise = math.radians(enc.encoder_noise_deg)
-    arm_encoder = builder.AddNamedSystem("arm_encoder", QuantizedEncoder(
-        math.radians(enc.arm_encoder_deg), period, chance.arm_encoder_phase, noise,
-        chance.arm_noise_seed))
-    motor_encoder = builder.AddNamedSystem("motor_encoder", QuantizedEncoder(
-        math.radians(enc.motor_encoder_deg), period, chance.motor_encoder_phase, noise,
-        chance.motor_noise_seed))
+    arm_encoder = builder.AddNamedSystem(
+        "arm_encoder",
+        QuantizedEncoder(
+            math.radians(enc.arm_encoder_deg),
+            period,
+            chance.arm_encoder_phase,
+            noise,
+            chance.arm_noise_seed,
+        ),
+    )
+    motor_encoder = builder.AddNamedSystem(
+        "motor_encoder",
+        QuantizedEncoder(
+            math.radians(enc.motor_encoder_deg),
+            period,
+            chance.motor_encoder_phase,
+            noise,
+            chance.motor_noise_seed,
+        ),
+    )
     # What the controllers and the logger read (through a sensor fault, if any).
     faults = scenario.faults
     arm_reading = insert_sensor_fault(
-        builder, arm_encoder.get_reading_output_port(), faults, "arm", period)
+        builder, arm_encoder.get_reading_output_port(), faults, "arm", period
+    )
     motor_reading = insert_sensor_fault(
-        builder, motor_encoder.get_reading_output_port(), faults, "motor", period)
+        builder, motor_encoder.get_reading_output_port(), faults, "motor", period
+    )
 
     # Plant state [e, wl, thm, wm, energies...] -> pieces, all C++.
     n = plant.num_continuous_states()
@@ -156,17 +213,19 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     arm_angle_gain = builder.AddNamedSystem("arm_angle", MatrixGain(arm_angle))
     builder.Connect(plant.get_state_output_port(), arm_angle_gain.get_input_port())
     arm_drag = builder.AddNamedSystem(
-        "arm_bearing", MatrixGain(np.array([[0.0, -scenario.arm_friction]])))
+        "arm_bearing", MatrixGain(np.array([[0.0, -scenario.arm_friction]]))
+    )
     builder.Connect(pieces.get_output_port(0), arm_drag.get_input_port())
     builder.Connect(arm_drag.get_output_port(), plant.get_external_torque_input_port())
     gear_angle = builder.AddNamedSystem("gear_angle", MatrixGain(np.array([[1.0, 0.0]])))
     builder.Connect(gearmotor.get_output_state_output_port(), gear_angle.get_input_port())
 
     # Drive train: duty -> gearmotor -> slack -> shaft, reaction back.
-    builder.Connect(insert_driver_fault(builder, pid.get_duty_output_port(), faults),
-                    gearmotor.get_duty_input_port())
-    builder.Connect(gearmotor.get_output_state_output_port(),
-                    slack.get_drive_state_input_port())
+    builder.Connect(
+        insert_driver_fault(builder, pid.get_duty_output_port(), faults),
+        gearmotor.get_duty_input_port(),
+    )
+    builder.Connect(gearmotor.get_output_state_output_port(), slack.get_drive_state_input_port())
     builder.Connect(pieces.get_output_port(1), slack.get_driven_state_input_port())
     builder.Connect(slack.get_torque_output_port(), plant.get_motor_torque_input_port())
     builder.Connect(slack.get_torque_output_port(), gearmotor.get_load_torque_input_port())
@@ -179,8 +238,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     readings = builder.AddNamedSystem("readings", Multiplexer([1, 1]))
     builder.Connect(arm_reading, readings.get_input_port(0))
     builder.Connect(motor_reading, readings.get_input_port(1))
-    measured_error = builder.AddNamedSystem(
-        "measured_error", MatrixGain(np.array([[1.0, -1.0]])))
+    measured_error = builder.AddNamedSystem("measured_error", MatrixGain(np.array([[1.0, -1.0]])))
     builder.Connect(readings.get_output_port(), measured_error.get_input_port())
 
     # Damper logic -> servo -> caliper normal force (or -> coil driver -> yield stress).
@@ -189,18 +247,26 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
         raise ConfigError(
             "strategy = 'mpc' is not accepted with testbed_damper = mr: the test-bed "
             "MPC's prediction model knows only the servo-pulled caliper; accepted "
-            "testbed_damper = caliper")
+            "testbed_damper = caliper"
+        )
     setup = StrategySetup(
-        damper=damper, command_low=low, command_high=high, motion=motion,
-        move_start=scenario.move.move_start, params=scenario.control, scenario=scenario,
+        damper=damper,
+        command_low=low,
+        command_high=high,
+        motion=motion,
+        move_start=scenario.move.move_start,
+        params=scenario.control,
+        scenario=scenario,
         sample_period=period,
     )
     strategy = builder.AddNamedSystem(strategy_name, make_strategy(strategy_name, setup))
     command_port = strategy.GetOutputPort("damper_command")
-    builder.Connect(insert_command_faults(builder, command_port, faults, low, damper=False),
-                    actuator_in)
-    builder.Connect(insert_actuator_faults(builder, actuator_out, faults),
-                    plant.get_damper_command_input_port())
+    builder.Connect(
+        insert_command_faults(builder, command_port, faults, low, damper=False), actuator_in
+    )
+    builder.Connect(
+        insert_actuator_faults(builder, actuator_out, faults), plant.get_damper_command_input_port()
+    )
     signals = {
         "measured_error": measured_error.get_output_port(),
         "arm_reading": arm_reading,
@@ -217,8 +283,11 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
         (gearmotor.get_output_state_output_port(), ["gear_angle", "gear_velocity"]),
         (slack.get_torque_output_port(), ["coupling_torque"]),
         *actuator_groups,
-        *([] if gear_cfg.motor_backdrivable
-          else [(gearmotor.get_mode_output_port(), ["gear_moving", "gear_direction"])]),
+        *(
+            []
+            if gear_cfg.motor_backdrivable
+            else [(gearmotor.get_mode_output_port(), ["gear_moving", "gear_direction"])]
+        ),
         (pid.get_duty_output_port(), ["duty"]),
         (gearmotor.get_current_output_port(), ["current"]),
         (command_port, ["command"]),
@@ -236,19 +305,24 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     threshold = math.radians(scenario.control.crossing_hysteresis_deg)
     recorder = builder.AddNamedSystem("recorder", TraceRecorder(columns, threshold))
     builder.Connect(mux.get_output_port(), recorder.get_signals_input_port())
-    builder.Connect(plant.get_arm_motor_error_output_port(),
-                    recorder.get_arm_motor_error_input_port())
+    builder.Connect(
+        plant.get_arm_motor_error_output_port(), recorder.get_arm_motor_error_input_port()
+    )
 
     sample_groups = [
-        reference.get_reference_output_port(), arm_reading,
-        motor_reading, measured_error.get_output_port(),
-        pid.get_duty_output_port(), command_port,
+        reference.get_reference_output_port(),
+        arm_reading,
+        motor_reading,
+        measured_error.get_output_port(),
+        pid.get_duty_output_port(),
+        command_port,
     ]
     sample_mux = builder.AddNamedSystem("samples", Multiplexer([1] * len(sample_groups)))
     for i, port in enumerate(sample_groups):
         builder.Connect(port, sample_mux.get_input_port(i))
     sampler = builder.AddNamedSystem(
-        "sample_recorder", SampleRecorder(SAMPLE_COLUMNS, period))  # the bench's 5 ms log
+        "sample_recorder", SampleRecorder(SAMPLE_COLUMNS, period)
+    )  # the bench's 5 ms log
     builder.Connect(sample_mux.get_output_port(), sampler.get_signals_input_port())
 
     diagram = builder.Build()
@@ -258,19 +332,29 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     def set_initial_state(root) -> None:
         """At rest; gearbox output somewhere in the slack; servo at its command."""
         plant.set_initial_state(plant.GetMyMutableContextFromRoot(root))
-        gearmotor.set_initial_state(gearmotor.GetMyMutableContextFromRoot(root),
-                                    angle=chance.slack_offset)
+        gearmotor.set_initial_state(
+            gearmotor.GetMyMutableContextFromRoot(root), angle=chance.slack_offset
+        )
         command = command_port.Eval(strategy.GetMyContextFromRoot(root))[0]
         actuator.set_initial_state(actuator.GetMyMutableContextFromRoot(root), command)
 
     return BuiltDiagram(
-        diagram, plant, strategy, recorder, spec,
+        diagram,
+        plant,
+        strategy,
+        recorder,
+        spec,
         derive_columns=lambda columns: derive_columns(columns, scenario),
         set_initial_state=set_initial_state,
-        systems={"gearmotor": gearmotor, "slack": slack, actuator.get_name(): actuator,
-                 "pid": pid,
-                 "arm_encoder": arm_encoder, "motor_encoder": motor_encoder,
-                 "commanded_arm_angle": reference},
+        systems={
+            "gearmotor": gearmotor,
+            "slack": slack,
+            actuator.get_name(): actuator,
+            "pid": pid,
+            "arm_encoder": arm_encoder,
+            "motor_encoder": motor_encoder,
+            "commanded_arm_angle": reference,
+        },
         sample_recorder=sampler,
         measure=lambda trace: _measure(trace, spec, late_span=2.0),
     )

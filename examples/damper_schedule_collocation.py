@@ -94,8 +94,9 @@ def optimize(t0: float, t1: float, h: float, budget: float = BUDGET):
     system = clocked_plant()
     context = system.CreateDefaultContext()
     n = int(round((t1 - t0) / h)) + 1
-    dircol = DirectCollocation(system, context, num_time_samples=n,
-                               minimum_time_step=h, maximum_time_step=h)
+    dircol = DirectCollocation(
+        system, context, num_time_samples=n, minimum_time_step=h, maximum_time_step=h
+    )
     prog = dircol.prog()
     # state order follows the diagram's subsystems: clock c, then plant [e, wl]
     e = dircol.state()[1]
@@ -113,8 +114,9 @@ def optimize(t0: float, t1: float, h: float, budget: float = BUDGET):
     prog.SetInitialGuess(u, np.full(n, B0 + level * B_HIGH))
     times = t0 + h * np.arange(n)
     guess = np.vstack([times, np.zeros(n), np.zeros(n)])
-    dircol.SetInitialTrajectory(PiecewisePolynomial(),
-                                PiecewisePolynomial.FirstOrderHold(times, guess))
+    dircol.SetInitialTrajectory(
+        PiecewisePolynomial(), PiecewisePolynomial.FirstOrderHold(times, guess)
+    )
     result = Solve(prog)
     if not result.is_success():
         raise RuntimeError(f"DirectCollocation failed: {result.get_solution_result()}")
@@ -127,8 +129,9 @@ def play_back(times: np.ndarray, schedule: np.ndarray, t1: float) -> float:
     builder = DiagramBuilder()
     plant = builder.AddSystem(SeaPlant(ViscousDamper(B0, B_HIGH), JL, K))
     motor = builder.AddSystem(PrescribedMotorMotion(ramp_move(MOVE, START, RAMP)))
-    command = builder.AddSystem(TrajectorySource(
-        PiecewisePolynomial.FirstOrderHold(times, schedule.reshape(1, -1))))
+    command = builder.AddSystem(
+        TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, schedule.reshape(1, -1)))
+    )
     builder.Connect(motor.get_motor_motion_output_port(), plant.get_motor_motion_input_port())
     builder.Connect(command.get_output_port(), plant.get_damper_command_input_port())
     zero = builder.AddSystem(_zero_torque())
@@ -152,12 +155,16 @@ def main() -> None:
     t0, t1 = START - 0.05, START + horizon
     times, schedule, ise = optimize(t0, t1, h, budget)
     effort = trapezoid((schedule - B0) / B_HIGH, times)
-    print(f"DirectCollocation: {times.size} knots, h = {h * 1e3:g} ms, "
-          f"ISE {ise:.1f} deg²·s, effort {effort:.3f} s (budget {budget:g} s)")
+    print(
+        f"DirectCollocation: {times.size} knots, h = {h * 1e3:g} ms, "
+        f"ISE {ise:.1f} deg²·s, effort {effort:.3f} s (budget {budget:g} s)"
+    )
     high = times[(schedule - B0) / B_HIGH > 0.5]
     if high.size:
-        print(f"  damping high (> half) from t = {high[0]:.3f} s to {high[-1]:.3f} s, "
-              f"{np.count_nonzero(np.diff((schedule - B0) / B_HIGH > 0.5))} switches")
+        print(
+            f"  damping high (> half) from t = {high[0]:.3f} s to {high[-1]:.3f} s, "
+            f"{np.count_nonzero(np.diff((schedule - B0) / B_HIGH > 0.5))} switches"
+        )
     print(f"played back in the simulator: ISE {play_back(times, schedule, t1):.1f} deg²·s")
 
 

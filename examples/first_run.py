@@ -20,13 +20,18 @@ def main(out: str = "first_run.png") -> None:
     # Defaults: docs/model.md §8; any leaf field can be overridden by name.
     scenario = make_scenario("ideal", overrides=["b_high=50", "duration=8"])
     runs = [simulate(scenario, name) for name in ("passive", "bang-bang")]
-    keys = ["crossing_time_s", "max_overshoot_deg", "ringing_time_s", "ise_deg2s",
-            "damping_effort_s", "damper_energy_j"]
+    keys = [
+        "crossing_time_s",
+        "max_overshoot_deg",
+        "ringing_time_s",
+        "ise_deg2s",
+        "damping_effort_s",
+        "damper_energy_j",
+    ]
     print(f"{'metric':22s}" + "".join(f"{r.strategy:>14s}" for r in runs))
     for key in keys:
         cells = "".join(
-            f"{r.metrics[key]:14.4g}" if r.metrics[key] is not None else f"{'-':>14s}"
-            for r in runs
+            f"{r.metrics[key]:14.4g}" if r.metrics[key] is not None else f"{'-':>14s}" for r in runs
         )
         print(f"{key:22s}{cells}")
     print(f"wrote {plot_response(runs, out, 'ideal: passive vs bang-bang', t_max=5.0)}")

@@ -39,9 +39,11 @@ def linearize_at(b: float):
     plant.get_motor_motion_input_port().FixValue(context, [0.0, 0.0, 0.0])
     plant.get_external_torque_input_port().FixValue(context, [0.0])
     return Linearize(
-        plant, context,
+        plant,
+        context,
         input_port_index=plant.get_external_torque_input_port().get_index(),
-        output_port_index=plant.get_joint_state_output_port().get_index())
+        output_port_index=plant.get_joint_state_output_port().get_index(),
+    )
 
 
 def main(out: str | None = None) -> None:
@@ -52,15 +54,21 @@ def main(out: str | None = None) -> None:
         lam = np.linalg.eigvals(lin.A())
         wn = math.sqrt((lam[0] * lam[1]).real)
         zeta = -(lam[0] + lam[1]).real / (2 * wn)
-        print(f"b = {b:5.1f}: eigenvalues {np.round(lam, 4)}, wn = {wn:.4f} "
-              f"(closed form {math.sqrt(K / JL):.4f}), zeta = {zeta:.4f} "
-              f"(closed form {b / (2 * math.sqrt(K * JL)):.4f})")
+        print(
+            f"b = {b:5.1f}: eigenvalues {np.round(lam, 4)}, wn = {wn:.4f} "
+            f"(closed form {math.sqrt(K / JL):.4f}), zeta = {zeta:.4f} "
+            f"(closed form {b / (2 * math.sqrt(K * JL)):.4f})"
+        )
         # H(jw) = C (jw I - A)^-1 B + D, first output (arm angle)
-        H = [(lin.C() @ np.linalg.solve(1j * wi * np.eye(2) - lin.A(), lin.B())
-              + lin.D())[0, 0] for wi in w]
+        H = [
+            (lin.C() @ np.linalg.solve(1j * wi * np.eye(2) - lin.A(), lin.B()) + lin.D())[0, 0]
+            for wi in w
+        ]
         exact = 1.0 / (JL * (1j * w) ** 2 + b * 1j * w + K)
-        print(f"          largest |H - 1/(Jl s^2 + b s + k)| over the grid: "
-              f"{np.max(np.abs(np.array(H) - exact)):.2e} rad/(N·m)")
+        print(
+            f"          largest |H - 1/(Jl s^2 + b s + k)| over the grid: "
+            f"{np.max(np.abs(np.array(H) - exact)):.2e} rad/(N·m)"
+        )
         curves.append((b, np.abs(H)))
     if out:
         import matplotlib

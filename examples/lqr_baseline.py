@@ -36,14 +36,19 @@ def lqr_by_hand(Jl: float, k: float, b0: float, q=(1.0, 1.0), r=1e-3) -> np.ndar
     plant.get_damper_command_input_port().FixValue(context, [b0])
     plant.get_motor_motion_input_port().FixValue(context, [0.0, 0.0, 0.0])
     plant.get_external_torque_input_port().FixValue(context, [0.0])
-    lin = Linearize(plant, context,
-                    input_port_index=plant.get_external_torque_input_port().get_index(),
-                    output_port_index=plant.get_arm_motor_error_output_port().get_index())
+    lin = Linearize(
+        plant,
+        context,
+        input_port_index=plant.get_external_torque_input_port().get_index(),
+        output_port_index=plant.get_arm_motor_error_output_port().get_index(),
+    )
     # the active damper torque acts on the arm as -u
     K, _ = LinearQuadraticRegulator(lin.A(), -lin.B(), np.diag(q), np.array([[r]]))
     closed = np.linalg.eigvals(lin.A() + lin.B() @ K)
-    print(f"K = {K.ravel()}, open-loop eigenvalues {np.round(np.linalg.eigvals(lin.A()), 3)}, "
-          f"active closed loop {np.round(closed, 3)}")
+    print(
+        f"K = {K.ravel()}, open-loop eigenvalues {np.round(np.linalg.eigvals(lin.A()), 3)}, "
+        f"active closed loop {np.round(closed, 3)}"
+    )
     return K
 
 
@@ -56,8 +61,10 @@ def main() -> None:
     print(f"{'strategy':14s}" + "".join(f"{k:>20s}" for k in keys))
     for name in ("passive", "bang-bang", "clipped-lqr", "locked"):
         m = simulate(scenario, name).metrics
-        print(f"{name:14s}" + "".join(
-            f"{m[k]:20.4g}" if m[k] is not None else f"{'-':>20s}" for k in keys))
+        print(
+            f"{name:14s}"
+            + "".join(f"{m[k]:20.4g}" if m[k] is not None else f"{'-':>20s}" for k in keys)
+        )
 
 
 if __name__ == "__main__":

@@ -36,15 +36,15 @@ def equations(plant, slip_direction=None) -> list:
 
 def main() -> None:
     print("viscous damper, b = u clipped to [b0, b0 + b_high] = [2, 52]:")
-    for name, expr in zip(("de/dt", "dwl/dt"),
-                          equations(SeaPlant(ViscousDamper(2.0, 50.0), 5.0, 80.0)),
-                          strict=True):
+    for name, expr in zip(
+        ("de/dt", "dwl/dt"), equations(SeaPlant(ViscousDamper(2.0, 50.0), 5.0, 80.0)), strict=True
+    ):
         print(f"  {name} = {expr}")
     mr = MrDamper(R1=0.02, R2=0.08, h=0.2e-3, n=2, eta=0.28, yield_stress_max=60e3)
     print("MR damper in slip, direction +1 (u = yield stress in Pa):")
-    for name, expr in zip(("de/dt", "dwl/dt"),
-                          equations(SeaPlant(mr, 1.0, 2.0), slip_direction=1.0),
-                          strict=True):
+    for name, expr in zip(
+        ("de/dt", "dwl/dt"), equations(SeaPlant(mr, 1.0, 2.0), slip_direction=1.0), strict=True
+    ):
         print(f"  {name} = {expr}")
 
 

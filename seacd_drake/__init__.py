@@ -47,8 +47,17 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0+unknown"
 
 __all__ = [
-    "STRATEGIES", "BuiltDiagram", "ConfigError", "RunResult", "SeaPlant", "StrategySetup",
-    "__version__", "build", "make_scenario", "make_simulator", "simulate",
+    "STRATEGIES",
+    "BuiltDiagram",
+    "ConfigError",
+    "RunResult",
+    "SeaPlant",
+    "StrategySetup",
+    "__version__",
+    "build",
+    "make_scenario",
+    "make_simulator",
+    "simulate",
 ]
 assert set(__all__) == {*_EXPORTS, "__version__"}
 

@@ -26,8 +26,7 @@ def _scan() -> dict[str, tuple[EntryPoint, ...]]:
 def plugin_entry_points(group: str) -> list[EntryPoint]:
     """The installed entry points of ``group``, the first of each name only."""
     if group not in GROUPS:
-        raise ValueError(f"entry-point group = {group!r} is unknown: accepted "
-                         f"{', '.join(GROUPS)}")
+        raise ValueError(f"entry-point group = {group!r} is unknown: accepted {', '.join(GROUPS)}")
     seen: dict[str, EntryPoint] = {}
     for ep in _scan()[group]:
         seen.setdefault(ep.name, ep)

@@ -15,5 +15,6 @@ def seacd_command() -> list[str]:
 
 
 def run_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([*seacd_command(), *args], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [*seacd_command(), *args], capture_output=True, text=True, timeout=timeout
+    )

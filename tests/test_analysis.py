@@ -42,15 +42,17 @@ def test_linearize_matches_the_analytic_matrices(Jl, k, b):
     plant = SeaPlant(ViscousDamper(b, 0.0), Jl, k)
     context = operating_point(plant, b)
     A, B_motion, B_torque = analytic(Jl, k, b)
-    motion = linearize(plant, context, plant.get_motor_motion_input_port(),
-                       plant.get_arm_motor_error_output_port())
+    motion = linearize(
+        plant, context, plant.get_motor_motion_input_port(), plant.get_arm_motor_error_output_port()
+    )
     np.testing.assert_allclose(motion.A, A, **TIGHT)
     np.testing.assert_allclose(motion.B, B_motion, **TIGHT)
     # arm_motor_error = [e, wl - wm]
     np.testing.assert_allclose(motion.C, np.eye(2), **TIGHT)
     np.testing.assert_allclose(motion.D, [[0, 0, 0], [0, -1, 0]], **TIGHT)
-    torque = linearize(plant, context, plant.get_external_torque_input_port(),
-                       plant.get_joint_state_output_port())
+    torque = linearize(
+        plant, context, plant.get_external_torque_input_port(), plant.get_joint_state_output_port()
+    )
     np.testing.assert_allclose(torque.B, B_torque, **TIGHT)
     # joint_state row 0 = thl = thm + e, with the motor held at 0
     np.testing.assert_allclose(torque.C[0], [1.0, 0.0], **TIGHT)
@@ -66,19 +68,16 @@ def test_eigenvalues_wn_and_zeta_match_the_closed_form(Jl, k, b):
     assert level.modes.damping_ratio == pytest.approx(b / (2 * math.sqrt(k * Jl)), rel=1e-12)
 
 
-@pytest.mark.parametrize(("Jl", "k", "b"), [(5.0, 80.0, 2.0), (1.0, 2.0, 0.3),
-                                            (5.0, 80.0, 22.0)])
+@pytest.mark.parametrize(("Jl", "k", "b"), [(5.0, 80.0, 2.0), (1.0, 2.0, 0.3), (5.0, 80.0, 22.0)])
 def test_bode_peaks_match_the_analytic_resonance(Jl, k, b):
     level = analyze_level(SeaPlant(ViscousDamper(b, 0.0), Jl, k), b)
     wn, zeta = math.sqrt(k / Jl), b / (2 * math.sqrt(k * Jl))
     q = 2 * zeta * math.sqrt(1 - zeta**2)
     # golden-section refinement to 80 iterations: the argmax is located to far
     # better than 1e-6 relative; the peak value is flat there (second order)
-    assert level.error_peak.frequency == pytest.approx(wn / math.sqrt(1 - 2 * zeta**2),
-                                                       rel=1e-6)
+    assert level.error_peak.frequency == pytest.approx(wn / math.sqrt(1 - 2 * zeta**2), rel=1e-6)
     assert level.error_peak.gain == pytest.approx(1 / q, rel=1e-9)
-    assert level.arm_peak.frequency == pytest.approx(wn * math.sqrt(1 - 2 * zeta**2),
-                                                     rel=1e-6)
+    assert level.arm_peak.frequency == pytest.approx(wn * math.sqrt(1 - 2 * zeta**2), rel=1e-6)
     assert level.arm_peak.gain == pytest.approx(1 / (k * q), rel=1e-9)
 
 
@@ -162,13 +161,11 @@ def test_coulomb_damper_is_refused_with_a_reason():
         bare_plant(_FakeScenario(law=BinghamLike(0.0, coulomb_only=True)))
 
 
-def test_cli_exits_2_with_one_line_for_a_scenario_it_cannot_linearize(
-        monkeypatch, capsys):
+def test_cli_exits_2_with_one_line_for_a_scenario_it_cannot_linearize(monkeypatch, capsys):
     @dc.dataclass
     class Coulomb(_FakeScenario):
         kind: ClassVar[str] = "coulomb-test"
-        law: DamperLaw = dc.field(
-            default_factory=lambda: BinghamLike(0.0, coulomb_only=True))
+        law: DamperLaw = dc.field(default_factory=lambda: BinghamLike(0.0, coulomb_only=True))
 
         def check(self):
             pass
@@ -192,8 +189,7 @@ def test_mr_level_is_the_viscous_term_alone(capsys):
     d = make_scenario("mr").damper
     viscous = d.faces * math.pi * d.eta * (d.R2**4 - d.R1**4) / (2 * d.gap)
     assert out["damping_levels_nms"] == [pytest.approx(viscous, rel=1e-12)]
-    assert out["damping_ratio"][0] == pytest.approx(viscous / (2 * math.sqrt(2.0 * 1.0)),
-                                                    rel=1e-12)
+    assert out["damping_ratio"][0] == pytest.approx(viscous / (2 * math.sqrt(2.0 * 1.0)), rel=1e-12)
 
 
 def test_free_play_is_refused_with_a_reason():
@@ -211,8 +207,9 @@ def test_free_play_is_refused_with_a_reason():
 
 
 @pytest.mark.skipif("testbed" not in SCENARIOS, reason="no testbed scenario registered")
-@pytest.mark.parametrize(("overrides", "reason"), [([], "free play"),
-                                                   (["--set", "slack_deg=0"], "Coulomb")])
+@pytest.mark.parametrize(
+    ("overrides", "reason"), [([], "free play"), (["--set", "slack_deg=0"], "Coulomb")]
+)
 def test_testbed_is_refused_with_its_reason(overrides, reason, capsys):
     assert main(["analyze", "--scenario", "testbed", *overrides]) == 2
     err = capsys.readouterr().err.strip()

@@ -28,8 +28,21 @@ def messages(html: str) -> list[dict]:
 def test_animate_writes_a_page_with_the_runs_frames(tmp_path, capsys):
     out = tmp_path / "anim.html"
     overrides = ["duration=1.6"]
-    args = ["animate", "--scenario", "impact", "--strategy", "passive", "--out", str(out),
-            "--fps", "25", "--t-start", "0.9", "--t-end", "1.5"]
+    args = [
+        "animate",
+        "--scenario",
+        "impact",
+        "--strategy",
+        "passive",
+        "--out",
+        str(out),
+        "--fps",
+        "25",
+        "--t-start",
+        "0.9",
+        "--t-end",
+        "1.5",
+    ]
     for o in overrides:
         args += ["--set", o]
     assert main(args) == 0
@@ -37,8 +50,12 @@ def test_animate_writes_a_page_with_the_runs_frames(tmp_path, capsys):
     assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:2000]
     msgs = messages(html)
     objects = {m["path"] for m in msgs if m["type"] == "set_object"}
-    assert {"/drake/sea/arm/bar", "/drake/sea/motor/hub", "/drake/sea/obstacle",
-            "/drake/sea/spring/coil0"} <= objects
+    assert {
+        "/drake/sea/arm/bar",
+        "/drake/sea/motor/hub",
+        "/drake/sea/obstacle",
+        "/drake/sea/spring/coil0",
+    } <= objects
     (anim,) = [m for m in msgs if m["type"] == "set_animation"]
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
     assert clips["/drake/sea/arm"]["fps"] == 25.0
@@ -52,12 +69,10 @@ def test_animate_writes_a_page_with_the_runs_frames(tmp_path, capsys):
         thl = float(dense.value("thl", [0.9 + key["time"] / 25])[0])
         x, y, z, w = key["value"]
         assert abs(x) < 1e-12 and abs(y) < 1e-12
-        assert math.atan2(z, w) * 2 == pytest.approx(
-            math.remainder(thl, 2 * math.pi), abs=1e-9)
+        assert math.atan2(z, w) * 2 == pytest.approx(math.remainder(thl, 2 * math.pi), abs=1e-9)
     (marker,) = [t for t in clips["/drake/sea/contact"]["tracks"] if t["name"] == ".position"]
     shown = [k["time"] for k in marker["keys"] if k["value"][2] > 0]
-    touching = [i for i in range(16)
-                if dense.value("in_contact", [0.9 + i / 25])[0] > 0.5]
+    touching = [i for i in range(16) if dense.value("in_contact", [0.9 + i / 25])[0] > 0.5]
     assert shown and set(shown) <= set(touching), "the contact marker shows contact"
 
 
@@ -77,8 +92,7 @@ def test_meshcat_listens_on_loopback_only(tmp_path, monkeypatch):
 
 
 def test_bad_output_name_is_bad_input(capsys):
-    assert main(["animate", "--scenario", "ideal", "--strategy", "passive",
-                 "--out", "x.png"]) == 2
+    assert main(["animate", "--scenario", "ideal", "--strategy", "passive", "--out", "x.png"]) == 2
     assert ".html" in capsys.readouterr().err
 
 
@@ -87,8 +101,15 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 def test_caption_names_the_run_with_its_labels():
     title, line = animation.caption_text(
-        "ideal", "bang-bang", {"max_overshoot_deg": 34.02, "ise_deg2s": None,
-                               "damping_effort_s": float("nan"), "crossing_time_s": 0.391})
+        "ideal",
+        "bang-bang",
+        {
+            "max_overshoot_deg": 34.02,
+            "ise_deg2s": None,
+            "damping_effort_s": float("nan"),
+            "crossing_time_s": 0.391,
+        },
+    )
     assert title == "ideal / bang-bang"
     assert line == "crossing (s) 0.391 · overshoot (deg) 34"  # missing and NaN left out
 
@@ -96,8 +117,7 @@ def test_caption_names_the_run_with_its_labels():
 def test_camera_frames_the_swept_arm():
     # The arm sweeps 0..90 deg: the box is x in [-hub, reach], y in [-hub, reach];
     # the camera looks at its centre from a distance that just fits it.
-    position, target = animation.camera_pose(np.radians([0.0, 45.0, 90.0]), aspect=1.0,
-                                             margin=1.0)
+    position, target = animation.camera_pose(np.radians([0.0, 45.0, 90.0]), aspect=1.0, margin=1.0)
     reach = animation.ARM_LENGTH + 0.04
     centre = 0.5 * (reach - animation.HUB_RADIUS)
     assert target == pytest.approx([centre, centre, 0.0])
@@ -107,8 +127,10 @@ def test_camera_frames_the_swept_arm():
     assert position[2] > 0.9 * distance  # from above
 
 
-@pytest.mark.skipif(not CHROMIUM.exists(), reason="needs /usr/bin/chromium (Debian package "
-                    "chromium) for a headless screenshot")
+@pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="needs /usr/bin/chromium (Debian package chromium) for a headless screenshot",
+)
 def test_page_draws_the_scene_with_caption_time_and_controls(tmp_path):
     from PIL import Image
 

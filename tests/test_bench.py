@@ -23,8 +23,9 @@ class _ReadsUnknownSignal(LeafSystem):
     def __init__(self) -> None:
         super().__init__()
         self.DeclareVectorInputPort("no_such_signal", BasicVector(1))
-        self.DeclareVectorOutputPort("damper_command", 1,
-                                     lambda context, out: out.SetAtIndex(0, 2.0))
+        self.DeclareVectorOutputPort(
+            "damper_command", 1, lambda context, out: out.SetAtIndex(0, 2.0)
+        )
 
 
 def _broken_factory(setup):
@@ -43,19 +44,40 @@ def _rows(path):
 
 def test_bench_writes_its_files_with_two_workers(tmp_path, capsys):
     out = tmp_path / "bench"
-    code = main(["bench", "--out", str(out), "--scenario", "ideal", "--strategy", "passive",
-                 "--strategy", "bang-bang", "--workers", "2", *TINY])
+    code = main(
+        [
+            "bench",
+            "--out",
+            str(out),
+            "--scenario",
+            "ideal",
+            "--strategy",
+            "passive",
+            "--strategy",
+            "bang-bang",
+            "--workers",
+            "2",
+            *TINY,
+        ]
+    )
     assert code == 0
     rows = _rows(out / "results.csv")
     assert [(r["scenario"], r["strategy"], r["status"]) for r in rows] == [
-        ("ideal", "passive", "ok"), ("ideal", "bang-bang", "ok")]
+        ("ideal", "passive", "ok"),
+        ("ideal", "bang-bang", "ok"),
+    ]
     # ISE and effort side by side in every row; passive uses no damping
     assert all(r["ise_deg2s"] and r["damping_effort_s"] for r in rows)
     assert float(rows[0]["damping_effort_s"]) == 0.0
     assert float(rows[1]["damping_effort_s"]) > 0.0
-    for name in ["results.md", "figures/ideal_response.png", "figures/ideal_bars.png",
-                 "figures/tradeoff.png", "diagrams/ideal_passive.dot",
-                 "diagrams/ideal_bang-bang.dot"]:
+    for name in [
+        "results.md",
+        "figures/ideal_response.png",
+        "figures/ideal_bars.png",
+        "figures/tradeoff.png",
+        "diagrams/ideal_passive.dot",
+        "diagrams/ideal_bang-bang.dot",
+    ]:
         assert (out / name).stat().st_size > 0, name
     assert "digraph" in (out / "diagrams/ideal_bang-bang.dot").read_text()
     table = (out / "results.md").read_text()
@@ -71,20 +93,32 @@ def test_rejected_and_failing_pairs_are_rows_not_crashes(tmp_path, monkeypatch):
     monkeypatch.setitem(STRATEGIES, "reads-unknown", lambda setup: _ReadsUnknownSignal())
     monkeypatch.setitem(STRATEGIES, "broken", _broken_factory)
     monkeypatch.setitem(STRATEGIES, "exits", _exiting_factory)
-    report = bench.run_bench(tmp_path, scenarios=["ideal"],
-                             strategies=["passive", "reads-unknown", "broken", "exits"],
-                             overrides=["duration=1.5", "metrics_window=0.4"], workers=1,
-                             progress=False)
+    report = bench.run_bench(
+        tmp_path,
+        scenarios=["ideal"],
+        strategies=["passive", "reads-unknown", "broken", "exits"],
+        overrides=["duration=1.5", "metrics_window=0.4"],
+        workers=1,
+        progress=False,
+    )
     status = {o.case.strategy: o.status for o in report.outcomes}
-    assert status == {"passive": "ok", "reads-unknown": "skipped", "broken": "error",
-                      "exits": "error"}
+    assert status == {
+        "passive": "ok",
+        "reads-unknown": "skipped",
+        "broken": "error",
+        "exits": "error",
+    }
     skipped = next(o for o in report.outcomes if o.status == "skipped")
     assert "no_such_signal" in skipped.row["error"]
     errors = [o.row["error"] for o in report.outcomes if o.status == "error"]
     assert "factory exploded" in errors[0] and errors[1].startswith("SystemExit: Failure at")
     assert "Skipped" in report.table and "Failed" in report.table
     assert [r["status"] for r in _rows(tmp_path / "results.csv")] == [
-        "ok", "skipped", "error", "error"]
+        "ok",
+        "skipped",
+        "error",
+        "error",
+    ]
 
 
 def test_bad_bench_input_exits_2(tmp_path, capsys):
@@ -100,14 +134,17 @@ def test_plan_covers_every_registered_pair():
 
     cases = bench.plan()
     assert {(c.scenario, c.strategy) for c in cases} == {
-        (kind, name) for kind in SCENARIOS for name in STRATEGIES}
+        (kind, name) for kind in SCENARIOS for name in STRATEGIES
+    }
 
 
 def test_mark_best_marks_lowest_per_group_ties_and_skips_missing():
-    rows = [{"g": "a", "ise_deg2s": 3.0, "damper_energy_j": 1.0, "ringing_time_s": None},
-            {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 9.0, "ringing_time_s": 2.0},
-            {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 5.0, "ringing_time_s": 3.0},
-            {"g": "b", "ise_deg2s": 7.0, "damper_energy_j": 5.0, "ringing_time_s": None}]
+    rows = [
+        {"g": "a", "ise_deg2s": 3.0, "damper_energy_j": 1.0, "ringing_time_s": None},
+        {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 9.0, "ringing_time_s": 2.0},
+        {"g": "a", "ise_deg2s": 1.0, "damper_energy_j": 5.0, "ringing_time_s": 3.0},
+        {"g": "b", "ise_deg2s": 7.0, "damper_energy_j": 5.0, "ringing_time_s": None},
+    ]
     marked = mark_best(rows, ["ise_deg2s", "damper_energy_j", "ringing_time_s"], group="g")
     assert [r["ise_deg2s"] for r in marked] == [3.0, "**1**", "**1**", "**7**"]
     assert [r["damper_energy_j"] for r in marked] == [1.0, 9.0, 5.0, 5.0]  # no direction
@@ -150,9 +187,15 @@ def test_full_adds_the_offline_optimum_curve_when_its_module_exists(tmp_path, mo
 
     monkeypatch.setattr(seacd_drake.studies, "optimal", fake, raising=False)
     assert bench.optimum_available()
-    bench.run_bench(tmp_path, scenarios=["ideal"], strategies=["passive"],
-                    overrides=["duration=1.5", "metrics_window=0.4"], full=True, workers=1,
-                    progress=False)
+    bench.run_bench(
+        tmp_path,
+        scenarios=["ideal"],
+        strategies=["passive"],
+        overrides=["duration=1.5", "metrics_window=0.4"],
+        full=True,
+        workers=1,
+        progress=False,
+    )
     rows = _rows(tmp_path / "optimum.csv")
     assert [float(r["budget_s"]) for r in rows] == list(bench.OPTIMUM_BUDGETS)
     if "effort_budget" in field_index(scenario_class("ideal")):

@@ -21,8 +21,14 @@ def test_loading_branch_is_the_closed_form_tanh():
     so z = z_y * tanh(e / z_y) whatever gamma_share."""
     for share in (0.5, 0.9):
         law = BoucWenMrDamper(yield_angle=0.02, gamma_share=share)
-        sol = solve_ivp(lambda e, z, law=law: law.state_derivatives(1.0, 5e3, z), (0.0, 0.1), [0.0],
-                        rtol=1e-11, atol=1e-13, dense_output=True)
+        sol = solve_ivp(
+            lambda e, z, law=law: law.state_derivatives(1.0, 5e3, z),
+            (0.0, 0.1),
+            [0.0],
+            rtol=1e-11,
+            atol=1e-13,
+            dense_output=True,
+        )
         e = np.linspace(0.0, 0.1, 50)
         np.testing.assert_allclose(sol.sol(e)[0], 0.02 * np.tanh(e / 0.02), atol=1e-10)
 
@@ -33,7 +39,8 @@ def test_saturated_torque_is_the_bingham_slip_torque():
     for u, edot in ((5e3, 0.3), (10e3, -2.0), (60e3, 1.0)):
         z_sat = math.copysign(law.yield_angle, edot)
         assert law.hysteretic_torque(edot, u, [z_sat]) == pytest.approx(
-            bingham.slip_torque(edot, u, math.copysign(1.0, edot)), rel=1e-12)
+            bingham.slip_torque(edot, u, math.copysign(1.0, edot)), rel=1e-12
+        )
     # unloading from saturation with gamma = beta is elastic: dz/de = 1
     assert law.state_derivatives(-1.0, 5e3, [0.01])[0] == pytest.approx(-1.0)
 
@@ -60,8 +67,9 @@ def test_bouc_wen_converges_to_the_bingham_stick_slip_damper():
     reference = DenseTrace(bingham.trace).value("e", t)
     errors = []
     for deg in (2.0, 0.2):
-        scenario = make_scenario("mr", overrides=overrides + ["mr_model=bouc-wen",
-                                                               f"bouc_wen_yield_deg={deg}"])
+        scenario = make_scenario(
+            "mr", overrides=overrides + ["mr_model=bouc-wen", f"bouc_wen_yield_deg={deg}"]
+        )
         run = simulate(scenario, "locked")
         assert run.status == "ok"
         assert "hysteresis_z" in run.trace.columns

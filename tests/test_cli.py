@@ -19,9 +19,19 @@ from pathlib import Path
 import pytest
 
 ISSUE_KEYS = {
-    "scenario", "strategy", "crossing_time_s", "max_overshoot_deg", "ringing_time_s",
-    "settling_time_s", "ise_deg2s", "damping_effort_s", "damper_energy_j",
-    "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches", "sim_wall_s",
+    "scenario",
+    "strategy",
+    "crossing_time_s",
+    "max_overshoot_deg",
+    "ringing_time_s",
+    "settling_time_s",
+    "ise_deg2s",
+    "damping_effort_s",
+    "damper_energy_j",
+    "peak_spring_torque_nm",
+    "peak_damper_torque_nm",
+    "damper_switches",
+    "sim_wall_s",
 }
 
 
@@ -34,13 +44,17 @@ def seacd(*args: str, cwd=None) -> subprocess.CompletedProcess:
 def _no_nan(text: str):
     def refuse(name):
         raise AssertionError(f"{name} in the JSON")
+
     return json.loads(text, parse_constant=refuse)
 
 
-@pytest.mark.parametrize(("strategy", "extra"), [
-    ("bang-bang", []),
-    ("passive", ["--set", "duration=3"]),  # still ringing: metrics that do not exist
-])
+@pytest.mark.parametrize(
+    ("strategy", "extra"),
+    [
+        ("bang-bang", []),
+        ("passive", ["--set", "duration=3"]),  # still ringing: metrics that do not exist
+    ],
+)
 def test_run_json_prints_one_object_with_the_issue_keys(strategy, extra):
     proc = seacd("run", "--scenario", "ideal", "--strategy", strategy, "--json", *extra)
     assert proc.returncode == 0, proc.stderr
@@ -80,6 +94,10 @@ def test_reproduce_ideal_writes_the_table_and_figures(tmp_path):
     assert len(rows) == 11
     assert rows[0]["case"] == "passive SEA"
     assert (out / "table.md").read_text() == proc.stdout
-    for figure in ("responses_control1.png", "responses_control2.png", "passive.png",
-                   "control1_vs_control2.png"):
+    for figure in (
+        "responses_control1.png",
+        "responses_control2.png",
+        "passive.png",
+        "control1_vs_control2.png",
+    ):
         assert (out / figure).stat().st_size > 1000

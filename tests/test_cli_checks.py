@@ -36,8 +36,10 @@ CASES: list[tuple[list[str], str]] = [
     (["run", "--set", "Jl=-1"], "Jl = -1 is out of range: accepted > 0"),
     (["run", "--set", "nope=1"], "--set 'nope' is unknown"),
     (["run", "--set", "Jl"], "--set 'Jl' has no value"),
-    (["run", "--plot", "r.xyz"], "--plot 'r.xyz' is not accepted: a file name ending in "
-                                 ".png, .pdf or .svg"),
+    (
+        ["run", "--plot", "r.xyz"],
+        "--plot 'r.xyz' is not accepted: a file name ending in .png, .pdf or .svg",
+    ),
     (["run", "--plot", "/proc/r.png"], "--plot '/proc/r.png' cannot be created"),
     (["run", "--plot", "{file}/r.png"], "is not a folder"),
     (["run", "--plot", "{pngdir}"], "is a folder: expected a file"),
@@ -50,17 +52,17 @@ CASES: list[tuple[list[str], str]] = [
     (["reproduce", "ideal", "--out", "/proc/study"], "--out '/proc/study' cannot be created"),
     (["reproduce", "ideal", "--set", "b_high=-5"], "b_high = -5 is out of range"),
     # diagram
-    (["diagram", "--out", "d.xyz"], "--out 'd.xyz' is not accepted: a file name ending in "
-                                    ".dot, .svg or .png"),
+    (
+        ["diagram", "--out", "d.xyz"],
+        "--out 'd.xyz' is not accepted: a file name ending in .dot, .svg or .png",
+    ),
     (["diagram", "--out", "/proc/d.dot"], "--out '/proc/d.dot' cannot be created"),
     (["diagram", "--out", "{file}/d.dot"], "is not a folder"),
-    (["diagram", "--out", "d.dot", "--depth", "0"], "--depth: 0 is out of range: "
-                                                     "accepted 1 to 10"),
+    (["diagram", "--out", "d.dot", "--depth", "0"], "--depth: 0 is out of range: accepted 1 to 10"),
     (["diagram", "--out", "d.dot", "--depth", "11"], "--depth: 11 is out of range"),
     (["diagram", "--out", "d.dot", "--depth", "-3"], "--depth: -3 is out of range"),
     (["diagram", "--out", "d.dot", "--depth", "99999999999999999999"], "--depth"),
-    (["diagram", "--out", "d.dot", "--depth", "two"], "--depth: 'two' is not accepted: "
-                                                       "an integer"),
+    (["diagram", "--out", "d.dot", "--depth", "two"], "--depth: 'two' is not accepted: an integer"),
     (["diagram", "--out", "d.dot", "--scenario", "nope"], "scenario = 'nope'"),
     (["diagram", "--out", "d.dot", "--strategy", "nope"], "strategy = 'nope'"),
     (["diagram", "--out", "d.dot", "--config", "missing.yaml"], "cannot be read"),
@@ -77,14 +79,18 @@ CASES: list[tuple[list[str], str]] = [
     (["bench", "--out", "b", "--scenario", "nope"], "scenario = 'nope'"),
     (["bench", "--out", "b", "--strategy", "nope"], "strategy = 'nope'"),
     (["bench", "--out", "b", "--set", "nope=1"], "--set nope"),
-    (["bench", "--out", "b", "--workers", "0"], "--workers: 0 is out of range: "
-                                                f"accepted 1 to {4 * (os.cpu_count() or 1)}"),
+    (
+        ["bench", "--out", "b", "--workers", "0"],
+        f"--workers: 0 is out of range: accepted 1 to {4 * (os.cpu_count() or 1)}",
+    ),
     (["bench", "--out", "b", "--workers", "-2"], "--workers: -2 is out of range"),
     (["bench", "--out", "b", "--workers", "many"], "--workers"),
     # sweep
     (["sweep", "missing.yaml"], "sweep spec 'missing.yaml' cannot be read"),
-    (["sweep", SPEC, "--out", "s.txt"], "--out 's.txt' is not accepted: a file name ending "
-                                        "in .csv or .parquet"),
+    (
+        ["sweep", SPEC, "--out", "s.txt"],
+        "--out 's.txt' is not accepted: a file name ending in .csv or .parquet",
+    ),
     (["sweep", SPEC, "--out", "/proc/s.csv"], "--out '/proc/s.csv' cannot be created"),
     (["sweep", SPEC, "--out", "{file}/s.csv"], "is not a folder"),
     (["sweep", SPEC, "--out", "s.csv", "--workers", "0"], "--workers = 0 is out of range"),
@@ -93,23 +99,27 @@ CASES: list[tuple[list[str], str]] = [
     (["sweep", SPEC, "--out", "s.csv", "--scheduler", "nowhere"], "--scheduler = 'nowhere'"),
     (["sweep", SPEC, "--out", "s.csv", "--plot", "p.xyz"], "--plot 'p.xyz' is not accepted"),
     # animate
-    (["animate", "--out", "a.png"], "--out 'a.png' is not accepted: a file name ending in "
-                                    ".html"),
+    (["animate", "--out", "a.png"], "--out 'a.png' is not accepted: a file name ending in .html"),
     (["animate", "--out", "/proc/a.html"], "--out '/proc/a.html' cannot be created"),
-    (["animate", "--out", "a.html", "--fps", "0"], "--fps: 0 is out of range: accepted "
-                                                   "1 to 1000"),
+    (["animate", "--out", "a.html", "--fps", "0"], "--fps: 0 is out of range: accepted 1 to 1000"),
     (["animate", "--out", "a.html", "--fps", "5000"], "--fps: 5000 is out of range"),
     (["animate", "--out", "a.html", "--fps", "nan"], "--fps: nan is out of range"),
     (["animate", "--out", "a.html", "--fps", "inf"], "--fps: inf is out of range"),
     (["animate", "--out", "a.html", "--t-start", "-1"], "--t-start: -1 is out of range"),
-    (["animate", "--out", "a.html", "--t-start", "1e9"], "--t-start = 1e+09 is out of range: "
-                                                         "accepted 0 to 20 s"),
+    (
+        ["animate", "--out", "a.html", "--t-start", "1e9"],
+        "--t-start = 1e+09 is out of range: accepted 0 to 20 s",
+    ),
     (["animate", "--out", "a.html", "--t-end", "0"], "--t-end: 0 is out of range"),
     (["animate", "--out", "a.html", "--t-end", "50"], "--t-end = 50 is out of range"),
-    (["animate", "--out", "a.html", "--t-start", "2", "--t-end", "1.5"],
-     "--t-end = 1.5 is out of range: accepted > --t-start"),
-    (["animate", "--out", "a.html", "--t-start", "10"], "--t-start = 10 is not before the "
-                                                        "window's default end (5 s"),
+    (
+        ["animate", "--out", "a.html", "--t-start", "2", "--t-end", "1.5"],
+        "--t-end = 1.5 is out of range: accepted > --t-start",
+    ),
+    (
+        ["animate", "--out", "a.html", "--t-start", "10"],
+        "--t-start = 10 is not before the window's default end (5 s",
+    ),
     (["animate", "--out", "a.html", "--scenario", "nope"], "scenario = 'nope'"),
     (["animate", "--out", "a.html", "--strategy", "nope"], "strategy = 'nope'"),
     (["animate", "--out", "a.html", "--config", "missing.yaml"], "cannot be read"),
@@ -120,8 +130,10 @@ CASES: list[tuple[list[str], str]] = [
     (["optimal", "--step", "nan"], "--step: nan is out of range"),
     (["optimal", "--solver", "nope"], "--solver: invalid choice: 'nope'"),
     (["optimal", "--plot", "o.xyz"], "--plot 'o.xyz' is not accepted"),
-    (["optimal", "--schedule", "s.png"], "--schedule 's.png' is not accepted: a file name "
-                                         "ending in .csv"),
+    (
+        ["optimal", "--schedule", "s.png"],
+        "--schedule 's.png' is not accepted: a file name ending in .csv",
+    ),
     (["optimal", "--schedule", "/proc/s.csv"], "cannot be created"),
     (["optimal", "--scenario", "nope"], "scenario = 'nope'"),
     (["optimal", "--config", "missing.yaml"], "cannot be read"),
@@ -134,17 +146,22 @@ CASES: list[tuple[list[str], str]] = [
     (["design", "--scenario", "ideal"], "--scenario 'ideal' is not accepted"),
     (["design", "--strategy", "nope"], "strategy = 'nope' is unknown"),
     (["design", "--target", "foo"], "--target 'foo' is not accepted"),
-    (["design", "--target", "max_overshoot_deg=1", "--set", "nope=1"],
-     "--set 'nope' is unknown"),
-    (["design", "--target", "max_overshoot_deg=1", "--grid", "R1=5"],
-     "--grid R1 = 5 is out of range"),
+    (["design", "--target", "max_overshoot_deg=1", "--set", "nope=1"], "--set 'nope' is unknown"),
+    (
+        ["design", "--target", "max_overshoot_deg=1", "--grid", "R1=5"],
+        "--grid R1 = 5 is out of range",
+    ),
     (["design", "--size", "big"], "--size: invalid choice"),
     (["design", "--starts", "-1"], "--starts: -1 is out of range"),
     (["design", "--max-evaluations", "1"], "--max-evaluations: 1 is out of range"),
-    (["design", "--target", "max_overshoot_deg=1", "--out", "/proc/x"],
-     "--out '/proc/x' cannot be created"),
-    (["design", "--target", "max_overshoot_deg=1", "--scheduler", "tls://x:1"],
-     "--scheduler = 'tls://x:1' is not accepted"),
+    (
+        ["design", "--target", "max_overshoot_deg=1", "--out", "/proc/x"],
+        "--out '/proc/x' cannot be created",
+    ),
+    (
+        ["design", "--target", "max_overshoot_deg=1", "--scheduler", "tls://x:1"],
+        "--scheduler = 'tls://x:1' is not accepted",
+    ),
     (["design", "--workers", "0"], "--workers: 0 is out of range"),
     (["compare", "--scenario", "nope"], "scenario = 'nope'"),
     (["compare", "--config", "missing.yaml"], "cannot be read"),
@@ -159,10 +176,12 @@ def places(tmp_path, monkeypatch) -> dict[str, str]:
     (tmp_path / "plain.txt").write_text("not a folder\n")
     (tmp_path / "folder").mkdir()
     (tmp_path / "shot.png").mkdir()
-    (tmp_path / SPEC).write_text("scenario: ideal\nstrategies: [passive]\n"
-                                 "grid: {b_high: [10]}\n")
-    return {"file": str(tmp_path / "plain.txt"), "dir": str(tmp_path / "folder"),
-            "pngdir": str(tmp_path / "shot.png")}
+    (tmp_path / SPEC).write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
+    return {
+        "file": str(tmp_path / "plain.txt"),
+        "dir": str(tmp_path / "folder"),
+        "pngdir": str(tmp_path / "shot.png"),
+    }
 
 
 def _filled(argv: list[str], places: dict[str, str]) -> list[str]:
@@ -190,8 +209,7 @@ def _options() -> set[tuple[str, str]]:
         for action in command._actions:
             if isinstance(action, argparse._HelpAction | argparse._StoreTrueAction):
                 continue
-            found.add((name, action.option_strings[0] if action.option_strings
-                       else action.dest))
+            found.add((name, action.option_strings[0] if action.option_strings else action.dest))
     return found
 
 
@@ -208,11 +226,14 @@ def test_every_option_has_a_bad_case():
     assert not missing, f"options without a bad-value case: {sorted(missing)}"
 
 
-@pytest.mark.parametrize("argv", [
-    ["diagram", "--out", "d.xyz"],
-    ["animate", "--out", "/proc/a.html"],
-    ["bench", "--workers", "0"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["diagram", "--out", "d.xyz"],
+        ["animate", "--out", "/proc/a.html"],
+        ["bench", "--workers", "0"],
+    ],
+)
 def test_bad_option_in_a_subprocess(argv, tmp_path):
     proc = run_cli(*argv)
     assert proc.returncode == 2
@@ -223,8 +244,10 @@ def test_bad_option_in_a_subprocess(argv, tmp_path):
 
 
 def test_output_file_accepts_new_and_existing_files(tmp_path):
-    assert checks.output_file("--out", tmp_path / "new" / "deeper" / "f.png",
-                              (".png",)) == tmp_path / "new" / "deeper" / "f.png"
+    assert (
+        checks.output_file("--out", tmp_path / "new" / "deeper" / "f.png", (".png",))
+        == tmp_path / "new" / "deeper" / "f.png"
+    )
     assert not (tmp_path / "new").exists()  # checking creates nothing
     existing = tmp_path / "f.PNG"
     existing.write_bytes(b"x")
@@ -260,11 +283,19 @@ def test_read_only_file_is_refused_where_the_kernel_refuses(tmp_path):
         checks.output_file("--out", target.with_name("version"), ("",))
 
 
-@pytest.mark.parametrize(("bounds", "text", "ok"), [
-    ({"gt": 0.0}, "1e-300", True), ({"gt": 0.0}, "0", False), ({"ge": 1.0, "le": 2.0}, "2", True),
-    ({"ge": 1.0, "le": 2.0}, "2.0000001", False), ({}, "nan", False), ({}, "-inf", False),
-    ({}, "1e400", False), ({}, "12abc", False),
-])
+@pytest.mark.parametrize(
+    ("bounds", "text", "ok"),
+    [
+        ({"gt": 0.0}, "1e-300", True),
+        ({"gt": 0.0}, "0", False),
+        ({"ge": 1.0, "le": 2.0}, "2", True),
+        ({"ge": 1.0, "le": 2.0}, "2.0000001", False),
+        ({}, "nan", False),
+        ({}, "-inf", False),
+        ({}, "1e400", False),
+        ({}, "12abc", False),
+    ],
+)
 def test_number_type_refuses_exactly_outside_its_range(bounds, text, ok):
     parse = checks.number(**bounds)
     if ok:

@@ -81,7 +81,8 @@ def test_fields_table_names_each_field_once(capsys):
     out = capsys.readouterr().out
     lines = [line for line in out.splitlines() if line.startswith("| ")][1:]
     assert [line.split("|")[1].strip() for line in lines] == list(
-        field_index(scenario_class("ideal")))
+        field_index(scenario_class("ideal"))
+    )
     assert "| Jl | 5 | kg·m² | > 0 and <= 1e+06 | arm (load) inertia |" in out
     for line in lines:  # five cells in every row: a "|" in a doc is escaped
         assert len(line.replace("\\|", "").split("|")) == 7, line
@@ -105,28 +106,30 @@ def test_config_file_chooses_scenario_and_strategy(tmp_path, capsys):
     config.write_text("scenario: mr\nstrategy: passive\nduration: 2\n")
     from_file = _run_json(capsys, "--config", str(config))
     assert (from_file["scenario"], from_file["strategy"]) == ("mr", "passive")
-    spelled = _run_json(capsys, "--scenario", "mr", "--strategy", "passive",
-                        "--set", "duration=2")
+    spelled = _run_json(capsys, "--scenario", "mr", "--strategy", "passive", "--set", "duration=2")
     assert _drop_timing(from_file) == _drop_timing(spelled)  # the file's field applied too
 
 
 def test_command_line_wins_over_the_config_file(tmp_path, capsys):
     config = tmp_path / "c.yaml"
     config.write_text("scenario: mr\nstrategy: passive\nduration: 2\n")
-    won = _run_json(capsys, "--config", str(config), "--scenario", "ideal",
-                    "--strategy", "locked")
-    spelled = _run_json(capsys, "--scenario", "ideal", "--strategy", "locked",
-                        "--set", "duration=2")
+    won = _run_json(capsys, "--config", str(config), "--scenario", "ideal", "--strategy", "locked")
+    spelled = _run_json(
+        capsys, "--scenario", "ideal", "--strategy", "locked", "--set", "duration=2"
+    )
     assert (won["scenario"], won["strategy"]) == ("ideal", "locked")
     assert _drop_timing(won) == _drop_timing(spelled)
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("scenario: 3\n", "scenario = 3 is not accepted: a scenario name"),
-    ("strategy: [a]\n", "strategy = ['a'] is not accepted: a strategy name"),
-    ("scenario: nope\n", "scenario = 'nope' is unknown: accepted"),
-    ("strategy: nope\nduration: 2\n", "strategy = 'nope' is unknown: accepted"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("scenario: 3\n", "scenario = 3 is not accepted: a scenario name"),
+        ("strategy: [a]\n", "strategy = ['a'] is not accepted: a strategy name"),
+        ("scenario: nope\n", "scenario = 'nope' is unknown: accepted"),
+        ("strategy: nope\nduration: 2\n", "strategy = 'nope' is unknown: accepted"),
+    ],
+)
 def test_bad_selection_in_a_config_file_is_one_line(tmp_path, capsys, text, message):
     config = tmp_path / "c.yaml"
     config.write_text(text)
@@ -144,8 +147,7 @@ def test_drake_info_lines_only_under_verbose(caplog):
             configure_logging(verbose)
             caplog.clear()
             Meshcat(MeshcatParams(host="localhost"))  # Drake logs "listening" at INFO
-            said = any("listening" in r.getMessage() for r in caplog.records
-                       if r.name == "drake")
+            said = any("listening" in r.getMessage() for r in caplog.records if r.name == "drake")
             assert said == verbose
     finally:
         configure_logging(False)
@@ -153,8 +155,22 @@ def test_drake_info_lines_only_under_verbose(caplog):
 
 def test_animate_says_no_listening_line_even_verbose(tmp_path):
     out = tmp_path / "a.html"
-    proc = run_cli("--verbose", "animate", "--scenario", "ideal", "--strategy", "passive",
-                   "--set", "duration=1.5", "--t-end", "1.2", "--fps", "10", "--out", str(out))
+    proc = run_cli(
+        "--verbose",
+        "animate",
+        "--scenario",
+        "ideal",
+        "--strategy",
+        "passive",
+        "--set",
+        "duration=1.5",
+        "--t-end",
+        "1.2",
+        "--fps",
+        "10",
+        "--out",
+        str(out),
+    )
     assert proc.returncode == 0, proc.stderr
     assert out.stat().st_size > 0
     assert "listening for connections" not in proc.stderr and "INFO" not in proc.stderr
@@ -162,8 +178,9 @@ def test_animate_says_no_listening_line_even_verbose(tmp_path):
 
 def _without_graphviz(*args: str, cwd) -> subprocess.CompletedProcess:
     env = {**os.environ, "PATH": os.path.dirname(sys.executable)}  # no `dot` on it
-    return subprocess.run([*seacd_command(), *args], capture_output=True, text=True,
-                          timeout=120, env=env, cwd=cwd)
+    return subprocess.run(
+        [*seacd_command(), *args], capture_output=True, text=True, timeout=120, env=env, cwd=cwd
+    )
 
 
 def test_missing_graphviz_is_said_once_with_what_was_written(tmp_path):

@@ -34,9 +34,13 @@ def test_gain_is_the_riccati_solution_of_the_analytic_model(kind):
     np.testing.assert_allclose(K, np.linalg.solve(R, B_true.T @ S), rtol=1e-8)
 
 
-@pytest.mark.parametrize("law", [ViscousDamper(2.0, 50.0),
-                                 MrDamper(R1=0.02, R2=0.08, h=2e-4, n=2, eta=0.28,
-                                          yield_stress_max=60e3)])
+@pytest.mark.parametrize(
+    "law",
+    [
+        ViscousDamper(2.0, 50.0),
+        MrDamper(R1=0.02, R2=0.08, h=2e-4, n=2, eta=0.28, yield_stress_max=60e3),
+    ],
+)
 @pytest.mark.parametrize("edot", [-3.0, -0.01, 0.4, 7.0])
 @pytest.mark.parametrize("desired", [-500.0, -1.0, 0.0, 0.3, 5.0, 80.0, 1e4])
 def test_clip_picks_the_nearest_feasible_torque(law, edot, desired):
@@ -56,8 +60,21 @@ def test_clip_picks_the_nearest_feasible_torque(law, edot, desired):
 
 
 def test_run_keeps_the_command_in_range_and_changes_only_on_ticks(capsys):
-    assert main(["run", "--scenario", "ideal", "--strategy", "clipped-lqr", "--json",
-                 "--set", "duration=2.0"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "ideal",
+                "--strategy",
+                "clipped-lqr",
+                "--json",
+                "--set",
+                "duration=2.0",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "ok" and out["damping_effort_s"] > 0
     from seacd_drake.simulation.experiment import simulate

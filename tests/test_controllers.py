@@ -37,32 +37,58 @@ def crossing_tol(zeros, omega, amplitude=1.0, decay=0.0):
     return 0.01 * ACCURACY + 10 * ACCURACY / speed
 
 
-def run_oscillator(omega: float, hold_window: float, arm_time: float, t_end: float,
-                   amplitude: float = 1.0, scheduled=(), threshold=1e-4, decay=0.0,
-                   exact_stops: bool = False, share: bool = False):
+def run_oscillator(
+    omega: float,
+    hold_window: float,
+    arm_time: float,
+    t_end: float,
+    amplitude: float = 1.0,
+    scheduled=(),
+    threshold=1e-4,
+    decay=0.0,
+    exact_stops: bool = False,
+    share: bool = False,
+):
     """Simulate the controller on ``e = amplitude * exp(-decay t) sin(omega t)``
     (zeros at ``n pi / omega``); return (rise times, fall times, trace)."""
     builder = DiagramBuilder()
     omega0_sq = omega**2 + decay**2
-    osc = builder.AddSystem(LinearSystem(
-        A=np.array([[0.0, 1.0], [-omega0_sq, -2 * decay]]), B=np.zeros((2, 0)),
-        C=np.eye(2), D=np.zeros((2, 0))))
-    ctrl = builder.AddSystem(BangBangDamperController(
-        LOW, HIGH, hold_window, arm_time, threshold, scheduled))
+    osc = builder.AddSystem(
+        LinearSystem(
+            A=np.array([[0.0, 1.0], [-omega0_sq, -2 * decay]]),
+            B=np.zeros((2, 0)),
+            C=np.eye(2),
+            D=np.zeros((2, 0)),
+        )
+    )
+    ctrl = builder.AddSystem(
+        BangBangDamperController(LOW, HIGH, hold_window, arm_time, threshold, scheduled)
+    )
     builder.Connect(osc.get_output_port(), ctrl.get_arm_motor_error_input_port())
     mux = builder.AddSystem(Multiplexer([1, 2]))
     builder.Connect(ctrl.get_damper_command_output_port(), mux.get_input_port(0))
     builder.Connect(osc.get_output_port(), mux.get_input_port(1))
-    rec = builder.AddSystem(TraceRecorder(
-        ["command", "e", "edot"], threshold,
-        shared_detector=ctrl.crossing_detector if share else None))
+    rec = builder.AddSystem(
+        TraceRecorder(
+            ["command", "e", "edot"],
+            threshold,
+            shared_detector=ctrl.crossing_detector if share else None,
+        )
+    )
     builder.Connect(mux.get_output_port(), rec.get_signals_input_port())
     if not share:
         builder.Connect(osc.get_output_port(), rec.get_arm_motor_error_input_port())
     diagram = builder.Build()
     sim = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05,
-                                         accuracy=ACCURACY, use_error_control=True), sim)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme="runge_kutta5",
+            max_step_size=0.05,
+            accuracy=ACCURACY,
+            use_error_control=True,
+        ),
+        sim,
+    )
     context = sim.get_mutable_context()
     context.SetAccuracy(ACCURACY)
     sim.get_mutable_integrator().set_target_accuracy(ACCURACY)
@@ -97,8 +123,9 @@ def test_the_ideal_bang_bang_recorder_shares_the_strategys_detector():
     # a strategy without a detector: the recorder locates the crossings itself
     assert build(scenario, "passive").recorder.get_arm_motor_error_input_port() is not None
     with pytest.raises(ValueError, match="shared_detector threshold"):
-        TraceRecorder(["e"], 2e-4, shared_detector=build(
-            scenario, "bang-bang").strategy.crossing_detector)
+        TraceRecorder(
+            ["e"], 2e-4, shared_detector=build(scenario, "bang-bang").strategy.crossing_detector
+        )
 
 
 def test_recorder_locates_the_exact_zeros():

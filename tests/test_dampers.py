@@ -73,8 +73,15 @@ def test_mr_zero_field_is_the_viscous_damper_with_c_visc():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("R1", -0.01), ("R2", 0.01), ("h", 0.0), ("n", 0), ("eta", -1.0),
-     ("yield_stress_max", float("nan")), ("R2", float("inf"))],
+    [
+        ("R1", -0.01),
+        ("R2", 0.01),
+        ("h", 0.0),
+        ("n", 0),
+        ("eta", -1.0),
+        ("yield_stress_max", float("nan")),
+        ("R2", float("inf")),
+    ],
 )
 def test_mr_rejects_bad_geometry(field, value):
     with pytest.raises(ValueError, match=field):
@@ -110,8 +117,13 @@ def test_caliper_kinetic_and_static_torques():
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"mu_k": 0.5, "mu_s": 0.5}, "mu_s"), ({"mu_k": 0.5, "mu_s": 0.4}, "mu_s"),
-     ({"mu_k": 0.0}, "mu_k"), ({"r_eff": -0.1}, "r_eff"), ({"Fn_max": -1.0}, "Fn_max")],
+    [
+        ({"mu_k": 0.5, "mu_s": 0.5}, "mu_s"),
+        ({"mu_k": 0.5, "mu_s": 0.4}, "mu_s"),
+        ({"mu_k": 0.0}, "mu_k"),
+        ({"r_eff": -0.1}, "r_eff"),
+        ({"Fn_max": -1.0}, "Fn_max"),
+    ],
 )
 def test_caliper_rejects_bad_parameters(kwargs, field):
     with pytest.raises(ValueError, match=field):
@@ -134,6 +146,7 @@ def test_laws_take_autodiff_and_carry_the_derivative(law):
     assert torque.value() == pytest.approx(law.slip_torque(0.7, command, 1.0))
     # central differences as the independent truth
     d = 1e-6 * max(1.0, command)
+
     def torque_at(speed, u):
         return law.slip_torque(speed, u, 1.0)
 

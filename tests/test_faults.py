@@ -35,8 +35,9 @@ def _after(run, t_fault):
 
 
 def test_nan_from_the_strategy_stops_the_run_at_the_fault_time():
-    scenario = make_scenario("ideal", overrides=[
-        "command_fault=nan", "command_fault_time=1.5", "duration=3"])
+    scenario = make_scenario(
+        "ideal", overrides=["command_fault=nan", "command_fault_time=1.5", "duration=3"]
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "error"
     assert "damper_command is NaN at t = 1.500000 s" in run.error
@@ -51,8 +52,10 @@ def test_nan_from_the_strategy_stops_the_run_at_the_fault_time():
 
 
 def test_nan_passes_a_field_lag_and_is_still_rejected():
-    scenario = make_scenario("mr", overrides=[
-        "command_fault=nan", "command_fault_time=1.25", "field_lag=0.005", "duration=3"])
+    scenario = make_scenario(
+        "mr",
+        overrides=["command_fault=nan", "command_fault_time=1.25", "field_lag=0.005", "duration=3"],
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "error"
     assert "NaN" in run.error
@@ -62,8 +65,18 @@ def test_nan_passes_a_field_lag_and_is_still_rejected():
 
 
 def test_cli_reports_a_nan_fault_as_json_with_exit_3():
-    proc = run_cli("run", "--scenario", "ideal", "--strategy", "bang-bang", "--json",
-                   "--set", "command_fault=nan", "--set", "duration=3")
+    proc = run_cli(
+        "run",
+        "--scenario",
+        "ideal",
+        "--strategy",
+        "bang-bang",
+        "--json",
+        "--set",
+        "command_fault=nan",
+        "--set",
+        "duration=3",
+    )
     assert proc.returncode == 3, proc.stderr
     assert "Traceback" not in proc.stderr
     out = json.loads(proc.stdout, parse_constant=lambda c: pytest.fail(f"JSON has {c}"))
@@ -77,8 +90,9 @@ def test_frozen_strategy_keeps_the_command_it_had():
     # The first crossing (~1.39 s) opens a 0.4 s window: at 1.5 s the command
     # is high, and the frozen fault keeps it high after the window closes.
     t_fault = 1.5
-    scenario = make_scenario("ideal", overrides=[
-        "command_fault=frozen", f"command_fault_time={t_fault}", "duration=4"])
+    scenario = make_scenario(
+        "ideal", overrides=["command_fault=frozen", f"command_fault_time={t_fault}", "duration=4"]
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "ok", run.error
     trace, keep = _after(run, t_fault)
@@ -92,8 +106,9 @@ def test_frozen_strategy_keeps_the_command_it_had():
 @pytest.mark.parametrize("kind", ["ideal", "mr"])
 def test_field_loss_makes_the_damper_ignore_its_command(kind):
     t_fault = 1.3
-    scenario = make_scenario(kind, overrides=[
-        "damper_fault=field_loss", f"damper_fault_time={t_fault}", "duration=5"])
+    scenario = make_scenario(
+        kind, overrides=["damper_fault=field_loss", f"damper_fault_time={t_fault}", "duration=5"]
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "ok", run.error
     trace, keep = _after(run, t_fault)
@@ -149,8 +164,9 @@ class _Clock(LeafSystem):
 
     def __init__(self):
         super().__init__()
-        self.DeclareVectorOutputPort("t", BasicVector(1),
-                                     lambda c, out: out.SetAtIndex(0, c.get_time()))
+        self.DeclareVectorOutputPort(
+            "t", BasicVector(1), lambda c, out: out.SetAtIndex(0, c.get_time())
+        )
 
 
 def _read_through(fault, period=0.005, duration=2.0):
@@ -257,8 +273,9 @@ def test_testbed_stuck_servo_freezes_the_caliper_force():
 
 def test_testbed_saturating_driver_limits_the_delivered_duty():
     limit = 30.0
-    scenario = make_scenario("testbed", overrides=[
-        *TESTBED, "driver_fault=saturation", f"driver_duty_limit={limit}"])
+    scenario = make_scenario(
+        "testbed", overrides=[*TESTBED, "driver_fault=saturation", f"driver_duty_limit={limit}"]
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "ok", run.error
     trace = run.trace
@@ -266,8 +283,9 @@ def test_testbed_saturating_driver_limits_the_delivered_duty():
     g = scenario.gearmotor
     emf = g.torque_constant * g.gear_ratio
     delivered = np.clip(trace["duty"][ends], -limit, limit)
-    expected = (delivered * g.supply_voltage / 100 - emf * trace["gear_velocity"][ends]) \
-        / g.armature_resistance
+    expected = (
+        delivered * g.supply_voltage / 100 - emf * trace["gear_velocity"][ends]
+    ) / g.armature_resistance
     np.testing.assert_allclose(trace["current"][ends], expected, rtol=1e-9, atol=1e-12)
     assert np.max(np.abs(trace["duty"])) > limit  # the PID asked for more
 
@@ -276,8 +294,9 @@ def test_testbed_saturating_driver_limits_the_delivered_duty():
 
 
 def test_failing_qp_solves_are_survived_and_counted_as_fallbacks():
-    run = simulate(make_scenario("mr", overrides=[
-        "duration=2", "qp_fault=fail", "qp_failure_rate=0.5"]), "mpc")
+    run = simulate(
+        make_scenario("mr", overrides=["duration=2", "qp_fault=fail", "qp_failure_rate=0.5"]), "mpc"
+    )
     assert run.status == "ok", run.error
     qp = run.built.strategy.qp
     assert isinstance(qp, FailingQp) and qp.solves > 100

@@ -36,6 +36,8 @@ def test_every_pair_matches_the_golden_file(current):
         actual = current[pair]
         for key in sorted(expected.keys() | actual.keys()):
             if not _same(expected.get(key, "<absent>"), actual.get(key, "<absent>")):
-                diffs.append(f"{pair}: {key} {expected.get(key, '<absent>')!r} -> "
-                             f"{actual.get(key, '<absent>')!r}")
+                diffs.append(
+                    f"{pair}: {key} {expected.get(key, '<absent>')!r} -> "
+                    f"{actual.get(key, '<absent>')!r}"
+                )
     assert not diffs, "\n".join(diffs)

@@ -54,7 +54,8 @@ class Case:
         self.move_start = self.scenario.move.move_start
         # Until then the re-arm rule of the run and of the exact solution agree.
         self.valid_until = self.exact.ambiguous_rearm_time(
-            self.threshold, self.scenario.simulation.max_step, t_from=self.move_start)
+            self.threshold, self.scenario.simulation.max_step, t_from=self.move_start
+        )
 
     def state_tolerance(self) -> float:
         return 10 * self.acc
@@ -85,8 +86,7 @@ def test_first_crossing_time_better_than_a_microsecond(case):
     drake = case.trace.crossing_times[case.trace.crossing_rising]
     drake = drake[drake >= case.move_start][0]
     assert abs(drake - exact) < 1e-6
-    assert case.run.metrics["crossing_time_s"] == pytest.approx(exact - case.move_start,
-                                                                abs=1e-6)
+    assert case.run.metrics["crossing_time_s"] == pytest.approx(exact - case.move_start, abs=1e-6)
 
 
 def test_every_crossing_matches_exact(case):
@@ -139,9 +139,12 @@ def _exact_overshoot(case: Case) -> float:
     grid = np.arange(t_c, case.exact.segments[-1].t1, 1e-3)
     e = case.exact.e(grid)
     j = int(np.argmax(e))
-    res = minimize_scalar(lambda t: -case.exact.e([t])[0],
-                          bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
-                          method="bounded", options={"xatol": 1e-12})
+    res = minimize_scalar(
+        lambda t: -case.exact.e([t])[0],
+        bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
     return max(-res.fun, float(e[j]))
 
 
@@ -187,8 +190,9 @@ def test_ise_and_effort_span_the_stated_four_seconds(case):
     assert case.run.metrics["ise_deg2s"] == pytest.approx(exact, abs=tol)
     # time at full damping inside the window, from the exact solution's segments
     full = case.scenario.damper.b0 + case.scenario.damper.b_high
-    high = sum(max(0.0, min(seg.t1, t1) - max(seg.t0, t0))
-               for seg in case.exact.segments if seg.b == full)
+    high = sum(
+        max(0.0, min(seg.t1, t1) - max(seg.t0, t0)) for seg in case.exact.segments if seg.b == full
+    )
     assert case.run.metrics["damping_effort_s"] == pytest.approx(high, abs=1e-5)
 
 

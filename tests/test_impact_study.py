@@ -29,10 +29,15 @@ def test_plan_covers_every_case_strategy_and_extra_row():
 def test_section_reports_ratios_from_the_rows(tmp_path: Path):
     rows = []
     for case, _ in CASES:
-        for label, peak in (("passive", 100.0), ("locked", 150.0),
-                            ("locked, b_high 200", 400.0), ("trajectory-aware", 150.0),
-                            ("stiff joint (k = 1e6)", 2000.0), ("locked + reflex", 120.0),
-                            ("trajectory-aware + reflex", 150.0)):
+        for label, peak in (
+            ("passive", 100.0),
+            ("locked", 150.0),
+            ("locked, b_high 200", 400.0),
+            ("trajectory-aware", 150.0),
+            ("stiff joint (k = 1e6)", 2000.0),
+            ("locked + reflex", 120.0),
+            ("trajectory-aware + reflex", 150.0),
+        ):
             rows.append({"case": case, "label": label, "peak_contact_torque_nm": peak})
     text = _section(rows, "| modal |\n", tmp_path, still=False)
     assert (tmp_path / "analysis.md").read_text() == text

@@ -36,8 +36,14 @@ def test_tables_and_figures_use_the_mapping():
     every = [*tables.METRIC_COLUMNS, *BAR_METRICS, *DISTRIBUTION_METRICS]
     from seacd_drake.studies import bench, compare
     from seacd_drake.studies.reproduce import impact, mr, testbed
-    every += [*bench.EXTRA_TABLE_COLUMNS, *compare.EXTRA_COLUMNS, *impact.COLUMNS,
-              *mr.STICK_COLUMNS, *testbed.SUMMARY]
+
+    every += [
+        *bench.EXTRA_TABLE_COLUMNS,
+        *compare.EXTRA_COLUMNS,
+        *impact.COLUMNS,
+        *mr.STICK_COLUMNS,
+        *testbed.SUMMARY,
+    ]
     for key, header in every:
         if key in labels.METRIC_LABELS:
             assert header == labels.label(key), key

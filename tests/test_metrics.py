@@ -32,8 +32,12 @@ def e_exact(t, sign=1.0):
 
 def edot_exact(t, sign=1.0):
     tau = np.asarray(t, dtype=float) - MOVE_START
-    return sign * A * np.exp(-SIGMA * tau) * (SIGMA * np.cos(OMEGA * tau)
-                                              + OMEGA * np.sin(OMEGA * tau))
+    return (
+        sign
+        * A
+        * np.exp(-SIGMA * tau)
+        * (SIGMA * np.cos(OMEGA * tau) + OMEGA * np.sin(OMEGA * tau))
+    )
 
 
 def command_exact(t):
@@ -67,11 +71,23 @@ def make_trace(t_end=12.0, sign=1.0, step=1e-2, crossings=True, rng=None) -> Tra
     thm = np.full_like(t_s, sign * MOVE)
     zeros = np.zeros_like(t_s)
     columns = {
-        "e": e, "edot": edot, "thm": thm, "wm": zeros, "am": zeros,
-        "thl": thm + e, "wl": edot, "reference": thm, "reference_rate": zeros,
-        "command": np.array(held, dtype=float), "damper_torque": np.array(held) * edot,
-        "motor_work": zeros, "damper_energy": zeros, "external_work": zeros,
-        "friction_energy": zeros, "arm_kinetic": zeros, "motor_kinetic": zeros,
+        "e": e,
+        "edot": edot,
+        "thm": thm,
+        "wm": zeros,
+        "am": zeros,
+        "thl": thm + e,
+        "wl": edot,
+        "reference": thm,
+        "reference_rate": zeros,
+        "command": np.array(held, dtype=float),
+        "damper_torque": np.array(held) * edot,
+        "motor_work": zeros,
+        "damper_energy": zeros,
+        "external_work": zeros,
+        "friction_energy": zeros,
+        "arm_kinetic": zeros,
+        "motor_kinetic": zeros,
         "spring": zeros,
     }
     zero_times = MOVE_START + (np.arange(0, 40) + 0.5) * math.pi / OMEGA
@@ -81,9 +97,15 @@ def make_trace(t_end=12.0, sign=1.0, step=1e-2, crossings=True, rng=None) -> Tra
 
 
 def spec(sign=1.0, window=4.0) -> MetricsSpec:
-    return MetricsSpec(move_start=MOVE_START, move=sign * MOVE, command_low=LOW,
-                       command_high=HIGH, spring_rate=80.0, window=window,
-                       sample_period=1e-3)
+    return MetricsSpec(
+        move_start=MOVE_START,
+        move=sign * MOVE,
+        command_low=LOW,
+        command_high=HIGH,
+        spring_rate=80.0,
+        window=window,
+        sample_period=1e-3,
+    )
 
 
 def last_exceedance(threshold: float, t_end: float) -> float:
@@ -104,8 +126,9 @@ def test_hermite_reconstruction_is_exact_for_cubics():
     dy = np.polyval(np.polyder(c), t_s)
     trace = Trace(t_s, kind, {"e": y, "edot": dy}, np.zeros(0), np.zeros(0, bool))
     t = rng.uniform(times[0], times[-1], 500)
-    np.testing.assert_allclose(DenseTrace(trace).value("e", t), np.polyval(c, t),
-                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        DenseTrace(trace).value("e", t), np.polyval(c, t), rtol=1e-12, atol=1e-12
+    )
 
 
 def test_metrics_match_the_closed_form():
@@ -121,8 +144,14 @@ def test_metrics_match_the_closed_form():
     settling = last_exceedance(0.02 * MOVE, 12.0) - MOVE_START
     assert m["ringing_time_s"] == pytest.approx(ringing, abs=1e-7)
     assert m["settling_time_s"] == pytest.approx(settling, abs=1e-7)
-    ise, _ = quad(lambda t: math.degrees(float(e_exact(t))) ** 2, MOVE_START,
-                  MOVE_START + 4.0, limit=400, epsabs=0, epsrel=1e-13)
+    ise, _ = quad(
+        lambda t: math.degrees(float(e_exact(t))) ** 2,
+        MOVE_START,
+        MOVE_START + 4.0,
+        limit=400,
+        epsabs=0,
+        epsrel=1e-13,
+    )
     assert m["ise_deg2s"] == pytest.approx(ise, rel=1e-8)
     # effort: full damping for 0.5 s + 0.25 s inside the 4 s window
     assert m["damping_effort_s"] == pytest.approx(0.75, abs=1e-12)

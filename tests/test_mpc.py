@@ -30,7 +30,10 @@ TORQUE_SCALE = K * math.radians(120.0)
 
 def _qp(backend="osqp", sign_iterations=1, **settings):
     return DamperTorqueQp(
-        MODEL, RANGE, N, QpWeights(error=1.0, damping=50.0, terminal_level=1.0),
+        MODEL,
+        RANGE,
+        N,
+        QpWeights(error=1.0, damping=50.0, terminal_level=1.0),
         TORQUE_SCALE,
         SolverSettings(backend=backend, sign_iterations=sign_iterations, **settings),
     )
@@ -39,8 +42,7 @@ def _qp(backend="osqp", sign_iterations=1, **settings):
 def _states(count=12, seed=3):
     """Arm-motor states of the ideal run's range: |e| to 120 deg, |wl| to 25 rad/s."""
     rng = np.random.default_rng(seed)
-    return [np.array([rng.uniform(-2.1, 2.1), rng.uniform(-25.0, 25.0)])
-            for _ in range(count)]
+    return [np.array([rng.uniform(-2.1, 2.1), rng.uniform(-25.0, 25.0)]) for _ in range(count)]
 
 
 # ---- prediction model -------------------------------------------------------
@@ -70,8 +72,9 @@ def test_cost_to_go_is_the_sum_of_the_passive_response():
 
 
 def test_cost_to_go_is_none_without_damping():
-    undamped = prescribed_prediction(JL, K, DamperRange.from_law(ViscousDamper(0.0, 1.0),
-                                                                 0.0, 1.0), DT)
+    undamped = prescribed_prediction(
+        JL, K, DamperRange.from_law(ViscousDamper(0.0, 1.0), 0.0, 1.0), DT
+    )
     assert undamped.cost_to_go(1.0) is None
 
 
@@ -128,12 +131,14 @@ def test_every_solution_is_realizable():
         assert np.all(sv >= -tol)
         assert np.all(sv <= RANGE.extra_viscous * sol.signs * sol.edot + tol)
         assert np.all(sol.torque[sol.signs == 0] == 0.0) or np.all(
-            np.abs(sol.torque[sol.signs == 0]) <= tol)
+            np.abs(sol.torque[sol.signs == 0]) <= tol
+        )
 
 
 def test_warm_start_reduces_iterations():
     """Receding horizon on the model itself: shifting the last solution in
     takes fewer OSQP iterations than starting every solve from zero."""
+
     def run(warm: bool) -> int:
         qp = _qp(sign_iterations=1)
         x = np.array([-2.0, 5.0])
@@ -192,8 +197,7 @@ def test_active_set_answers_are_the_optimum_a_second_solver_finds():
     extra torque, full level, the previous period's set) have the optimum
     Clarabel finds for the same QP; and it is what answers, mostly."""
     starts = [(-2.0, 5.0), (1.5, -20.0), (2.0, 0.0)]
-    kinds = _check_active_set_answers(_qp(), _qp(backend="clarabel"), MODEL, RANGE,
-                                      starts, 150)
+    kinds = _check_active_set_answers(_qp(), _qp(backend="clarabel"), MODEL, RANGE, starts, 150)
     assert {"none", "full", "previous"} <= set(kinds)
     assert sum(kinds.values()) >= 0.9 * 150 * len(starts)
 
@@ -201,13 +205,25 @@ def test_active_set_answers_are_the_optimum_a_second_solver_finds():
 def test_active_set_answers_of_the_yield_damper_qp():
     """The same with the yield damper's no-reversal rows (its QP with the
     osqp backend: the guess, often repaired, answers some, OSQP the rest)."""
-    qp = DamperTorqueQp(MR_MODEL, MR_RANGE, N, QpWeights(error=1.0, terminal_level=0.0),
-                        2.0 * math.radians(120.0), SolverSettings(sign_iterations=1))
-    other = DamperTorqueQp(MR_MODEL, MR_RANGE, N, QpWeights(error=1.0, terminal_level=0.0),
-                           2.0 * math.radians(120.0),
-                           SolverSettings(backend="clarabel", sign_iterations=1))
-    kinds = _check_active_set_answers(qp, other, MR_MODEL, MR_RANGE,
-                                      [(-2.0, 3.0), (1.5, -3.0)], 100)
+    qp = DamperTorqueQp(
+        MR_MODEL,
+        MR_RANGE,
+        N,
+        QpWeights(error=1.0, terminal_level=0.0),
+        2.0 * math.radians(120.0),
+        SolverSettings(sign_iterations=1),
+    )
+    other = DamperTorqueQp(
+        MR_MODEL,
+        MR_RANGE,
+        N,
+        QpWeights(error=1.0, terminal_level=0.0),
+        2.0 * math.radians(120.0),
+        SolverSettings(backend="clarabel", sign_iterations=1),
+    )
+    kinds = _check_active_set_answers(
+        qp, other, MR_MODEL, MR_RANGE, [(-2.0, 3.0), (1.5, -3.0)], 100
+    )
     assert sum(kinds.values()) >= 10 and kinds.get("repaired", 0) > 0
 
 
@@ -216,8 +232,7 @@ def test_active_set_answers_of_the_yield_damper_qp():
 
 def _short(overrides=()):
     """The ideal move, 0.4 s of it, effort window 0.3 s."""
-    return make_scenario("ideal", overrides=["duration=1.4", "metrics_window=0.3",
-                                             *overrides])
+    return make_scenario("ideal", overrides=["duration=1.4", "metrics_window=0.3", *overrides])
 
 
 def test_scenario_fields_are_unique_and_validated():
@@ -239,8 +254,12 @@ def test_closed_loop_commands_are_realizable_and_dissipative():
     power = run.trace["damper_torque"] * run.trace["edot"]
     assert np.min(power) >= -1e-9 * np.max(np.abs(power))
     stats = run.summary()
-    for key in ("mpc_solve_us_median", "mpc_solve_us_p99", "mpc_iterations_median",
-                "mpc_fallbacks"):
+    for key in (
+        "mpc_solve_us_median",
+        "mpc_solve_us_p99",
+        "mpc_iterations_median",
+        "mpc_fallbacks",
+    ):
         assert key in stats
     assert stats["mpc_fallbacks"] == 0
     assert stats["mpc_updates"] == 1400
@@ -261,8 +280,9 @@ def test_solver_failure_falls_back_to_bang_bang_and_is_counted():
     """A wall-clock limit of 1 ns makes every OSQP solve stop unsolved: each
     period then applies the sampled control-1 law, and is counted (every
     period asks OSQP: the osqp backend, its active-set shortcut off)."""
-    scenario = _short(["solve_time_limit=1e-9", "b_high=50", "qp_active_set=false",
-                       "qp_solver=osqp"])
+    scenario = _short(
+        ["solve_time_limit=1e-9", "b_high=50", "qp_active_set=false", "qp_solver=osqp"]
+    )
     run = simulate(scenario, "mpc")
     assert run.status == "ok", run.error
     stats = run.stats
@@ -283,8 +303,15 @@ def test_solver_failure_falls_back_to_bang_bang_and_is_counted():
 
 def _mpc_of(scenario):
     low, high = scenario.command_range()
-    setup = StrategySetup(scenario.damper_law(), low, high, scenario.move.motion(),
-                          scenario.move.move_start, scenario.control, scenario)
+    setup = StrategySetup(
+        scenario.damper_law(),
+        low,
+        high,
+        scenario.move.motion(),
+        scenario.move.move_start,
+        scenario.control,
+        scenario,
+    )
     return make_strategy("mpc", setup)
 
 
@@ -316,8 +343,15 @@ def test_mpc_needs_its_scenario_fields():
     class Bare(Scenario):  # a scenario without an mpc part (the base's None)
         kind = "ideal"
 
-    setup = StrategySetup(scenario.damper_law(), low, high, scenario.move.motion(),
-                          scenario.move.move_start, scenario.control, Bare())
+    setup = StrategySetup(
+        scenario.damper_law(),
+        low,
+        high,
+        scenario.move.motion(),
+        scenario.move.move_start,
+        scenario.control,
+        Bare(),
+    )
     with pytest.raises(ValueError, match="no mpc fields"):
         make_strategy("mpc", setup)
 
@@ -329,9 +363,14 @@ MR_MODEL = prescribed_prediction(1.0, 2.0, MR_RANGE, 5e-3)
 
 
 def _mr_qp(backend):
-    return DamperTorqueQp(MR_MODEL, MR_RANGE, N, QpWeights(error=1.0, terminal_level=0.0),
-                          2.0 * math.radians(120.0),
-                          SolverSettings(backend=backend, sign_iterations=1))
+    return DamperTorqueQp(
+        MR_MODEL,
+        MR_RANGE,
+        N,
+        QpWeights(error=1.0, terminal_level=0.0),
+        2.0 * math.radians(120.0),
+        SolverSettings(backend=backend, sign_iterations=1),
+    )
 
 
 def test_mr_qp_direct_daqp_matches_clarabel_and_never_pushes_the_motion():

@@ -38,14 +38,14 @@ def _clarabel(H, q, A, l, u):
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-13
     settings.tol_ktratio = 1e-10
-    solution = clarabel.DefaultSolver(sp.csc_matrix(np.triu(H)), q, M, b, cones,
-                                      settings).solve()
+    solution = clarabel.DefaultSolver(sp.csc_matrix(np.triu(H)), q, M, b, cones, settings).solve()
     assert str(solution.status) == "Solved"
     return np.array(solution.x)
 
 
-@pytest.fixture(scope="module", params=[("ideal", "duration=1.5"), ("mr", "duration=2")],
-                ids=["ideal", "mr"])
+@pytest.fixture(
+    scope="module", params=[("ideal", "duration=1.5"), ("mr", "duration=2")], ids=["ideal", "mr"]
+)
 def recording(request):
     kind, duration = request.param
     return record_mpc_run(make_scenario(kind, overrides=[duration, "qp_solver=daqp-direct"]))
@@ -66,10 +66,15 @@ def test_first_moves_match_a_tight_clarabel_solve_of_the_recorded_qps(recording)
 
         def objective(x, qp=qp):
             return 0.5 * x @ H @ x + qp.q @ x
-        assert objective(qp.x) == pytest.approx(objective(ref),
-                                                abs=1e-9 * max(1.0, abs(objective(ref))))
+
+        assert objective(qp.x) == pytest.approx(
+            objective(ref), abs=1e-9 * max(1.0, abs(objective(ref)))
+        )
     assert "solved (daqp)" in kinds and kinds <= {
-        "solved (daqp)", "solved (v = 0)", "solved (full level)"}
+        "solved (daqp)",
+        "solved (v = 0)",
+        "solved (full level)",
+    }
 
 
 def test_the_certificate_rejects_a_perturbed_answer(recording):
@@ -80,8 +85,9 @@ def test_the_certificate_rejects_a_perturbed_answer(recording):
     solved = next(r for r in recording.qps if r.status == "solved (daqp)")
     import daqp
 
-    x, _, flag, info = daqp.solve(H, solved.q, A[N:], solved.u, solved.l,
-                                  np.zeros(solved.u.size, dtype=np.int32))
+    x, _, flag, info = daqp.solve(
+        H, solved.q, A[N:], solved.u, solved.l, np.zeros(solved.u.size, dtype=np.int32)
+    )
     lam = info["lam"]
     assert flag == 1
     obj = mpc_kernels.certify(x, lam, solved.q, solved.l, solved.u, A, H, At, 1e-7, 1e-7)
@@ -93,14 +99,20 @@ def test_the_certificate_rejects_a_perturbed_answer(recording):
     wrong = lam.copy()
     wrong[active[0]] *= -1.0
     for xx, ll in ((moved, lam), (x, wrong), (x * 0.0 + 1e3, lam)):
-        assert math.isnan(mpc_kernels.certify(xx, ll, solved.q, solved.l, solved.u, A, H, At,
-                                              1e-7, 1e-7))
+        assert math.isnan(
+            mpc_kernels.certify(xx, ll, solved.q, solved.l, solved.u, A, H, At, 1e-7, 1e-7)
+        )
 
 
 def _qp(backend="daqp-direct", sign_iterations=3):
-    return DamperTorqueQp(MODEL, RANGE, N, QpWeights(error=1.0, damping=50.0, terminal_level=1.0),
-                          K * math.radians(120.0),
-                          SolverSettings(backend=backend, sign_iterations=sign_iterations))
+    return DamperTorqueQp(
+        MODEL,
+        RANGE,
+        N,
+        QpWeights(error=1.0, damping=50.0, terminal_level=1.0),
+        K * math.radians(120.0),
+        SolverSettings(backend=backend, sign_iterations=sign_iterations),
+    )
 
 
 def test_compiled_prediction_and_full_level_vertex_match_dense_linear_algebra():
@@ -111,25 +123,39 @@ def test_compiled_prediction_and_full_level_vertex_match_dense_linear_algebra():
     plan = rng.uniform(-40, 40, N)
     out, signs = np.zeros(3 * N), np.zeros(N)
     count, r, unit, bound_scale, damping_cost = mpc_kernels.prepare(
-        x0, w.ravel(), plan, qp._k_P0t, qp._k_Pwt, qp._k_Gdt, qp._k_params, out, signs)
+        x0, w.ravel(), plan, qp._k_P0t, qp._k_Pwt, qp._k_Gdt, qp._k_params, out, signs
+    )
     P, Pw, Gd = qp._prediction, qp._prediction_w, qp._Gd
     want = P @ x0 + Pw @ w.ravel()
-    want[N:2 * N] += Gd @ plan
-    want[2 * N:] /= r
+    want[N : 2 * N] += Gd @ plan
+    want[2 * N :] /= r
     np.testing.assert_allclose(out, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
     assert count == np.count_nonzero(signs) and unit == pytest.approx(r * qp.vs)
     # a piece with every sign set, its vertex against a dense solve
     signs[:] = np.where(np.arange(N) % 3 == 0, -1.0, 1.0)
     l, u, q = np.zeros(2 * N), np.zeros(2 * N), np.zeros(N)
-    mpc_kernels.piece(signs, out[N:2 * N], out, r, unit, bound_scale, damping_cost,
-                      qp._k_params, l, u, q, np.zeros(2 * N))
+    mpc_kernels.piece(
+        signs,
+        out[N : 2 * N],
+        out,
+        r,
+        unit,
+        bound_scale,
+        damping_cost,
+        qp._k_params,
+        l,
+        u,
+        q,
+        np.zeros(2 * N),
+    )
     H, A = qp.dense_problem
     x, lam = np.empty(N), np.empty(2 * N)
     assert mpc_kernels.full_level(signs, l, u, q, A, H, x, lam)
     b = np.where(signs > 0, u[N:], l[N:])
     np.testing.assert_allclose(x, np.linalg.solve(A[N:], b), rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(A[N:].T @ lam[N:], -(H @ x + q), rtol=1e-9,
-                               atol=1e-10 * np.abs(q).max())
+    np.testing.assert_allclose(
+        A[N:].T @ lam[N:], -(H @ x + q), rtol=1e-9, atol=1e-10 * np.abs(q).max()
+    )
     assert not lam[:N].any()
 
 
@@ -188,9 +214,17 @@ def test_yield_damper_qp_matches_clarabel():
     mr = DamperRange.from_law(MrDamper(), 0.0, 10e3)
     model = prescribed_prediction(1.0, 2.0, mr, 5e-3)
     weights = QpWeights(error=1.0, terminal_level=0.0)
-    a, b = (DamperTorqueQp(model, mr, N, weights, 2.0 * math.radians(120.0),
-                           SolverSettings(backend=s, sign_iterations=1))
-            for s in ("daqp-direct", "clarabel"))
+    a, b = (
+        DamperTorqueQp(
+            model,
+            mr,
+            N,
+            weights,
+            2.0 * math.radians(120.0),
+            SolverSettings(backend=s, sign_iterations=1),
+        )
+        for s in ("daqp-direct", "clarabel")
+    )
     w = np.zeros((N, model.num_inputs))
     rng = np.random.default_rng(8)
     for _ in range(12):
@@ -213,5 +247,4 @@ def test_closed_loop_daqp_and_osqp_backends_agree_and_repeat_bit_for_bit():
         assert run.status == "ok", run.error
     assert daqp.stats["mpc_fallbacks"] == 0
     assert np.array_equal(daqp.trace["command"], again.trace["command"])
-    np.testing.assert_allclose(daqp.trace["command"], osqp.trace["command"], rtol=0,
-                               atol=1e-6 * BH)
+    np.testing.assert_allclose(daqp.trace["command"], osqp.trace["command"], rtol=0, atol=1e-6 * BH)

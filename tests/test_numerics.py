@@ -120,8 +120,9 @@ def test_energy_counters_are_reported_in_joules_whatever_their_unit():
 
 def test_a_stalled_run_stops_at_its_wall_clock_budget():
     # A 1 us step cap makes 20 s of simulation take 2e7 steps: a stall.
-    scenario = make_scenario("ideal", overrides=["max_step=1e-6", "wall_time_limit=1",
-                                                 "max_steps=100000000"])  # past the trace cap
+    scenario = make_scenario(
+        "ideal", overrides=["max_step=1e-6", "wall_time_limit=1", "max_steps=100000000"]
+    )  # past the trace cap
     run = simulate(scenario, "bang-bang")
     assert run.status == "error"
     assert run.error.startswith("wall-clock budget of 1 s spent at t = ")
@@ -132,8 +133,16 @@ def test_a_stalled_run_stops_at_its_wall_clock_budget():
 
 
 def test_cli_reports_a_spent_budget_with_exit_3():
-    proc = run_cli("run", "--json", "--set", "max_step=1e-6", "--set", "wall_time_limit=0.5",
-                   "--set", "max_steps=100000000")
+    proc = run_cli(
+        "run",
+        "--json",
+        "--set",
+        "max_step=1e-6",
+        "--set",
+        "wall_time_limit=0.5",
+        "--set",
+        "max_steps=100000000",
+    )
     assert proc.returncode == 3, proc.stderr
     out = json.loads(proc.stdout)
     assert out["status"] == "error" and "wall-clock budget of 0.5 s" in out["error"]
@@ -154,9 +163,16 @@ def test_zeno_prone_configuration_ends_within_its_budget():
     grows, and the stick mode holds instead of bouncing), so the run must
     finish; the budget guarantees it ends either way."""
     budget = 30.0
-    scenario = make_scenario("mr", overrides=[
-        "hold_window=1e-6", "yield_stress_on=60000", "crossing_hysteresis_deg=1e-9",
-        "duration=6", f"wall_time_limit={budget}"])
+    scenario = make_scenario(
+        "mr",
+        overrides=[
+            "hold_window=1e-6",
+            "yield_stress_on=60000",
+            "crossing_hysteresis_deg=1e-9",
+            "duration=6",
+            f"wall_time_limit={budget}",
+        ],
+    )
     run = simulate(scenario, "bang-bang")
     assert run.stats["sim_wall_s"] < budget + 1.0
     if run.status == "ok":
@@ -167,8 +183,9 @@ def test_zeno_prone_configuration_ends_within_its_budget():
 
 
 def test_a_run_stopped_before_the_move_reports_no_settling():
-    scenario = make_scenario("ideal", overrides=["max_step=1e-6", "wall_time_limit=0.3",
-                                                 "max_steps=100000000"])
+    scenario = make_scenario(
+        "ideal", overrides=["max_step=1e-6", "wall_time_limit=0.3", "max_steps=100000000"]
+    )
     run = simulate(scenario, "bang-bang")
     assert run.status == "error" and run.stats["simulated_s"] < scenario.move.move_start
     assert run.metrics["ringing_time_s"] is None

@@ -16,10 +16,15 @@ from seacd_drake.systems.recording import STEP_START
 
 
 def _scenario(window, budget, b_high=50.0):
-    return make_scenario("ideal", overrides=[
-        f"metrics_window={window}", f"effort_budget={budget}", f"b_high={b_high}",
-        f"duration={1.0 + window + 0.2}",
-    ])
+    return make_scenario(
+        "ideal",
+        overrides=[
+            f"metrics_window={window}",
+            f"effort_budget={budget}",
+            f"b_high={b_high}",
+            f"duration={1.0 + window + 0.2}",
+        ],
+    )
 
 
 def test_playback_applies_each_command_on_its_interval():
@@ -72,8 +77,7 @@ def test_transcription_dynamics_converge_at_second_order():
     scenario = _scenario(0.3, 0.0)
     coarse = np.array([1.0] * 4 + [0.0] * 20 + [1.0] * 20 + [0.3] * 16)  # 5 ms
     low, high = scenario.command_range()
-    with registered_strategy("schedule", schedule_factory(1.0, 5e-3, low + (high - low)
-                                                           * coarse)):
+    with registered_strategy("schedule", schedule_factory(1.0, 5e-3, low + (high - low) * coarse)):
         measured = simulate(scenario, "schedule").metrics["ise_deg2s"]
     errors = []
     for step, levels in ((5e-3, coarse), (2.5e-3, np.repeat(coarse, 2))):

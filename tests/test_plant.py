@@ -48,18 +48,25 @@ def linearize(plant, port):
     context = plant.CreateDefaultContext()
     context.SetContinuousState(np.zeros(plant.num_continuous_states()))
     fix_inputs(plant, context)
-    return Linearize(plant, context, input_port_index=port.get_index(),
-                     output_port_index=plant.get_arm_motor_error_output_port().get_index())
+    return Linearize(
+        plant,
+        context,
+        input_port_index=port.get_index(),
+        output_port_index=plant.get_arm_motor_error_output_port().get_index(),
+    )
 
 
 def test_prescribed_linearization_is_the_analytic_one():
     plant = prescribed_plant()
     A = np.array([[0.0, 1.0], [-k / Jl, -B / Jl]])
-    lin = {name: linearize(plant, port) for name, port in [
-        ("command", plant.get_damper_command_input_port()),
-        ("external", plant.get_external_torque_input_port()),
-        ("motion", plant.get_motor_motion_input_port()),
-    ]}
+    lin = {
+        name: linearize(plant, port)
+        for name, port in [
+            ("command", plant.get_damper_command_input_port()),
+            ("external", plant.get_external_torque_input_port()),
+            ("motion", plant.get_motor_motion_input_port()),
+        ]
+    }
     for sys in lin.values():
         np.testing.assert_allclose(sys.A(), A, **TIGHT)
         np.testing.assert_allclose(sys.C(), np.eye(2), **TIGHT)  # [e, wl - wm]
@@ -67,20 +74,20 @@ def test_prescribed_linearization_is_the_analytic_one():
     np.testing.assert_allclose(lin["command"].B(), np.zeros((2, 1)), **TIGHT)
     np.testing.assert_allclose(lin["external"].B(), [[0.0], [1.0 / Jl]], **TIGHT)
     # motor_motion = [thm, wm, am]: e is integrated, so thm does not enter.
-    np.testing.assert_allclose(lin["motion"].B(), [[0.0, -1.0, 0.0], [0.0, B / Jl, 0.0]],
-                               **TIGHT)
-    np.testing.assert_allclose(lin["motion"].D(), [[0.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
-                               **TIGHT)
+    np.testing.assert_allclose(lin["motion"].B(), [[0.0, -1.0, 0.0], [0.0, B / Jl, 0.0]], **TIGHT)
+    np.testing.assert_allclose(lin["motion"].D(), [[0.0, 0.0, 0.0], [0.0, -1.0, 0.0]], **TIGHT)
 
 
 def test_two_inertia_linearization_is_the_analytic_one():
     plant = two_inertia_plant()
-    A = np.array([
-        [0.0, 1.0, 0.0, -1.0],
-        [-k / Jl, -B / Jl, 0.0, B / Jl],
-        [0.0, 0.0, 0.0, 1.0],
-        [k / Jm, B / Jm, 0.0, -(B + bm) / Jm],
-    ])
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, -1.0],
+            [-k / Jl, -B / Jl, 0.0, B / Jl],
+            [0.0, 0.0, 0.0, 1.0],
+            [k / Jm, B / Jm, 0.0, -(B + bm) / Jm],
+        ]
+    )
     torque = linearize(plant, plant.get_motor_torque_input_port())
     external = linearize(plant, plant.get_external_torque_input_port())
     command = linearize(plant, plant.get_damper_command_input_port())
@@ -103,7 +110,8 @@ def test_command_sensitivity_away_from_rest_is_minus_edot_over_jl():
     plant.get_damper_command_input_port().FixValue(context, [command])
     plant.get_external_torque_input_port().FixValue(context, [AutoDiffXd(0.0)])
     plant.get_motor_motion_input_port().FixValue(
-        context, [AutoDiffXd(0.0), AutoDiffXd(wm), AutoDiffXd(0.0)])
+        context, [AutoDiffXd(0.0), AutoDiffXd(wm), AutoDiffXd(0.0)]
+    )
     dwl = plant.EvalTimeDerivatives(context).CopyToVector()[1]
     assert dwl.value() == pytest.approx((-k * 0.1 - B * (0.7 - wm)) / Jl, rel=1e-14)
     np.testing.assert_allclose(dwl.derivatives(), [-(0.7 - wm) / Jl], rtol=1e-14)
@@ -112,13 +120,13 @@ def test_command_sensitivity_away_from_rest_is_minus_edot_over_jl():
 def test_symbolic_equations_are_model_md_section_1():
     plant = prescribed_plant().ToSymbolic()
     context = plant.CreateDefaultContext()
-    e, wl, cmd, tau, thm, wm, am = (Variable(n) for n in
-                                    ("e", "wl", "b", "tau", "thm", "wm", "am"))
+    e, wl, cmd, tau, thm, wm, am = (Variable(n) for n in ("e", "wl", "b", "tau", "thm", "wm", "am"))
     context.SetContinuousState([Expression(e), Expression(wl)])
     plant.get_damper_command_input_port().FixValue(context, [Expression(cmd)])
     plant.get_external_torque_input_port().FixValue(context, [Expression(tau)])
     plant.get_motor_motion_input_port().FixValue(
-        context, [Expression(thm), Expression(wm), Expression(am)])
+        context, [Expression(thm), Expression(wm), Expression(am)]
+    )
     f = plant.EvalTimeDerivatives(context).CopyToVector()
     assert (f[0] - (wl - wm)).Expand().EqualTo(Expression(0.0))
     assert f[1].GetVariables().EqualTo((e + wl + cmd + tau + wm).GetVariables())
@@ -147,10 +155,19 @@ def test_two_inertia_symbolic_motor_equation_has_the_correct_friction_sign():
     assert (f[2] - wm).Expand().EqualTo(Expression(0.0))
 
 
-@pytest.mark.parametrize(("command", "realized"), [
-    (-1e6, B0), (-5.0, B0), (B0, B0), (17.5, 17.5), (B0 + B_HIGH, B0 + B_HIGH),
-    (1e9, B0 + B_HIGH), (math.inf, B0 + B_HIGH), (-math.inf, B0),
-])
+@pytest.mark.parametrize(
+    ("command", "realized"),
+    [
+        (-1e6, B0),
+        (-5.0, B0),
+        (B0, B0),
+        (17.5, 17.5),
+        (B0 + B_HIGH, B0 + B_HIGH),
+        (1e9, B0 + B_HIGH),
+        (math.inf, B0 + B_HIGH),
+        (-math.inf, B0),
+    ],
+)
 def test_the_damper_realizes_only_its_range_whatever_arrives(command, realized):
     plant = prescribed_plant()
     context = plant.CreateDefaultContext()
@@ -187,6 +204,15 @@ def test_energy_counters_integrate_the_power_flows():
     xdot = plant.EvalTimeDerivatives(context).CopyToVector()
     tau_d = B * (wl - wm)
     np.testing.assert_allclose(
-        xdot, [wl - wm, (tau - k * e - tau_d) / Jl, -(k * e + tau_d) * wm,
-               tau_d * (wl - wm), tau * wl, 0.0], rtol=1e-14)
+        xdot,
+        [
+            wl - wm,
+            (tau - k * e - tau_d) / Jl,
+            -(k * e + tau_d) * wm,
+            tau_d * (wl - wm),
+            tau * wl,
+            0.0,
+        ],
+        rtol=1e-14,
+    )
     assert xdot[3] >= 0.0

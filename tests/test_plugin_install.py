@@ -34,24 +34,42 @@ def plugin_env(tmp_path_factory) -> dict[str, str]:
     work = tmp_path_factory.mktemp("plugin")
     source = work / "src"
     # a copy, so the build leaves nothing in the repository's tree
-    shutil.copytree(PLUGIN, source, ignore=shutil.ignore_patterns("build", "*.egg-info",
-                                                                  "__pycache__"))
+    shutil.copytree(
+        PLUGIN, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__")
+    )
     target = work / "site"
     proc = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-build-isolation",
-         "--no-index", "--quiet", "--target", str(target), str(source)],
-        capture_output=True, text=True, timeout=300)
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "--quiet",
+            "--target",
+            str(target),
+            str(source),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     if proc.returncode != 0 and "invalid command 'bdist_wheel'" in proc.stdout + proc.stderr:
-        pytest.skip("pip cannot build the plugin offline here: this setuptools needs the "
-                    "'wheel' package (pip install wheel)")
+        pytest.skip(
+            "pip cannot build the plugin offline here: this setuptools needs the "
+            "'wheel' package (pip install wheel)"
+        )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     path = os.pathsep.join(p for p in (str(target), os.environ.get("PYTHONPATH")) if p)
     return {**os.environ, "PYTHONPATH": path}
 
 
 def _seacd(*args: str, env=None, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([*seacd_command(), *args], capture_output=True, text=True,
-                          timeout=300, env=env, cwd=cwd)
+    return subprocess.run(
+        [*seacd_command(), *args], capture_output=True, text=True, timeout=300, env=env, cwd=cwd
+    )
 
 
 def _rows(folder: Path) -> list[dict]:
@@ -60,13 +78,16 @@ def _rows(folder: Path) -> list[dict]:
 
 
 def test_the_entry_points_register_a_strategy_a_damper_law_and_a_scenario(plugin_env):
-    code = ("from seacd_drake.controllers import STRATEGIES\n"
-            "from seacd_drake.scenarios import PLUGIN_SCENARIOS, SCENARIOS\n"
-            "from seacd_drake.systems.damper_laws import damper_law_class\n"
-            "print(list(STRATEGIES), PLUGIN_SCENARIOS, 'eddy' in SCENARIOS,\n"
-            "      damper_law_class('eddy-current').__name__)\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=plugin_env)
+    code = (
+        "from seacd_drake.controllers import STRATEGIES\n"
+        "from seacd_drake.scenarios import PLUGIN_SCENARIOS, SCENARIOS\n"
+        "from seacd_drake.systems.damper_laws import damper_law_class\n"
+        "print(list(STRATEGIES), PLUGIN_SCENARIOS, 'eddy' in SCENARIOS,\n"
+        "      damper_law_class('eddy-current').__name__)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=plugin_env
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split("] ")[0].endswith("'mpc', 'skyhook'")  # after the built-ins
     assert proc.stdout.strip().endswith("('eddy',) True EddyCurrentDamper")
@@ -74,8 +95,21 @@ def test_the_entry_points_register_a_strategy_a_damper_law_and_a_scenario(plugin
 
 def test_bench_lists_the_installed_strategy(plugin_env, tmp_path):
     out = tmp_path / "bench"
-    proc = _seacd("bench", "--scenario", "ideal", "--strategy", "skyhook", "--strategy",
-                  "passive", *SHORT, "--workers", "1", "--out", str(out), env=plugin_env)
+    proc = _seacd(
+        "bench",
+        "--scenario",
+        "ideal",
+        "--strategy",
+        "skyhook",
+        "--strategy",
+        "passive",
+        *SHORT,
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+        env=plugin_env,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "| ideal | skyhook |" in proc.stdout and "| ideal | passive |" in proc.stdout
     rows = {r["strategy"]: r for r in _rows(out)}
@@ -85,8 +119,9 @@ def test_bench_lists_the_installed_strategy(plugin_env, tmp_path):
 
 
 def test_the_plugin_scenario_runs_with_its_damper_law(plugin_env):
-    proc = _seacd("run", "--scenario", "eddy", "--strategy", "skyhook", *SHORT, "--json",
-                  env=plugin_env)
+    proc = _seacd(
+        "run", "--scenario", "eddy", "--strategy", "skyhook", *SHORT, "--json", env=plugin_env
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert (out["scenario"], out["strategy"], out["status"]) == ("eddy", "skyhook", "ok")
@@ -99,8 +134,20 @@ def test_a_file_spec_controller_runs_through_run_and_bench_uninstalled(tmp_path)
     run = json.loads(proc.stdout)
     assert (run["strategy"], run["status"]) == ("make_skyhook", "ok")
     out = tmp_path / "bench"
-    proc = _seacd("bench", "--scenario", "ideal", "--scenario", "testbed", "--strategy",
-                  SKYHOOK_SPEC, *SHORT, "--workers", "1", "--out", str(out))
+    proc = _seacd(
+        "bench",
+        "--scenario",
+        "ideal",
+        "--scenario",
+        "testbed",
+        "--strategy",
+        SKYHOOK_SPEC,
+        *SHORT,
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    )
     assert proc.returncode == 0, proc.stderr
     assert "| ideal | make_skyhook |" in proc.stdout
     rows = {r["scenario"]: r for r in _rows(out)}

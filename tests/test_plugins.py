@@ -30,7 +30,7 @@ PLUGIN = ROOT / "examples" / "plugin"
 SKYHOOK_FILE = PLUGIN / "seacd_plugin_example" / "skyhook.py"
 SHORT = ["--set", "duration=3"]
 
-FACTORIES = '''
+FACTORIES = """
 from pydrake.systems.framework import LeafSystem
 from seacd_drake.controllers.switching import make_bang_bang
 
@@ -67,7 +67,7 @@ def two_wide(setup):
 
 
 NOT_CALLABLE = 3
-'''
+"""
 
 
 @pytest.fixture(autouse=True)
@@ -108,8 +108,7 @@ def test_a_file_spec_is_the_factory_by_its_name_and_runs_as_the_builtin(factorie
     scenario = make_scenario("ideal", overrides=["duration=3"])
     mine, builtin = simulate(scenario, spec), simulate(scenario, "bang-bang")
     assert mine.status == builtin.status == "ok"
-    assert mine.strategy == "my_bang_bang" and mine.built.diagram.get_name() == \
-        "ideal_my_bang_bang"
+    assert mine.strategy == "my_bang_bang" and mine.built.diagram.get_name() == "ideal_my_bang_bang"
     a, b = _summary(mine), _summary(builtin)
     assert a.pop("strategy") == "my_bang_bang" and b.pop("strategy") == "bang-bang"
     assert a == b  # the same diagram: the same numbers, to the last bit
@@ -132,16 +131,22 @@ def test_a_worker_process_resolves_the_names_its_parent_resolved(factories):
     assert resolve_strategy("my_bang_bang") == "my_bang_bang"
 
 
-@pytest.mark.parametrize(("attr", "expected"), [
-    ("raises", "its factory raised RuntimeError: boom"),
-    ("not_supported", "needs a test bed"),
-    ("no_port", "has no 'damper_command' output port"),
-    ("not_a_system", "returned int, not a Drake LeafSystem"),
-    ("two_wide", "its 'damper_command' output has size 2: accepted 1"),
-    ("nope", "has no attribute 'nope' (callables there: TwoWide, my_bang_bang, no_port, "
-             "not_a_system, not_supported, raises, two_wide)"),
-    ("NOT_CALLABLE", "NOT_CALLABLE is not callable"),
-])
+@pytest.mark.parametrize(
+    ("attr", "expected"),
+    [
+        ("raises", "its factory raised RuntimeError: boom"),
+        ("not_supported", "needs a test bed"),
+        ("no_port", "has no 'damper_command' output port"),
+        ("not_a_system", "returned int, not a Drake LeafSystem"),
+        ("two_wide", "its 'damper_command' output has size 2: accepted 1"),
+        (
+            "nope",
+            "has no attribute 'nope' (callables there: TwoWide, my_bang_bang, no_port, "
+            "not_a_system, not_supported, raises, two_wide)",
+        ),
+        ("NOT_CALLABLE", "NOT_CALLABLE is not callable"),
+    ],
+)
 def test_a_bad_file_spec_is_one_line_exit_2_naming_it(factories, capsys, attr, expected):
     spec = f"{factories}:{attr}"
     assert main(["run", "--scenario", "ideal", "--strategy", spec, *SHORT]) == 2
@@ -151,11 +156,14 @@ def test_a_bad_file_spec_is_one_line_exit_2_naming_it(factories, capsys, attr, e
     assert expected in err[-1]
 
 
-@pytest.mark.parametrize(("spec", "expected"), [
-    ("missing_file.py:f", "no such file missing_file.py"),
-    ("no_such_module_xyz:f", "no module 'no_such_module_xyz'"),
-    ("no-such-strategy", "is unknown: accepted passive, locked, bang-bang"),
-])
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [
+        ("missing_file.py:f", "no such file missing_file.py"),
+        ("no_such_module_xyz:f", "no module 'no_such_module_xyz'"),
+        ("no-such-strategy", "is unknown: accepted passive, locked, bang-bang"),
+    ],
+)
 def test_a_spec_that_does_not_load_is_one_line_exit_2(capsys, spec, expected):
     assert main(["run", "--scenario", "ideal", "--strategy", spec]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -167,11 +175,15 @@ def test_a_file_that_raises_on_import_is_one_line(tmp_path, capsys):
     path = tmp_path / "broken.py"
     path.write_text("import no_such_module_xyz\n")
     spec = f"{path}:f"
-    assert main(["bench", "--scenario", "ideal", "--strategy", spec,
-                 "--out", str(tmp_path / "b")]) == 2
+    assert (
+        main(["bench", "--scenario", "ideal", "--strategy", spec, "--out", str(tmp_path / "b")])
+        == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"seacd: error: strategy = {spec!r}: {path} raised ModuleNotFoundError: "
-                   "No module named 'no_such_module_xyz'"]
+    assert err == [
+        f"seacd: error: strategy = {spec!r}: {path} raised ModuleNotFoundError: "
+        "No module named 'no_such_module_xyz'"
+    ]
 
 
 def test_two_factories_of_one_name_are_refused(factories, tmp_path):
@@ -183,16 +195,31 @@ def test_two_factories_of_one_name_are_refused(factories, tmp_path):
         resolve_strategy(f"{other / 'factories.py'}:my_bang_bang")
 
 
-def test_a_spec_in_bench_compare_and_sweep_is_named_by_its_factory(factories, tmp_path,
-                                                                    capsys):
+def test_a_spec_in_bench_compare_and_sweep_is_named_by_its_factory(factories, tmp_path, capsys):
     from seacd_drake.studies.compare import compare
     from seacd_drake.studies.sweep import expand, parse_spec, run_task
 
     spec = f"{factories}:my_bang_bang"
     out = tmp_path / "bench"
-    assert main(["bench", "--scenario", "ideal", "--strategy", spec, "--strategy",
-                 f"{factories}:not_supported", *SHORT, "--workers", "1",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "--scenario",
+                "ideal",
+                "--strategy",
+                spec,
+                "--strategy",
+                f"{factories}:not_supported",
+                *SHORT,
+                "--workers",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert "| ideal | my_bang_bang |" in table
     csv_text = (out / "results.csv").read_text()
@@ -203,8 +230,14 @@ def test_a_spec_in_bench_compare_and_sweep_is_named_by_its_factory(factories, tm
     runs = compare(scenario, strategies=("passive", spec), with_optimal=False)
     assert [r.label for r in runs] == ["passive", "my_bang_bang"]
 
-    sweep = parse_spec({"scenario": "ideal", "strategies": [spec], "set": {"duration": 3},
-                        "grid": {"b_high": [50.0]}})
+    sweep = parse_spec(
+        {
+            "scenario": "ideal",
+            "strategies": [spec],
+            "set": {"duration": 3},
+            "grid": {"b_high": [50.0]},
+        }
+    )
     assert sweep.strategies == ("my_bang_bang",)
     row = run_task(expand(sweep)[0])
     assert row["strategy"] == "my_bang_bang" and row["status"] == "ok"
@@ -225,8 +258,15 @@ def example(monkeypatch):
 def test_eddy_current_torque_is_field_squared_times_speed(example):
     from seacd_plugin_example.eddy_current import EddyCurrentDamper
 
-    law = EddyCurrentDamper(sigma=5.8e7, thickness=8e-3, pole_area=6e-3, radius=0.15,
-                            shape_factor=0.5, field_max=1.2, b0=2.0)
+    law = EddyCurrentDamper(
+        sigma=5.8e7,
+        thickness=8e-3,
+        pole_area=6e-3,
+        radius=0.15,
+        shape_factor=0.5,
+        field_max=1.2,
+        b0=2.0,
+    )
     per_tesla2 = 0.5 * 5.8e7 * 8e-3 * 6e-3 * 0.15**2  # sigma d A r^2, by hand: 31.32
     assert per_tesla2 == pytest.approx(31.32)
     for field, edot in [(0.0, 1.0), (0.6, -2.0), (1.2, 0.5), (2.0, 0.5), (-1.0, 3.0)]:
@@ -252,8 +292,7 @@ def test_eddy_scenario_is_the_ideal_one_with_the_same_coefficient(example, strat
         eddy = make_scenario("eddy", overrides=["duration=3"])
         law = eddy.damper_law()
         b_high = law.viscous_coefficient(1.2) - law.viscous_coefficient(0.0)
-        ideal = make_scenario("ideal", overrides=["duration=3", "b0=2",
-                                                  f"b_high={b_high!r}"])
+        ideal = make_scenario("ideal", overrides=["duration=3", "b0=2", f"b_high={b_high!r}"])
         a, b = _summary(simulate(eddy, strategy)), _summary(simulate(ideal, strategy))
     finally:
         if damper_laws.DAMPER_LAWS.get("eddy-current") is EddyCurrentDamper:
@@ -300,29 +339,71 @@ def test_the_documented_controller_file_runs_as_documented(tmp_path, capsys, mon
     code = text.split("```python\n", 1)[1].split("```", 1)[0]
     (tmp_path / "my_controller.py").write_text(code)
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "--scenario", "ideal", "--strategy", "my_controller.py:make_diverging",
-                 *SHORT, "--json"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "ideal",
+                "--strategy",
+                "my_controller.py:make_diverging",
+                *SHORT,
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert (out["strategy"], out["status"]) == ("make_diverging", "ok")
     assert out["damper_switches"] > 2
-    assert main(["run", "--scenario", "testbed", "--strategy",
-                 "my_controller.py:make_diverging"]) == 2
+    assert (
+        main(["run", "--scenario", "testbed", "--strategy", "my_controller.py:make_diverging"]) == 2
+    )
     assert "diverging reads the exact error" in capsys.readouterr().err
 
 
 def test_a_factory_that_raises_is_an_error_row_in_bench_and_exit_2_in_compare(
-        factories, tmp_path, capsys):
+    factories, tmp_path, capsys
+):
     spec = f"{factories}:raises"
-    assert main(["bench", "--scenario", "ideal", "--strategy", spec, *SHORT,
-                 "--workers", "1", "--out", str(tmp_path / "b")]) == 3
+    assert (
+        main(
+            [
+                "bench",
+                "--scenario",
+                "ideal",
+                "--strategy",
+                spec,
+                *SHORT,
+                "--workers",
+                "1",
+                "--out",
+                str(tmp_path / "b"),
+            ]
+        )
+        == 3
+    )
     assert "1 failed" in capsys.readouterr().err
     row = (tmp_path / "b" / "results.csv").read_text().splitlines()[1]
     assert ",raises,,error," in row and "its factory raised RuntimeError: boom" in row
-    assert main(["compare", "--scenario", "ideal", "--strategy", spec, "--no-optimal",
-                 *SHORT, "--out", str(tmp_path / "c")]) == 2
+    assert (
+        main(
+            [
+                "compare",
+                "--scenario",
+                "ideal",
+                "--strategy",
+                spec,
+                "--no-optimal",
+                *SHORT,
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1] == (f"seacd: error: strategy = {spec!r}: its factory raised "
-                       "RuntimeError: boom")
+    assert err[-1] == (f"seacd: error: strategy = {spec!r}: its factory raised RuntimeError: boom")
 
 
 def _entry_point(name: str, value: str, group: str):
@@ -336,27 +417,34 @@ def test_a_broken_strategy_entry_point_is_one_line_naming_it(capsys):
     STRATEGIES["broken-plugin"] = registry.entry_point_factory(ep)
     assert main(["run", "--scenario", "ideal", "--strategy", "broken-plugin"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["seacd: error: strategy = 'broken-plugin' (entry point "
-                   "no_such_module_xyz:make) cannot be loaded: ModuleNotFoundError: "
-                   "No module named 'no_such_module_xyz'"]
+    assert err == [
+        "seacd: error: strategy = 'broken-plugin' (entry point "
+        "no_such_module_xyz:make) cannot be loaded: ModuleNotFoundError: "
+        "No module named 'no_such_module_xyz'"
+    ]
 
 
 def test_plugin_scenarios_register_as_builtins_and_a_broken_one_says_why(monkeypatch, example):
     from seacd_drake.scenarios import ConfigError, config, plugins, scenario_class
 
     group = plugins.ENTRY_POINT_GROUP
-    eps = [_entry_point("eddy", "seacd_plugin_example.scenario:EddyScenario", group),
-           _entry_point("ideal", "no_such_module_xyz:Cls", group),  # a built-in's name
-           _entry_point("gone", "no_such_module_xyz:Cls", group),
-           _entry_point("misnamed", "seacd_plugin_example.scenario:EddyScenario", group)]
+    eps = [
+        _entry_point("eddy", "seacd_plugin_example.scenario:EddyScenario", group),
+        _entry_point("ideal", "no_such_module_xyz:Cls", group),  # a built-in's name
+        _entry_point("gone", "no_such_module_xyz:Cls", group),
+        _entry_point("misnamed", "seacd_plugin_example.scenario:EddyScenario", group),
+    ]
     monkeypatch.setattr(plugins, "plugin_entry_points", lambda g: eps if g == group else [])
     monkeypatch.setattr(config, "FAILED_PLUGINS", {})
     monkeypatch.setattr(plugins, "FAILED_PLUGINS", config.FAILED_PLUGINS)
     assert plugins.load_scenario_plugins() == ["eddy"]
     assert scenario_class("eddy").__name__ == "EddyScenario"
     assert scenario_class("ideal").__name__ == "IdealScenario"  # the built-in stays
-    with pytest.raises(ConfigError, match=r"^scenario = 'gone' \(entry point "
-                       r"no_such_module_xyz:Cls\) cannot be loaded: ModuleNotFoundError"):
+    with pytest.raises(
+        ConfigError,
+        match=r"^scenario = 'gone' \(entry point "
+        r"no_such_module_xyz:Cls\) cannot be loaded: ModuleNotFoundError",
+    ):
         scenario_class("gone")
     with pytest.raises(ConfigError, match="is not a scenario class whose kind is 'misnamed'"):
         scenario_class("misnamed")
@@ -368,13 +456,21 @@ def test_damper_laws_by_name_and_a_broken_entry_point(monkeypatch):
 
     law = damper_laws.make_damper_law("viscous", b0=1.0, b_high=4.0)
     assert isinstance(law, ViscousDamper) and law.command_range == (1.0, 5.0)
-    monkeypatch.setitem(damper_laws.DAMPER_LAWS, "gone", _entry_point(
-        "gone", "no_such_module_xyz:Law", damper_laws.ENTRY_POINT_GROUP))
-    with pytest.raises(ValueError, match=r"damper law = 'gone' \(entry point "
-                       r"no_such_module_xyz:Law\) cannot be loaded"):
+    monkeypatch.setitem(
+        damper_laws.DAMPER_LAWS,
+        "gone",
+        _entry_point("gone", "no_such_module_xyz:Law", damper_laws.ENTRY_POINT_GROUP),
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"damper law = 'gone' \(entry point "
+        r"no_such_module_xyz:Law\) cannot be loaded",
+    ):
         damper_laws.damper_law_class("gone")
-    with pytest.raises(ValueError, match="damper law = 'nope' is unknown: accepted viscous, "
-                       "mr-bingham, mr-bouc-wen, caliper"):
+    with pytest.raises(
+        ValueError,
+        match="damper law = 'nope' is unknown: accepted viscous, mr-bingham, mr-bouc-wen, caliper",
+    ):
         damper_laws.damper_law_class("nope")
     monkeypatch.setitem(damper_laws.DAMPER_LAWS, "not-a-law", lambda: 3.0)
     with pytest.raises(ValueError, match="made a float, not a DamperLaw"):

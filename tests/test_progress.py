@@ -34,8 +34,9 @@ def test_log_lines_give_count_estimate_elapsed_and_remaining():
     lines = stream.getvalue().splitlines()
     assert lines[0] == "bench: 4 runs, about 2 min on 2 workers"
     assert len(lines) == 5
-    for i, (line, name) in enumerate(zip(lines[1:], ("a / x", "b / y", "c / z", "d / w"),
-                                         strict=True), start=1):
+    for i, (line, name) in enumerate(
+        zip(lines[1:], ("a / x", "b / y", "c / z", "d / w"), strict=True), start=1
+    ):
         assert re.fullmatch(rf"bench {i}/4 \[\d\d:\d\d<\d\d:\d\d\]  {re.escape(name)}", line)
 
 
@@ -65,18 +66,23 @@ def test_terminal_gets_a_tqdm_bar_with_the_run_now_going():
     assert "now: control 1, b_high 10" in seen_now or "now: control 1" in text
 
 
-@pytest.mark.parametrize(("times", "workers", "expected"), [
-    ([1.0, 1.0, 1.0, 1.0], 2, 2.0),   # shared out
-    ([5.0, 1.0], 2, 5.0),             # never below the longest run
-    ([2.0, 2.0], 8, 2.0),             # more workers than runs
-    ([], 4, 0.0),
-])
+@pytest.mark.parametrize(
+    ("times", "workers", "expected"),
+    [
+        ([1.0, 1.0, 1.0, 1.0], 2, 2.0),  # shared out
+        ([5.0, 1.0], 2, 5.0),  # never below the longest run
+        ([2.0, 2.0], 8, 2.0),  # more workers than runs
+        ([], 4, 0.0),
+    ],
+)
 def test_estimate_shares_runs_out_on_the_workers(times, workers, expected):
     assert estimate_s(times, workers) == pytest.approx(expected)
 
 
-@pytest.mark.parametrize(("seconds", "text"), [
-    (0.2, "1 s"), (44.6, "45 s"), (130, "2 min"), (3 * 3600 + 5 * 60, "3 h 05 min")])
+@pytest.mark.parametrize(
+    ("seconds", "text"),
+    [(0.2, "1 s"), (44.6, "45 s"), (130, "2 min"), (3 * 3600 + 5 * 60, "3 h 05 min")],
+)
 def test_format_duration(seconds, text):
     assert format_duration(seconds) == text
 
@@ -106,29 +112,52 @@ def test_bench_says_runs_and_estimate_before_the_first_run(tmp_path):
     # without Graphviz on PATH: the bench also says so, once, and what it wrote
     env = {**os.environ, "PATH": os.path.dirname(sys.executable)}
     out = tmp_path / "b"
-    proc = subprocess.run([*seacd_command(), "bench", "--scenario", "ideal", "--strategy",
-                           "passive", "--strategy", "locked", "--set", "duration=2",
-                           "--workers", "1", "--out", str(out)],
-                          capture_output=True, text=True, timeout=300, env=env)
+    proc = subprocess.run(
+        [
+            *seacd_command(),
+            "bench",
+            "--scenario",
+            "ideal",
+            "--strategy",
+            "passive",
+            "--strategy",
+            "locked",
+            "--set",
+            "duration=2",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.splitlines()
     notes = [line for line in lines if "Graphviz" in line]
-    assert notes == [f"bench: Graphviz `dot` not found: wrote 2 diagrams as DOT source only "
-                     f"in {out}/diagrams/, no SVG (apt-get install graphviz)"]
+    assert notes == [
+        f"bench: Graphviz `dot` not found: wrote 2 diagrams as DOT source only "
+        f"in {out}/diagrams/, no SVG (apt-get install graphviz)"
+    ]
     assert sorted(p.name for p in (out / "diagrams").iterdir()) == [
-        "ideal_locked.dot", "ideal_passive.dot"]
+        "ideal_locked.dot",
+        "ideal_passive.dot",
+    ]
     first = next(i for i, line in enumerate(lines) if line.startswith("bench"))
     assert re.fullmatch(r"bench: 2 runs, about \d+ s on 1 worker", lines[first])
     runs = [line for line in lines if re.match(r"bench \d/2 \[", line)]
-    assert sorted(line.split("]  ")[1] for line in runs) == ["ideal / locked",
-                                                             "ideal / passive"]
+    assert sorted(line.split("]  ")[1] for line in runs) == ["ideal / locked", "ideal / passive"]
 
 
 def test_reproduce_says_runs_and_estimate_then_each_case(tmp_path, capsys):
     assert main(["reproduce", "mr", "--set", "duration=1.5", "--out", str(tmp_path)]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0] == (f"reproduce mr: typically {format_duration(progress.TYPICAL_STUDY_S['mr'])}"
-                      f" in all at the defaults (runs, figures, tables; 2 cores)")
+    assert err[0] == (
+        f"reproduce mr: typically {format_duration(progress.TYPICAL_STUDY_S['mr'])}"
+        f" in all at the defaults (runs, figures, tables; 2 cores)"
+    )
     err = err[1:]
     assert re.fullmatch(r"reproduce mr: 7 runs, about \d+ s", err[0])
     cases = [line for line in err if re.match(r"reproduce mr \d/7 \[", line)]
@@ -137,8 +166,9 @@ def test_reproduce_says_runs_and_estimate_then_each_case(tmp_path, capsys):
 
 def test_sweep_says_runs_and_estimate(tmp_path):
     spec = tmp_path / "s.yaml"
-    spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10, 20]}\n"
-                    "set: {duration: 1.5}\n")
+    spec.write_text(
+        "scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10, 20]}\nset: {duration: 1.5}\n"
+    )
     proc = run_cli("sweep", str(spec), "--out", str(tmp_path / "s.csv"), "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.splitlines()

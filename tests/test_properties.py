@@ -31,9 +31,14 @@ from seacd_drake.systems.recording import STEP_END
 #: derandomized and without a database (the same examples in every run, so
 #: CI is reproducible); no shrinking: a failing run prints its example as
 #: drawn instead of spending minutes of simulations making it smaller
-SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, database=None,
-                    phases=(Phase.explicit, Phase.generate),
-                    suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    max_examples=25,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    phases=(Phase.explicit, Phase.generate),
+    suppress_health_check=[HealthCheck.too_slow],
+)
 FEW = settings(SETTINGS, max_examples=10)
 
 
@@ -59,22 +64,26 @@ moves = st.one_of(st.floats(10.0, 180.0), st.floats(-180.0, -10.0))
 
 # Ideal: decay rates b/Jl and natural frequencies kept where 3 s of
 # simulation shows the ringing and RK5 stays the method (b/Jl < 5e3 /s).
-ideal_params = st.fixed_dictionaries({
-    "Jl": st.floats(0.5, 20.0),
-    "k": st.floats(5.0, 500.0),
-    "b0": st.floats(0.0, 20.0),
-    "b_high": st.one_of(st.just(0.0), st.floats(1e-3, 500.0)),
-    "move_deg": moves,
-    "hold_window": st.floats(0.02, 1.0),
-})
+ideal_params = st.fixed_dictionaries(
+    {
+        "Jl": st.floats(0.5, 20.0),
+        "k": st.floats(5.0, 500.0),
+        "b0": st.floats(0.0, 20.0),
+        "b_high": st.one_of(st.just(0.0), st.floats(1e-3, 500.0)),
+        "move_deg": moves,
+        "hold_window": st.floats(0.02, 1.0),
+    }
+)
 # MR: the whole yield-stress range of the fluid, thesis-like inertias.
-mr_params = st.fixed_dictionaries({
-    "Jl": st.floats(0.2, 5.0),
-    "k": st.floats(0.5, 20.0),
-    "yield_stress_on": st.one_of(st.just(0.0), st.floats(1.0, 60e3)),
-    "move_deg": moves,
-    "hold_window": st.floats(0.02, 1.0),
-})
+mr_params = st.fixed_dictionaries(
+    {
+        "Jl": st.floats(0.2, 5.0),
+        "k": st.floats(0.5, 20.0),
+        "yield_stress_on": st.one_of(st.just(0.0), st.floats(1.0, 60e3)),
+        "move_deg": moves,
+        "hold_window": st.floats(0.02, 1.0),
+    }
+)
 scenario_cases = st.one_of(
     st.tuples(st.just("ideal"), ideal_params),
     st.tuples(st.just("mr"), mr_params),
@@ -162,14 +171,16 @@ def test_same_input_same_output_bit_for_bit(case, strategy):
 
 # Settled dissipation: b0 > 0 so every strategy settles (b0 = 0 leaves the
 # passive SEA ringing for ever).
-settling_params = st.fixed_dictionaries({
-    "Jl": st.floats(0.5, 20.0),
-    "k": st.floats(5.0, 500.0),
-    "b0": st.floats(0.5, 20.0),
-    "b_high": st.one_of(st.just(0.0), st.floats(1e-3, 500.0)),
-    "move_deg": moves,
-    "hold_window": st.floats(0.02, 1.0),
-})
+settling_params = st.fixed_dictionaries(
+    {
+        "Jl": st.floats(0.5, 20.0),
+        "k": st.floats(5.0, 500.0),
+        "b0": st.floats(0.5, 20.0),
+        "b_high": st.one_of(st.just(0.0), st.floats(1e-3, 500.0)),
+        "move_deg": moves,
+        "hold_window": st.floats(0.02, 1.0),
+    }
+)
 
 
 def settled_dissipation(run) -> float:

@@ -26,7 +26,8 @@ def test_the_documented_snippet_runs_and_matches_the_closed_form():
     sim = s.make_simulator(built, sc)
     sim.AdvanceTo(2.0)
     e = built.plant.get_arm_motor_error_output_port().Eval(
-        built.plant.GetMyContextFromRoot(sim.get_context()))[0]
+        built.plant.GetMyContextFromRoot(sim.get_context())
+    )[0]
     exact = float(solve_scenario(sc, "passive").e(np.array([2.0]))[0])
     assert abs(e - exact) < 10 * sc.simulation.accuracy
     assert abs(e) > math.radians(1)  # the arm still swings at 2 s: a real comparison
@@ -62,8 +63,10 @@ def test_scalar_conversion_of_the_built_diagram(kind, strategy):
     except ValueError:
         pytest.skip(f"{kind} does not offer {strategy}")
     if (kind, strategy) in CONVERTIBLE:
-        assert built.diagram.ToAutoDiffXd().num_continuous_states() == \
-            built.diagram.num_continuous_states()
+        assert (
+            built.diagram.ToAutoDiffXd().num_continuous_states()
+            == built.diagram.num_continuous_states()
+        )
         assert built.diagram.ToSymbolic() is not None
     else:
         with pytest.raises(RuntimeError, match="does not support scalar conversion"):

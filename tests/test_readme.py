@@ -16,8 +16,9 @@ def _blocks(language: str) -> list[str]:
     return re.findall(rf"```{language}\n(.*?)```", README, flags=re.S)
 
 
-@pytest.mark.parametrize("snippet", _blocks("python"),
-                         ids=lambda code: code.strip().splitlines()[-1][:40])
+@pytest.mark.parametrize(
+    "snippet", _blocks("python"), ids=lambda code: code.strip().splitlines()[-1][:40]
+)
 def test_every_python_snippet_of_the_readme_runs(snippet, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     exec(compile(snippet, "README.md", "exec"), {"__name__": "__readme__"})

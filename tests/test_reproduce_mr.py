@@ -37,8 +37,16 @@ def test_stick_time_and_mode_switches_are_counted_from_the_move_start(strategy):
 
 def test_reproduce_mr_writes_the_chapter5_figures_and_tables(tmp_path):
     text = STUDIES["mr"](tmp_path, ["duration=4"])
-    for name in ("table.md", "table.csv", "stick_intervals.md", "mr_0kPa.png", "mr_5kPa.png",
-                 "mr_10kPa.png", "responses_control1.png", "responses_control2.png"):
+    for name in (
+        "table.md",
+        "table.csv",
+        "stick_intervals.md",
+        "mr_0kPa.png",
+        "mr_5kPa.png",
+        "mr_10kPa.png",
+        "responses_control1.png",
+        "responses_control2.png",
+    ):
         assert (tmp_path / name).stat().st_size > 0, name
     lines = (tmp_path / "table.csv").read_text().strip().splitlines()
     assert len(lines) == 1 + 7  # field off, then 3 strategies x 2 yield stresses
@@ -46,8 +54,11 @@ def test_reproduce_mr_writes_the_chapter5_figures_and_tables(tmp_path):
     assert "control 1, 10 kPa" in text
     # the thesis' observation: at 10 kPa control 1 locks the arm after the
     # first crossing, for a while, and it moves again
-    row = next(line for line in (tmp_path / "stick_intervals.md").read_text().splitlines()
-               if line.startswith("| control 1, 10 kPa"))
+    row = next(
+        line
+        for line in (tmp_path / "stick_intervals.md").read_text().splitlines()
+        if line.startswith("| control 1, 10 kPa")
+    )
     first = row.split("|")[4].split(",")[0].strip()
     a, b = (float(v) for v in first.split("–"))
     assert b - a > 0.1 and b < 3.0

@@ -48,20 +48,24 @@ def test_a_yaml_file_layers_over_the_defaults(tmp_path):
     path = tmp_path / "case.yaml"
     path.write_text(NESTED)
     scenario = make_scenario("ideal", path)
-    changed = {k for k, v in flat_dict(scenario).items()
-               if v != flat_dict(scenario_class("ideal")())[k]}
+    changed = {
+        k for k, v in flat_dict(scenario).items() if v != flat_dict(scenario_class("ideal")())[k]
+    }
     assert changed == {"b_high", "move_deg", "duration"}
     # --set applies after the file
     assert make_scenario("ideal", path, ["b_high=7"]).damper.b_high == 7.0
 
 
-@pytest.mark.parametrize(("kind", "text", "path", "value"), [
-    ("ideal", "b_high=1e2", ("damper", "b_high"), 100.0),
-    ("ideal", "Jl=5", ("Jl",), 5.0),
-    ("ideal", "integrator=radau3", ("simulation", "integrator"), "radau3"),
-    ("mr", "faces=4", ("damper", "faces"), 4),
-    ("impact", "obstacle=false", ("impact", "obstacle"), False),
-])
+@pytest.mark.parametrize(
+    ("kind", "text", "path", "value"),
+    [
+        ("ideal", "b_high=1e2", ("damper", "b_high"), 100.0),
+        ("ideal", "Jl=5", ("Jl",), 5.0),
+        ("ideal", "integrator=radau3", ("simulation", "integrator"), "radau3"),
+        ("mr", "faces=4", ("damper", "faces"), 4),
+        ("impact", "obstacle=false", ("impact", "obstacle"), False),
+    ],
+)
 def test_set_coerces_text_to_the_field_type(kind, text, path, value):
     if kind not in SCENARIOS:
         pytest.skip(f"{kind} is not registered")

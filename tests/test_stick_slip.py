@@ -82,8 +82,10 @@ class Run:
         c = {k: v[ends] for k, v in self.trace.columns.items()}
         out = []
         for i in range(1, ends.size):
-            if (c["slipping"][i], c["direction"][i]) != (c["slipping"][i - 1],
-                                                         c["direction"][i - 1]):
+            if (c["slipping"][i], c["direction"][i]) != (
+                c["slipping"][i - 1],
+                c["direction"][i - 1],
+            ):
                 out.append((t[i - 1], c["slipping"][i], c["direction"][i], c["x0"][i - 1]))
         return out
 
@@ -97,8 +99,20 @@ class Run:
         return out
 
 
-def rig(law: DamperLaw, command, *, Jl=1.0, k=2.0, Jm=None, external=None, e0=0.0,
-        wl0=0.0, duration=5.0, lag=0.0, max_step=0.05) -> Run:
+def rig(
+    law: DamperLaw,
+    command,
+    *,
+    Jl=1.0,
+    k=2.0,
+    Jm=None,
+    external=None,
+    e0=0.0,
+    wl0=0.0,
+    duration=5.0,
+    lag=0.0,
+    max_step=0.05,
+) -> Run:
     """Plant + command + external torque + recorder, motor at rest (prescribed)
     or free (two-inertia, no motor torque). ``command`` is a number or a
     ``(value_before, value_after, t_switch)`` step made by a timed event."""
@@ -106,9 +120,14 @@ def rig(law: DamperLaw, command, *, Jl=1.0, k=2.0, Jm=None, external=None, e0=0.
     plant = b.AddSystem(SeaPlant(law, Jl, k, Jm=Jm, energy_accounting=True))
     if isinstance(command, tuple):
         before, after, t_switch = command
-        source = BangBangDamperController(after, before, hold_window=1.0, arm_time=math.inf,
-                                          crossing_threshold=1e-3,
-                                          scheduled_windows=[(0.0, t_switch)])
+        source = BangBangDamperController(
+            after,
+            before,
+            hold_window=1.0,
+            arm_time=math.inf,
+            crossing_threshold=1e-3,
+            scheduled_windows=[(0.0, t_switch)],
+        )
         command_port = source.get_damper_command_output_port()
         b.AddSystem(source)
         b.Connect(plant.get_arm_motor_error_output_port(), source.get_arm_motor_error_input_port())
@@ -140,8 +159,15 @@ def rig(law: DamperLaw, command, *, Jl=1.0, k=2.0, Jm=None, external=None, e0=0.
     b.Connect(mux.get_output_port(), recorder.get_signals_input_port())
     b.Connect(plant.get_arm_motor_error_output_port(), recorder.get_arm_motor_error_input_port())
     simulator = Simulator(b.Build())
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=max_step,
-                                         accuracy=ACCURACY, use_error_control=True), simulator)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme="runge_kutta5",
+            max_step_size=max_step,
+            accuracy=ACCURACY,
+            use_error_control=True,
+        ),
+        simulator,
+    )
     context = simulator.get_mutable_context()
     context.SetAccuracy(ACCURACY)
     simulator.get_mutable_integrator().set_target_accuracy(ACCURACY)
@@ -169,15 +195,24 @@ def _breakaway_run(law, command, Jm, cycles_duration=2.0):
     limit = law.static_limit(command)
     share = 1.0 if Jm is None else Jm / (Jl + Jm)
     t_break = (limit + k * e0) / (share * r)
-    run = rig(law, command, Jl=Jl, k=k, Jm=Jm, external=ramp(r, 50.0), e0=e0,
-              duration=t_break + cycles_duration)
+    run = rig(
+        law,
+        command,
+        Jl=Jl,
+        k=k,
+        Jm=Jm,
+        external=ramp(r, 50.0),
+        e0=e0,
+        duration=t_break + cycles_duration,
+    )
     assert run.status.succeeded()
     return run, t_break, dict(Jl=Jl, k=k, e0=e0, r=r, share=share, limit=limit)
 
 
 @pytest.mark.parametrize("Jm", [None, 0.5], ids=["prescribed", "two-inertia"])
-@pytest.mark.parametrize("law, command", [(MrDamper(), 1000.0), (CaliperDamper(), 40.0)],
-                         ids=["mr", "caliper"])
+@pytest.mark.parametrize(
+    "law, command", [(MrDamper(), 1000.0), (CaliperDamper(), 40.0)], ids=["mr", "caliper"]
+)
 def test_stuck_damper_breaks_away_at_the_analytic_torque_and_time(law, command, Jm):
     run, t_break, p = _breakaway_run(law, command, Jm)
     t, slipping, direction, e_at = run.stick_slip_switches()[0]
@@ -190,8 +225,9 @@ def test_stuck_damper_breaks_away_at_the_analytic_torque_and_time(law, command, 
     # slope); past the limit it is the sliding torque (a drop for the caliper)
     slope = p["r"] * p["share"]
     stuck = run.trace.time <= t
-    assert np.max(run.column("tau_d")[stuck]) == pytest.approx(p["limit"],
-                                                             abs=slope * 2 * ISOLATION)
+    assert np.max(run.column("tau_d")[stuck]) == pytest.approx(
+        p["limit"], abs=slope * 2 * ISOLATION
+    )
     assert np.max(run.column("tau_d")) <= p["limit"] + 1e-12 or isinstance(law, MrDamper)
     # before breakaway the relative velocity is exactly zero
     if Jm is not None:
@@ -431,15 +467,26 @@ class ExactMr:
                     X[j + 1] = phi @ X[j]
                 events = []
                 if Y > 0:
-                    events.append(("stop", lambda s, wm=wm, d=direction: (state(s)[1] - wm) * d,
-                                   (X[:, 1] - wm) * direction <= 0))
+                    events.append(
+                        (
+                            "stop",
+                            lambda s, wm=wm, d=direction: (state(s)[1] - wm) * d,
+                            (X[:, 1] - wm) * direction <= 0,
+                        )
+                    )
                 if armed:
                     side = math.copysign(1.0, x[0])
-                    events.append(("cross", lambda s, side=side: state(s)[0] * side,
-                                   X[:, 0] * side <= 0))
+                    events.append(
+                        ("cross", lambda s, side=side: state(s)[0] * side, X[:, 0] * side <= 0)
+                    )
                 else:
-                    events.append(("arm", lambda s: abs(state(s)[0]) - self.threshold,
-                                   np.abs(X[:, 0]) >= self.threshold))
+                    events.append(
+                        (
+                            "arm",
+                            lambda s: abs(state(s)[0]) - self.threshold,
+                            np.abs(X[:, 0]) >= self.threshold,
+                        )
+                    )
                 first = (timed, None)
                 for name, g, met in events:
                     met[0] = False  # an event fires after the piece starts
@@ -490,8 +537,12 @@ def _mr_reference(scenario: MrScenario, strategy: str) -> ExactMr:
     law = scenario.damper_law()
     move = scenario.move
     return ExactMr(
-        Jl=scenario.Jl, k=scenario.k, c=law.c_visc, c_yield=law.c_yield,
-        t_move=move.move_start, t_ramp_end=move.move_start + move.move_time,
+        Jl=scenario.Jl,
+        k=scenario.k,
+        c=law.c_visc,
+        c_yield=law.c_yield,
+        t_move=move.move_start,
+        t_ramp_end=move.move_start + move.move_time,
         speed=math.radians(move.move_deg) / move.move_time,
         u_on=scenario.damper.yield_stress_on,
         hold_window=None if strategy == "locked" else scenario.control.hold_window,
@@ -532,8 +583,11 @@ def test_mr_scenario_stick_intervals_match_the_exact_reference(strategy, yield_s
     mode = STICK if strategy == "locked" else SLIP  # the mode from t = 0
     edges = [0.0] + [s[0] for s in expected] + [7.0]
     modes = [mode] + [s[1] for s in expected]
-    stick = sum(max(0.0, b - max(a, t_move))
-                for a, b, m in zip(edges[:-1], edges[1:], modes, strict=True) if m == STICK)
+    stick = sum(
+        max(0.0, b - max(a, t_move))
+        for a, b, m in zip(edges[:-1], edges[1:], modes, strict=True)
+        if m == STICK
+    )
     assert run.metrics["stick_time_s"] == pytest.approx(stick, abs=1e-6)
     assert run.metrics["mode_switches"] == sum(1 for s in expected if s[0] >= t_move)
 
@@ -644,8 +698,7 @@ def test_regularized_friction_converges_to_the_hybrid_model():
     reference = DenseTrace(hybrid.trace).value("x0", t)
     errors = []
     for eps in (1e-1, 1e-2, 1e-3):
-        smooth = rig(RegularizedBingham(law, eps), command, e0=e0, duration=duration,
-                     max_step=0.01)
+        smooth = rig(RegularizedBingham(law, eps), command, e0=e0, duration=duration, max_step=0.01)
         errors.append(np.max(np.abs(DenseTrace(smooth.trace).value("x0", t) - reference)))
     # first order in eps: each decade divides the error by about ten
     assert errors[0] > errors[1] > errors[2]
@@ -668,7 +721,7 @@ def _jacobian(plant, context, inputs):
     ctx.SetContinuousState(xu[:n])
     offset = n
     for (port_name, _), v in zip(inputs, values, strict=True):
-        ad.GetInputPort(port_name).FixValue(ctx, xu[offset:offset + v.size])
+        ad.GetInputPort(port_name).FixValue(ctx, xu[offset : offset + v.size])
         offset += v.size
     xdot = ad.EvalTimeDerivatives(ctx).CopyToVector()
     return ExtractGradient(xdot)
@@ -683,12 +736,17 @@ def test_slip_jacobian_through_autodiff_matches_the_analytic_one(direction):
     context = plant.CreateDefaultContext()
     context.SetContinuousState([0.3, 0.2 * direction])
     context.SetDiscreteState(0, [SLIP, direction])
-    J = _jacobian(plant, context, [("damper_command", [u]), ("external_torque", [0.1]),
-                                   ("motor_motion", [0.0, 0.0, 0.0])])
-    analytic = np.array([
-        [0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0],
-        [-k / Jl, -c / Jl, -direction * cy / Jl, 1.0 / Jl, 0.0, c / Jl, 0.0],
-    ])
+    J = _jacobian(
+        plant,
+        context,
+        [("damper_command", [u]), ("external_torque", [0.1]), ("motor_motion", [0.0, 0.0, 0.0])],
+    )
+    analytic = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0],
+            [-k / Jl, -c / Jl, -direction * cy / Jl, 1.0 / Jl, 0.0, c / Jl, 0.0],
+        ]
+    )
     np.testing.assert_allclose(J, analytic, rtol=1e-12, atol=1e-12)
     # two-inertia: x = [e, wl, thm, wm], inputs u, tau_ext, tau_motor
     Jm, bm = 0.4, 0.05
@@ -696,14 +754,19 @@ def test_slip_jacobian_through_autodiff_matches_the_analytic_one(direction):
     context2 = plant2.CreateDefaultContext()
     context2.SetContinuousState([0.3, 0.2 * direction, 0.0, 0.0])
     context2.SetDiscreteState(0, [SLIP, direction])
-    J2 = _jacobian(plant2, context2, [("damper_command", [u]), ("external_torque", [0.1]),
-                                      ("motor_torque", [0.5])])
-    analytic2 = np.array([
-        [0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0],
-        [-k / Jl, -c / Jl, 0.0, c / Jl, -direction * cy / Jl, 1.0 / Jl, 0.0],
-        [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-        [k / Jm, c / Jm, 0.0, -(c + bm) / Jm, direction * cy / Jm, 0.0, 1.0 / Jm],
-    ])
+    J2 = _jacobian(
+        plant2,
+        context2,
+        [("damper_command", [u]), ("external_torque", [0.1]), ("motor_torque", [0.5])],
+    )
+    analytic2 = np.array(
+        [
+            [0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0],
+            [-k / Jl, -c / Jl, 0.0, c / Jl, -direction * cy / Jl, 1.0 / Jl, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            [k / Jm, c / Jm, 0.0, -(c + bm) / Jm, direction * cy / Jm, 0.0, 1.0 / Jm],
+        ]
+    )
     np.testing.assert_allclose(J2, analytic2, rtol=1e-12, atol=1e-12)
 
 
@@ -713,15 +776,21 @@ def test_stick_jacobian_is_the_locked_joint():
     context = plant.CreateDefaultContext()
     context.SetContinuousState([0.3, 0.0, 0.0, 0.0])
     context.SetDiscreteState(0, [STICK, 0.0])
-    J = _jacobian(plant, context, [("damper_command", [7000.0]), ("external_torque", [0.1]),
-                                   ("motor_torque", [0.5])])
+    J = _jacobian(
+        plant,
+        context,
+        [("damper_command", [7000.0]), ("external_torque", [0.1]), ("motor_torque", [0.5])],
+    )
     a = 1.0 / (Jl + Jm)  # both bodies accelerate together
-    analytic = np.array([
-        [0, 0, 0, 0, 0, 0, 0],
-        [0, 0, 0, 0, 0, a, a],
-        [0, 0, 0, 1, 0, 0, 0],
-        [0, 0, 0, 0, 0, a, a],
-    ], dtype=float)
+    analytic = np.array(
+        [
+            [0, 0, 0, 0, 0, 0, 0],
+            [0, 0, 0, 0, 0, a, a],
+            [0, 0, 0, 1, 0, 0, 0],
+            [0, 0, 0, 0, 0, a, a],
+        ],
+        dtype=float,
+    )
     np.testing.assert_allclose(J, analytic, rtol=1e-12, atol=1e-12)
 
 
@@ -828,8 +897,7 @@ class SteppedTorque:
                 if discrete:
                     self.DeclarePeriodicDiscreteUpdateEvent(1e12, t_step, self._on_discrete)
                 else:
-                    self.DeclarePeriodicUnrestrictedUpdateEvent(1e12, t_step,
-                                                                self._on_unrestricted)
+                    self.DeclarePeriodicUnrestrictedUpdateEvent(1e12, t_step, self._on_unrestricted)
 
             def _on_discrete(self, context, discrete_state):
                 discrete_state.get_mutable_vector(self._index).SetAtIndex(0, value)
@@ -844,16 +912,26 @@ def _two_inertia_step_run(discrete: bool):
     law, Fn, Jl, Jm, k = CaliperDamper(), 40.0, 1.0, 0.25, 2.0
     b = DiagramBuilder()
     plant = b.AddSystem(SeaPlant(law, Jl, k, Jm=Jm, energy_accounting=True))
-    b.Connect(b.AddSystem(ConstantVectorSource([Fn])).get_output_port(),
-              plant.get_damper_command_input_port())
-    b.Connect(b.AddSystem(ConstantVectorSource([0.0])).get_output_port(),
-              plant.get_external_torque_input_port())
+    b.Connect(
+        b.AddSystem(ConstantVectorSource([Fn])).get_output_port(),
+        plant.get_damper_command_input_port(),
+    )
+    b.Connect(
+        b.AddSystem(ConstantVectorSource([0.0])).get_output_port(),
+        plant.get_external_torque_input_port(),
+    )
     source = b.AddSystem(SteppedTorque.make(3.0, 0.5, discrete))
     b.Connect(source.get_output_port(), plant.get_motor_torque_input_port())
-    groups = [plant.get_state_output_port(), plant.get_damper_torque_output_port(),
-              plant.get_damper_mode_output_port()]
+    groups = [
+        plant.get_state_output_port(),
+        plant.get_damper_torque_output_port(),
+        plant.get_damper_mode_output_port(),
+    ]
     names = [f"x{i}" for i in range(plant.num_continuous_states())] + [
-        "tau_d", "slipping", "direction"]
+        "tau_d",
+        "slipping",
+        "direction",
+    ]
     mux = b.AddSystem(Multiplexer([g.size() for g in groups]))
     for i, g in enumerate(groups):
         b.Connect(g, mux.get_input_port(i))
@@ -861,8 +939,15 @@ def _two_inertia_step_run(discrete: bool):
     b.Connect(mux.get_output_port(), recorder.get_signals_input_port())
     b.Connect(plant.get_arm_motor_error_output_port(), recorder.get_arm_motor_error_input_port())
     simulator = Simulator(b.Build())
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05,
-                                         accuracy=ACCURACY, use_error_control=True), simulator)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme="runge_kutta5",
+            max_step_size=0.05,
+            accuracy=ACCURACY,
+            use_error_control=True,
+        ),
+        simulator,
+    )
     context = simulator.get_mutable_context()
     context.SetAccuracy(ACCURACY)
     simulator.get_mutable_integrator().set_target_accuracy(ACCURACY)
@@ -889,5 +974,8 @@ def test_a_torque_stepped_by_a_discrete_event_still_breaks_the_damper_away():
     late = discrete.stick_slip_switches()[0]
     assert late[1] == SLIP and 0.5 < late[0] <= 0.5 + 0.05
     t = np.linspace(0.0, 1.5, 301)
-    np.testing.assert_allclose(DenseTrace(discrete.trace).value("x0", t),
-                               DenseTrace(conventional.trace).value("x0", t), atol=1e-6)
+    np.testing.assert_allclose(
+        DenseTrace(discrete.trace).value("x0", t),
+        DenseTrace(conventional.trace).value("x0", t),
+        atol=1e-6,
+    )

@@ -28,8 +28,10 @@ def _spec(grid=None, random=None, strategies=("bang-bang",)):
 
 def _reproducible(rows):
     """Rows without the timing columns, sorted by run id."""
-    return sorted(({k: v for k, v in r.items() if k not in sweep.TIMING_COLUMNS}
-                   for r in rows), key=lambda r: r["run_id"])
+    return sorted(
+        ({k: v for k, v in r.items() if k not in sweep.TIMING_COLUMNS} for r in rows),
+        key=lambda r: r["run_id"],
+    )
 
 
 def test_two_point_sweep_gives_the_same_rows_locally_with_processes_and_on_dask(tmp_path):
@@ -37,8 +39,9 @@ def test_two_point_sweep_gives_the_same_rows_locally_with_processes_and_on_dask(
     spec = _spec(grid={"b_high": [20, 100]})
     local = sweep.run_sweep(spec, tmp_path / "local.csv", workers=1, progress=False)
     procs = sweep.run_sweep(spec, tmp_path / "procs.csv", workers=2, progress=False)
-    dask = sweep.run_sweep(spec, tmp_path / "dask.csv", workers=2, scheduler="local",
-                           progress=False)
+    dask = sweep.run_sweep(
+        spec, tmp_path / "dask.csv", workers=2, scheduler="local", progress=False
+    )
     assert local.ran == procs.ran == dask.ran == 2 and local.complete
     files = [sweep.read_rows(tmp_path / f"{name}.csv") for name in ("local", "procs", "dask")]
     assert [r["run_id"] for r in files[0]] == ["g000-bang-bang", "g001-bang-bang"]
@@ -104,24 +107,39 @@ def test_a_run_that_raises_becomes_an_error_row(tmp_path, monkeypatch):
 
     real_simulate = experiment.simulate
     monkeypatch.setattr(experiment, "simulate", boom)
-    report = sweep.run_sweep(_spec(grid={"b_high": [50, 70]}), tmp_path / "boom.csv",
-                             workers=1, progress=False)
+    report = sweep.run_sweep(
+        _spec(grid={"b_high": [50, 70]}), tmp_path / "boom.csv", workers=1, progress=False
+    )
     assert [(r["status"], r["error"]) for r in report.rows] == [
-        ("ok", None), ("error", "RuntimeError: solver exploded")]
-    retried = sweep.run_sweep(_spec(grid={"b_high": [50, 70]}), tmp_path / "boom.csv",
-                              workers=1, progress=False, retry_errors=True)
+        ("ok", None),
+        ("error", "RuntimeError: solver exploded"),
+    ]
+    retried = sweep.run_sweep(
+        _spec(grid={"b_high": [50, 70]}),
+        tmp_path / "boom.csv",
+        workers=1,
+        progress=False,
+        retry_errors=True,
+    )
     assert (retried.resumed, retried.ran) == (1, 1)
 
 
 def test_random_samples_are_seeded_paired_and_independent_of_count():
-    fields = {"Jl": {"scale": [0.8, 1.2]}, "k": {"range": [64.0, 96.0]},
-              "hold_window": {"choices": [0.2, 0.4]}, "b_high": {"log_range": [10, 200]}}
-    small = sweep.expand(_spec(random={"count": 3, "seed": 7, "fields": fields},
-                               strategies=("passive", "bang-bang")))
-    large = sweep.expand(_spec(random={"count": 5, "seed": 7, "fields": fields},
-                               strategies=("passive", "bang-bang")))
-    other = sweep.expand(_spec(random={"count": 3, "seed": 8, "fields": fields},
-                               strategies=("passive", "bang-bang")))
+    fields = {
+        "Jl": {"scale": [0.8, 1.2]},
+        "k": {"range": [64.0, 96.0]},
+        "hold_window": {"choices": [0.2, 0.4]},
+        "b_high": {"log_range": [10, 200]},
+    }
+    small = sweep.expand(
+        _spec(random={"count": 3, "seed": 7, "fields": fields}, strategies=("passive", "bang-bang"))
+    )
+    large = sweep.expand(
+        _spec(random={"count": 5, "seed": 7, "fields": fields}, strategies=("passive", "bang-bang"))
+    )
+    other = sweep.expand(
+        _spec(random={"count": 3, "seed": 8, "fields": fields}, strategies=("passive", "bang-bang"))
+    )
     assert small == large[:6]  # sample i does not depend on the count
     assert [t.params for t in small] != [t.params for t in other]
     assert small[0].params == small[1].params  # strategies share each sample
@@ -141,8 +159,9 @@ def test_a_file_of_another_spec_is_refused(tmp_path):
 
 def test_parquet_output_and_its_missing_dependency_message(tmp_path, monkeypatch):
     pytest.importorskip("pyarrow")
-    report = sweep.run_sweep(_spec(grid={"b_high": [20]}), tmp_path / "rows.parquet",
-                             workers=1, progress=False)
+    report = sweep.run_sweep(
+        _spec(grid={"b_high": [20]}), tmp_path / "rows.parquet", workers=1, progress=False
+    )
     rows = sweep.read_rows(tmp_path / "rows.parquet")
     assert _reproducible(rows) == _reproducible(report.rows)
     assert not (tmp_path / "rows.parquet.partial.jsonl").exists()
@@ -151,21 +170,32 @@ def test_parquet_output_and_its_missing_dependency_message(tmp_path, monkeypatch
         sweep.open_rows(tmp_path / "other.parquet")
 
 
-@pytest.mark.parametrize("data, message", [
-    ({"scenario": "nope", "grid": {"b_high": [1]}}, "scenario = 'nope' is unknown"),
-    ({"scenario": "ideal", "grid": {"nope": [1]}}, "grid field 'nope' is unknown"),
-    ({"scenario": "ideal", "strategies": ["nope"], "grid": {"b_high": [1]}},
-     "strategy = 'nope' is unknown"),
-    ({"scenario": "ideal"}, "needs a grid or a random sample"),
-    ({"scenario": "ideal", "grid": {"b_high": []}}, "non-empty list"),
-    ({"scenario": "ideal", "random": {"count": 0, "fields": {"k": {"range": [1, 2]}}}},
-     "count = 0 is out of range"),
-    ({"scenario": "ideal", "random": {"count": 2, "fields": {"k": {"range": [3, 2]}}}},
-     "low <= high"),
-    ({"scenario": "ideal", "random": {"count": 2, "fields": {"k": {"gauss": [3, 2]}}}},
-     "one of range, scale"),
-    ({"scenario": "ideal", "set": {"b_high": -1}, "grid": {"k": [1]}}, "b_high = -1"),
-])
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"scenario": "nope", "grid": {"b_high": [1]}}, "scenario = 'nope' is unknown"),
+        ({"scenario": "ideal", "grid": {"nope": [1]}}, "grid field 'nope' is unknown"),
+        (
+            {"scenario": "ideal", "strategies": ["nope"], "grid": {"b_high": [1]}},
+            "strategy = 'nope' is unknown",
+        ),
+        ({"scenario": "ideal"}, "needs a grid or a random sample"),
+        ({"scenario": "ideal", "grid": {"b_high": []}}, "non-empty list"),
+        (
+            {"scenario": "ideal", "random": {"count": 0, "fields": {"k": {"range": [1, 2]}}}},
+            "count = 0 is out of range",
+        ),
+        (
+            {"scenario": "ideal", "random": {"count": 2, "fields": {"k": {"range": [3, 2]}}}},
+            "low <= high",
+        ),
+        (
+            {"scenario": "ideal", "random": {"count": 2, "fields": {"k": {"gauss": [3, 2]}}}},
+            "one of range, scale",
+        ),
+        ({"scenario": "ideal", "set": {"b_high": -1}, "grid": {"k": [1]}}, "b_high = -1"),
+    ],
+)
 def test_bad_specs_name_what_is_wrong(data, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")):
         sweep.parse_spec(data)
@@ -173,12 +203,27 @@ def test_bad_specs_name_what_is_wrong(data, message):
 
 def test_cli_sweep_writes_rows_and_box_plots(tmp_path, capsys):
     spec = tmp_path / "spec.yaml"
-    spec.write_text("scenario: ideal\nstrategies: [passive]\n"
-                    "set: {duration: 1.6, metrics_window: 0.5}\n"
-                    "random: {count: 2, seed: 1, fields: {k: {scale: [0.8, 1.2]}}}\n")
+    spec.write_text(
+        "scenario: ideal\nstrategies: [passive]\n"
+        "set: {duration: 1.6, metrics_window: 0.5}\n"
+        "random: {count: 2, seed: 1, fields: {k: {scale: [0.8, 1.2]}}}\n"
+    )
     out = tmp_path / "rows.csv"
-    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1",
-                 "--plot", str(tmp_path / "box.png")]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                str(spec),
+                "--out",
+                str(out),
+                "--workers",
+                "1",
+                "--plot",
+                str(tmp_path / "box.png"),
+            ]
+        )
+        == 0
+    )
     captured = capsys.readouterr()
     assert f"wrote {out}" in captured.err and "runs/s" in captured.err
     # the summary table: one line per strategy, median [5 %, 95 %] of 2 runs
@@ -206,12 +251,12 @@ def test_an_existing_dask_cluster_by_address_gives_the_same_rows(tmp_path):
     distributed = pytest.importorskip("distributed")
     spec = _spec(grid={"b_high": [20, 100]})
     local = sweep.run_sweep(spec, tmp_path / "local.csv", workers=1, progress=False)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         address = cluster.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
-        remote = sweep.run_sweep(spec, tmp_path / "remote.csv", scheduler=address,
-                                 progress=False)
+        remote = sweep.run_sweep(spec, tmp_path / "remote.csv", scheduler=address, progress=False)
     assert remote.complete
     assert _reproducible(sweep.read_rows(tmp_path / "remote.csv")) == _reproducible(local.rows)
 
@@ -225,8 +270,9 @@ def test_a_pair_the_builder_rejects_is_a_skipped_row(tmp_path, monkeypatch):
         def __init__(self):
             super().__init__()
             self.DeclareVectorInputPort("no_such_signal", BasicVector(1))
-            self.DeclareVectorOutputPort("damper_command", 1,
-                                         lambda context, out: out.SetAtIndex(0, 2.0))
+            self.DeclareVectorOutputPort(
+                "damper_command", 1, lambda context, out: out.SetAtIndex(0, 2.0)
+            )
 
     monkeypatch.setitem(STRATEGIES, "reads-unknown", lambda setup: ReadsUnknown())
     spec = _spec(grid={"b_high": [20]}, strategies=("passive", "reads-unknown"))
@@ -246,13 +292,18 @@ def test_sigterm_stops_a_sweep_like_ctrl_c_and_it_resumes(tmp_path):
     import time
 
     spec = tmp_path / "spec.yaml"
-    spec.write_text("scenario: ideal\nstrategies: [passive]\n"
-                    "set: {duration: 1.6, metrics_window: 0.5}\n"
-                    "random: {count: 16, seed: 3, fields: {k: {scale: [0.8, 1.2]}}}\n")
+    spec.write_text(
+        "scenario: ideal\nstrategies: [passive]\n"
+        "set: {duration: 1.6, metrics_window: 0.5}\n"
+        "random: {count: 16, seed: 3, fields: {k: {scale: [0.8, 1.2]}}}\n"
+    )
     out = tmp_path / "rows.csv"
     seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
-    proc = subprocess.Popen([seacd, "sweep", str(spec), "--out", str(out), "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [seacd, "sweep", str(spec), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.monotonic() + 60
     while not (out.exists() and out.read_text().count("\n") >= 3):
         assert time.monotonic() < deadline and proc.poll() is None
@@ -268,9 +319,11 @@ def test_sigterm_stops_a_sweep_like_ctrl_c_and_it_resumes(tmp_path):
     assert ids == [f"s{i:04d}-passive" for i in range(16)]
 
 
-@pytest.mark.parametrize("spec_path", sorted(
-    (Path(__file__).resolve().parents[1] / "examples" / "sweeps").glob("*.yaml")),
-    ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "spec_path",
+    sorted((Path(__file__).resolve().parents[1] / "examples" / "sweeps").glob("*.yaml")),
+    ids=lambda p: p.name,
+)
 def test_every_shipped_spec_is_valid_and_every_run_builds_a_scenario(spec_path):
     """The example specs parse, and every run's overrides (fixed, grid and
     sampled values) make a valid scenario of the spec's kind."""

@@ -21,8 +21,14 @@ TINY = {"duration": 1.6, "metrics_window": 0.5}
 
 
 def _spec(grid=None):
-    return sweep.parse_spec({"scenario": "ideal", "strategies": ["passive"],
-                             "set": dict(TINY), "grid": grid or {"b_high": [10]}})
+    return sweep.parse_spec(
+        {
+            "scenario": "ideal",
+            "strategies": ["passive"],
+            "set": dict(TINY),
+            "grid": grid or {"b_high": [10]},
+        }
+    )
 
 
 @pytest.fixture
@@ -74,8 +80,13 @@ def test_a_port_that_never_speaks_dask_ends_in_one_line_naming_it(tmp_path, requ
     address = f"tcp://127.0.0.1:{request.getfixturevalue(server)}"
     start = time.monotonic()
     with pytest.raises(ConfigError) as err:
-        sweep.run_sweep(_spec(), tmp_path / "rows.csv", scheduler=address,
-                        scheduler_timeout_s=1.0, progress=False)
+        sweep.run_sweep(
+            _spec(),
+            tmp_path / "rows.csv",
+            scheduler=address,
+            scheduler_timeout_s=1.0,
+            progress=False,
+        )
     assert time.monotonic() - start < 8  # it hung for minutes before
     text = str(err.value)
     assert text.startswith(f"--scheduler {address}: ") and "\n" not in text
@@ -96,35 +107,42 @@ def test_the_probe_works_under_a_running_event_loop(silent_port):
 
 def test_a_scheduler_without_workers_is_one_line_not_a_wait_forever(tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=0, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None) as cluster:
         address = cluster.scheduler_address
         start = time.monotonic()
-        with pytest.raises(ConfigError, match=f"--scheduler {address}: no Dask worker joined "
-                                              f"within 1 s"):
-            sweep.run_sweep(_spec(), tmp_path / "rows.csv", scheduler=address,
-                            scheduler_timeout_s=1.0, progress=False)
+        with pytest.raises(
+            ConfigError, match=f"--scheduler {address}: no Dask worker joined within 1 s"
+        ):
+            sweep.run_sweep(
+                _spec(),
+                tmp_path / "rows.csv",
+                scheduler=address,
+                scheduler_timeout_s=1.0,
+                progress=False,
+            )
         assert time.monotonic() - start < 8
 
 
 def test_a_real_scheduler_passes_the_probe():
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=0, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None) as cluster:
         sweep.probe_scheduler(cluster.scheduler_address, 5.0)  # no error
         worker_free = cluster.scheduler_address
     with pytest.raises(ConfigError, match="cannot connect|no Dask reply"):
         sweep.probe_scheduler(worker_free, 1.0)  # closed: nothing listens now
 
 
-@pytest.mark.parametrize("address, message", [
-    ("tls://127.0.0.1:8786", "tls:// needs TLS certificates"),
-    ("tcp://127.0.0.1", "tcp://HOST:PORT with a port from 1 to 65535"),
-    ("tcp://127.0.0.1:0", "port from 1 to 65535"),
-    ("tcp://127.0.0.1:70000", "port from 1 to 65535"),
-    ("tcp://host name:1", "tcp://HOST:PORT"),
-    ("udp://x:1", "local or tcp://HOST:PORT"),
-])
+@pytest.mark.parametrize(
+    "address, message",
+    [
+        ("tls://127.0.0.1:8786", "tls:// needs TLS certificates"),
+        ("tcp://127.0.0.1", "tcp://HOST:PORT with a port from 1 to 65535"),
+        ("tcp://127.0.0.1:0", "port from 1 to 65535"),
+        ("tcp://127.0.0.1:70000", "port from 1 to 65535"),
+        ("tcp://host name:1", "tcp://HOST:PORT"),
+        ("udp://x:1", "local or tcp://HOST:PORT"),
+    ],
+)
 def test_scheduler_addresses_this_command_cannot_use_are_refused(address, message):
     pytest.importorskip("distributed")
     with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
@@ -136,14 +154,19 @@ def _bomb(where: str) -> str:
     levels = ["l0: &l0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
     for i in range(1, 10):
         levels.append(f"l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * 9) + "]")
-    body = {"grid": "grid: {b_high: *l9}",
-            "set": "set: {b_high: *l9}\ngrid: {k: [80]}",
-            "choices": "random: {count: 2, fields: {k: {choices: *l9}}}",
-            "strategies": "strategies: *l9\ngrid: {k: [80]}",
-            "scenario": "grid: {k: [80]}"}[where]
+    body = {
+        "grid": "grid: {b_high: *l9}",
+        "set": "set: {b_high: *l9}\ngrid: {k: [80]}",
+        "choices": "random: {count: 2, fields: {k: {choices: *l9}}}",
+        "strategies": "strategies: *l9\ngrid: {k: [80]}",
+        "scenario": "grid: {k: [80]}",
+    }[where]
     scenario = "*l9" if where == "scenario" else "ideal"
-    return "description:\n" + "\n".join("  " + line for line in levels) + \
-        f"\nscenario: {scenario}\n{body}\n"
+    return (
+        "description:\n"
+        + "\n".join("  " + line for line in levels)
+        + f"\nscenario: {scenario}\n{body}\n"
+    )
 
 
 @pytest.mark.parametrize("where", ["grid", "set", "choices", "strategies", "scenario"])
@@ -168,8 +191,9 @@ def test_a_spec_nested_100000_deep_is_one_line(tmp_path, capsys):
 
 def test_a_spec_that_is_not_utf8_names_the_file_and_the_byte(tmp_path):
     path = tmp_path / "latin1.yaml"
-    path.write_bytes("scenario: ideal\ndescription: caf\u00e9\ngrid: {b_high: [1]}\n"
-                     .encode("latin-1"))
+    path.write_bytes(
+        "scenario: ideal\ndescription: caf\u00e9\ngrid: {b_high: [1]}\n".encode("latin-1")
+    )
     with pytest.raises(ConfigError, match=r"latin1\.yaml' is not UTF-8 text \(byte 32 is 0xe9\)"):
         sweep.load_spec(path)
 
@@ -182,8 +206,9 @@ def test_a_spec_with_a_bad_yaml_timestamp_is_one_line(tmp_path):
 
 
 def test_a_grid_too_large_is_refused_before_the_run_list_is_built(tmp_path):
-    names = sorted(n for n, (_, f, tp) in field_index(scenario_class("ideal")).items()
-                   if tp is float)[:9]
+    names = sorted(
+        n for n, (_, f, tp) in field_index(scenario_class("ideal")).items() if tp is float
+    )[:9]
     spec = _spec(grid={name: list(range(1, 11)) for name in names})
     start = time.monotonic()
     with pytest.raises(ConfigError) as err:
@@ -197,20 +222,28 @@ def test_a_grid_too_large_is_refused_before_the_run_list_is_built(tmp_path):
 
 
 def test_a_huge_count_times_a_grid_is_refused_and_the_cap_can_be_raised(tmp_path, capsys):
-    data = {"scenario": "ideal", "strategies": ["passive", "bang-bang"],
-            "grid": {"b_high": [10, 20, 30]},
-            "random": {"count": 10**6, "seed": 1, "fields": {"k": {"scale": [0.9, 1.1]}}}}
+    data = {
+        "scenario": "ideal",
+        "strategies": ["passive", "bang-bang"],
+        "grid": {"b_high": [10, 20, 30]},
+        "random": {"count": 10**6, "seed": 1, "fields": {"k": {"scale": [0.9, 1.1]}}},
+    }
     spec = sweep.parse_spec(data)
-    with pytest.raises(ConfigError, match=r"b_high \(3 values\) x random count 1000000 x 2 "
-                                          r"strategies = 6,000,000 runs"):
+    with pytest.raises(
+        ConfigError,
+        match=r"b_high \(3 values\) x random count 1000000 x 2 "
+        r"strategies = 6,000,000 runs",
+    ):
         sweep.expand(spec)
     small = sweep.parse_spec({**data, "random": {**data["random"], "count": 2}})
     assert len(sweep.expand(small, max_runs=12)) == 12
     with pytest.raises(ConfigError, match="12 runs, over the cap of 11"):
         sweep.expand(small, max_runs=11)
     path = tmp_path / "spec.yaml"
-    path.write_text("scenario: ideal\nstrategies: [passive]\n"
-                    "set: {duration: 1.6, metrics_window: 0.5}\ngrid: {b_high: [10, 20]}\n")
+    path.write_text(
+        "scenario: ideal\nstrategies: [passive]\n"
+        "set: {duration: 1.6, metrics_window: 0.5}\ngrid: {b_high: [10, 20]}\n"
+    )
     assert main(["sweep", str(path), "--out", str(tmp_path / "r.csv"), "--max-runs", "1"]) == 2
     assert main(["sweep", str(path), "--out", str(tmp_path / "r.csv"), "--max-runs", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -221,15 +254,17 @@ def test_a_huge_count_times_a_grid_is_refused_and_the_cap_can_be_raised(tmp_path
 def test_a_key_given_twice_in_a_spec_is_refused_naming_both_lines(tmp_path):
     path = tmp_path / "twice.yaml"
     path.write_text("scenario: ideal\ngrid: {b_high: [10]}\nset:\n  k: 80\n  k: 90\n")
-    with pytest.raises(ConfigError, match=r"twice\.yaml': 'k' is given twice in one mapping "
-                                          r"\(lines 4 and 5\)"):
+    with pytest.raises(
+        ConfigError,
+        match=r"twice\.yaml': 'k' is given twice in one mapping "
+        r"\(lines 4 and 5\)",
+    ):
         sweep.load_spec(path)
     path.write_text("scenario: ideal\ngrid: {b_high: [10]}\nscenario: mr\n")
     with pytest.raises(ConfigError, match=r"'scenario' is given twice .*lines 1 and 3"):
         sweep.load_spec(path)
     # a merged mapping's key may be overridden, as YAML intends
-    path.write_text("scenario: ideal\nset: {<<: {k: 80, Jl: 5.0}, k: 90}\n"
-                    "grid: {b_high: [10]}\n")
+    path.write_text("scenario: ideal\nset: {<<: {k: 80, Jl: 5.0}, k: 90}\ngrid: {b_high: [10]}\n")
     assert dict(sweep.load_spec(path).fixed) == {"k": 90, "Jl": 5.0}
 
 
@@ -239,21 +274,24 @@ def test_workers_out_of_range_are_one_line(tmp_path, capsys, workers):
 
     spec = tmp_path / "spec.yaml"
     spec.write_text("scenario: ideal\nstrategies: [passive]\ngrid: {b_high: [10]}\n")
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.csv"), "--workers",
-                 workers]) == 2
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.csv"), "--workers", workers]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     most = 4 * (os.cpu_count() or 1)
-    assert err == [f"seacd: error: --workers = {workers} is out of range: accepted 1 to "
-                   f"{most} (4 per core)"]
+    assert err == [
+        f"seacd: error: --workers = {workers} is out of range: accepted 1 to {most} (4 per core)"
+    ]
     assert not (tmp_path / "r.csv").exists()
 
 
-@pytest.mark.parametrize("plot, message", [
-    ("box.xyz", "is not accepted: a file name ending in "),
-    ("folder.png", "is a folder: expected a file"),
-    ("file/box.png", "is not a folder"),
-    ("/proc/seacd/box.png", "cannot be created: "),
-])
+@pytest.mark.parametrize(
+    "plot, message",
+    [
+        ("box.xyz", "is not accepted: a file name ending in "),
+        ("folder.png", "is a folder: expected a file"),
+        ("file/box.png", "is not a folder"),
+        ("/proc/seacd/box.png", "cannot be created: "),
+    ],
+)
 def test_a_bad_plot_path_is_one_line_before_anything_runs(tmp_path, capsys, plot, message):
     (tmp_path / "folder.png").mkdir()
     (tmp_path / "file").write_text("x")
@@ -270,19 +308,24 @@ def test_a_bad_plot_path_is_one_line_before_anything_runs(tmp_path, capsys, plot
 def test_a_good_plot_path_is_left_as_it_was(tmp_path):
     from seacd_drake.cli.checks import FIGURE_SUFFIXES, output_file
 
-    assert output_file("--plot", tmp_path / "new" / "box.png", FIGURE_SUFFIXES) == \
-        tmp_path / "new" / "box.png"
+    assert (
+        output_file("--plot", tmp_path / "new" / "box.png", FIGURE_SUFFIXES)
+        == tmp_path / "new" / "box.png"
+    )
     assert not (tmp_path / "new" / "box.png").exists()
     (tmp_path / "old.png").write_bytes(b"png")
     output_file("--plot", tmp_path / "old.png", FIGURE_SUFFIXES)
     assert (tmp_path / "old.png").read_bytes() == b"png"
 
 
-@pytest.mark.parametrize("random, message", [
-    ({"b_high": {"range": [1, 10**400]}}, "range = [1, 1000"),
-    ({"b_high": {"integers": [1, 10**400]}}, "integers = [1, 1000"),
-    ({"b_high": {"log_range": [10**400, 10**401]}}, "log_range = [1000"),
-])
+@pytest.mark.parametrize(
+    "random, message",
+    [
+        ({"b_high": {"range": [1, 10**400]}}, "range = [1, 1000"),
+        ({"b_high": {"integers": [1, 10**400]}}, "integers = [1, 1000"),
+        ({"b_high": {"log_range": [10**400, 10**401]}}, "log_range = [1000"),
+    ],
+)
 def test_integers_past_float_range_in_a_spec_are_one_line(random, message):
     with pytest.raises(ConfigError, match=r"random field b_high: " + message.replace("[", r"\[")):
         sweep.parse_spec({"scenario": "ideal", "random": {"count": 2, "fields": random}})
@@ -298,36 +341,85 @@ def test_a_bad_fixed_value_names_the_spec_file(tmp_path):
 # ------------------------------------------------- fuzz (hypothesis)
 
 
-FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None,
-                phases=(Phase.explicit, Phase.generate),
-                suppress_health_check=[HealthCheck.too_slow])
-NAMES = st.sampled_from(["b_high", "k", "Jl", "duration", "seed", "integrator", "nope", "",
-                         "passive", "bang-bang", "all", "ideal", "mr", "range", "scale",
-                         "log_range", "integers", "choices", "count", "fields"])
-SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**400),
-                   st.floats(allow_nan=True, allow_infinity=True), NAMES,
-                   st.text(max_size=8))
-VALUE = st.recursive(SCALAR, lambda inner: st.one_of(
-    st.lists(inner, max_size=4), st.dictionaries(NAMES, inner, max_size=4)), max_leaves=12)
+FUZZ = settings(
+    max_examples=100,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    phases=(Phase.explicit, Phase.generate),
+    suppress_health_check=[HealthCheck.too_slow],
+)
+NAMES = st.sampled_from(
+    [
+        "b_high",
+        "k",
+        "Jl",
+        "duration",
+        "seed",
+        "integrator",
+        "nope",
+        "",
+        "passive",
+        "bang-bang",
+        "all",
+        "ideal",
+        "mr",
+        "range",
+        "scale",
+        "log_range",
+        "integers",
+        "choices",
+        "count",
+        "fields",
+    ]
+)
+SCALAR = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**30), 10**400),
+    st.floats(allow_nan=True, allow_infinity=True),
+    NAMES,
+    st.text(max_size=8),
+)
+VALUE = st.recursive(
+    SCALAR,
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(NAMES, inner, max_size=4)),
+    max_leaves=12,
+)
 FIELD = st.sampled_from(["b_high", "k", "Jl", "duration", "seed", "integrator"])
-STRATEGY_LIST = st.lists(st.sampled_from(["passive", "bang-bang", "locked"]), min_size=1,
-                         max_size=2, unique=True)
-DIST = st.one_of(st.dictionaries(NAMES, VALUE, max_size=2), st.fixed_dictionaries({
-    "range": st.lists(SCALAR, max_size=3)}), st.fixed_dictionaries({
-        "choices": st.lists(VALUE, min_size=1, max_size=3)}))
+STRATEGY_LIST = st.lists(
+    st.sampled_from(["passive", "bang-bang", "locked"]), min_size=1, max_size=2, unique=True
+)
+DIST = st.one_of(
+    st.dictionaries(NAMES, VALUE, max_size=2),
+    st.fixed_dictionaries({"range": st.lists(SCALAR, max_size=3)}),
+    st.fixed_dictionaries({"choices": st.lists(VALUE, min_size=1, max_size=3)}),
+)
 #: near-valid specs more often than not, each part sometimes anything at all
 SPEC = st.fixed_dictionaries(
-    {"scenario": st.one_of(st.just("ideal"), st.just("ideal"), VALUE),
-     "strategies": st.one_of(STRATEGY_LIST, STRATEGY_LIST, VALUE)},
-    optional={"set": st.one_of(st.dictionaries(FIELD, SCALAR, max_size=2), VALUE),
-              "grid": st.one_of(st.dictionaries(FIELD, st.lists(SCALAR, min_size=1,
-                                                                max_size=3), max_size=2),
-                                st.dictionaries(NAMES, VALUE, max_size=2)),
-              "random": st.one_of(st.fixed_dictionaries(
-                  {"count": st.one_of(st.integers(-2, 5), VALUE),
-                   "fields": st.dictionaries(FIELD, DIST, max_size=2)},
-                  optional={"seed": st.one_of(st.integers(-1, 10**30), VALUE)}), VALUE),
-              "description": VALUE})
+    {
+        "scenario": st.one_of(st.just("ideal"), st.just("ideal"), VALUE),
+        "strategies": st.one_of(STRATEGY_LIST, STRATEGY_LIST, VALUE),
+    },
+    optional={
+        "set": st.one_of(st.dictionaries(FIELD, SCALAR, max_size=2), VALUE),
+        "grid": st.one_of(
+            st.dictionaries(FIELD, st.lists(SCALAR, min_size=1, max_size=3), max_size=2),
+            st.dictionaries(NAMES, VALUE, max_size=2),
+        ),
+        "random": st.one_of(
+            st.fixed_dictionaries(
+                {
+                    "count": st.one_of(st.integers(-2, 5), VALUE),
+                    "fields": st.dictionaries(FIELD, DIST, max_size=2),
+                },
+                optional={"seed": st.one_of(st.integers(-1, 10**30), VALUE)},
+            ),
+            VALUE,
+        ),
+        "description": VALUE,
+    },
+)
 
 
 @FUZZ

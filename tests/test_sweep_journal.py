@@ -26,8 +26,14 @@ TINY = {"duration": 1.6, "metrics_window": 0.5}
 
 
 def _spec(grid=None, strategies=("passive", "bang-bang")):
-    return sweep.parse_spec({"scenario": "ideal", "strategies": list(strategies),
-                             "set": dict(TINY), "grid": grid or {"b_high": [10, 40, 160]}})
+    return sweep.parse_spec(
+        {
+            "scenario": "ideal",
+            "strategies": list(strategies),
+            "set": dict(TINY),
+            "grid": grid or {"b_high": [10, 40, 160]},
+        }
+    )
 
 
 def fake_run(task: sweep.SweepTask) -> dict:
@@ -35,13 +41,20 @@ def fake_run(task: sweep.SweepTask) -> dict:
     is an error row, the metric a function of the parameters."""
     params = dict(task.params)
     bad = params.get("b_high", 0) < 0
-    return {"run_id": task.run_id, "params_hash": task.params_hash,
-            "grid_point": task.grid_point, "sample": task.sample,
-            "scenario": task.scenario, "strategy": task.strategy,
-            "status": "error" if bad else "ok",
-            "error": "ConfigError: b_high = -1 is not accepted" if bad else None,
-            **params, "ise_deg2s": None if bad else 1.5 * params.get("b_high", 1) + len(
-                task.strategy), "run_wall_s": 0.01, "worker": f"host:{os.getpid()}"}
+    return {
+        "run_id": task.run_id,
+        "params_hash": task.params_hash,
+        "grid_point": task.grid_point,
+        "sample": task.sample,
+        "scenario": task.scenario,
+        "strategy": task.strategy,
+        "status": "error" if bad else "ok",
+        "error": "ConfigError: b_high = -1 is not accepted" if bad else None,
+        **params,
+        "ise_deg2s": None if bad else 1.5 * params.get("b_high", 1) + len(task.strategy),
+        "run_wall_s": 0.01,
+        "worker": f"host:{os.getpid()}",
+    }
 
 
 @pytest.fixture
@@ -59,8 +72,9 @@ def _numeric_looking_hash_value() -> tuple[int, str]:
     values = list(range(1, 3001))
     for task in sweep.expand(_spec(grid={"b_high": values}, strategies=("passive",))):
         h = task.params_hash
-        if h.isdigit() or (h.count("e") == 1 and h.replace("e", "").isdigit()
-                           and not h.startswith("e")):
+        if h.isdigit() or (
+            h.count("e") == 1 and h.replace("e", "").isdigit() and not h.startswith("e")
+        ):
             return dict(task.params)["b_high"], h
     raise AssertionError("no numeric-looking hash among 3000 runs")
 
@@ -84,21 +98,27 @@ HEADER = ",".join(sweep.ID_COLUMNS + ("b_high",) + sweep.TIMING_COLUMNS) + "\n"
 ROW = "g000-passive,{h},0,,ideal,passive,ok,,10,0.1,0.1,h:1\n"
 
 
-@pytest.mark.parametrize("content, why", [
-    (b"time,angle\n0.0,1.0\n0.1,1.1\n0.2,1.2\n", "its header is not"),
-    (b"a,b,c\n1,2\n3,4,5,6\n7\n", "its header is not"),
-    (HEADER.encode(), "a header with no rows"),
-    (b"run_id,params_hash", "no complete header line"),
-    ((HEADER + "garbage\n" + ROW).encode(), "line 2"),
-    ((HEADER + "g000-passive,,0,,ideal,passive,ok,,10,0.1,0.1,h:1\n" + ROW).encode(),
-     "line 2 has no params_hash"),
-    ((HEADER + "g000-passive,abc,0,,ideal,passive,done,,10,0.1,0.1,h:1\n" + ROW).encode(),
-     "line 2 has status 'done'"),
-    (HEADER.encode() + b"\xff\xfe,1\n" + ROW.encode(), "line 2: not UTF-8 text"),
-    (b"\xff\xfe\x00r\x00u\x00n\n" + ROW.encode(), "line 1 is not UTF-8 text"),
-])
-def test_a_file_that_is_not_a_sweep_file_is_refused_and_left_as_it_is(
-        tmp_path, fake, content, why):
+@pytest.mark.parametrize(
+    "content, why",
+    [
+        (b"time,angle\n0.0,1.0\n0.1,1.1\n0.2,1.2\n", "its header is not"),
+        (b"a,b,c\n1,2\n3,4,5,6\n7\n", "its header is not"),
+        (HEADER.encode(), "a header with no rows"),
+        (b"run_id,params_hash", "no complete header line"),
+        ((HEADER + "garbage\n" + ROW).encode(), "line 2"),
+        (
+            (HEADER + "g000-passive,,0,,ideal,passive,ok,,10,0.1,0.1,h:1\n" + ROW).encode(),
+            "line 2 has no params_hash",
+        ),
+        (
+            (HEADER + "g000-passive,abc,0,,ideal,passive,done,,10,0.1,0.1,h:1\n" + ROW).encode(),
+            "line 2 has status 'done'",
+        ),
+        (HEADER.encode() + b"\xff\xfe,1\n" + ROW.encode(), "line 2: not UTF-8 text"),
+        (b"\xff\xfe\x00r\x00u\x00n\n" + ROW.encode(), "line 1 is not UTF-8 text"),
+    ],
+)
+def test_a_file_that_is_not_a_sweep_file_is_refused_and_left_as_it_is(tmp_path, fake, content, why):
     out = tmp_path / "rows.csv"
     out.write_bytes(content)
     with pytest.raises(ConfigError, match="is not a sweep file of this project") as err:
@@ -119,9 +139,12 @@ def test_the_cli_refuses_a_foreign_out_with_one_line(tmp_path, capsys):
     assert out.read_text() == "time,angle\n0.0,1.0\n"
 
 
-@pytest.mark.parametrize("content, why", [
-    (b"not parquet at all\n", "not readable as Parquet"),
-])
+@pytest.mark.parametrize(
+    "content, why",
+    [
+        (b"not parquet at all\n", "not readable as Parquet"),
+    ],
+)
 def test_a_parquet_out_that_is_not_ours_is_refused(tmp_path, fake, content, why):
     pytest.importorskip("pyarrow")
     out = tmp_path / "rows.parquet"
@@ -131,12 +154,15 @@ def test_a_parquet_out_that_is_not_ours_is_refused(tmp_path, fake, content, why)
     assert out.read_bytes() == content
 
 
-@pytest.mark.parametrize("bad, why", [
-    (b'{"run_id": "g000-passive"', "is not JSON"),
-    (b'{"params_hash": "x", "status": "ok"}', "has no run_id"),
-    (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
-    (b'["a row?"]', "is not a row"),
-])
+@pytest.mark.parametrize(
+    "bad, why",
+    [
+        (b'{"run_id": "g000-passive"', "is not JSON"),
+        (b'{"params_hash": "x", "status": "ok"}', "has no run_id"),
+        (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+        (b'["a row?"]', "is not a row"),
+    ],
+)
 def test_a_parquet_journal_with_a_bad_inner_line_is_refused(tmp_path, fake, bad, why):
     pytest.importorskip("pyarrow")
     out = tmp_path / "rows.parquet"
@@ -169,11 +195,14 @@ def test_csv_rows_beyond_the_csv_modules_field_limit_are_one_line(tmp_path, fake
 
 
 def _hold_lock(out: Path) -> subprocess.Popen:
-    code = ("import sys, time; from pathlib import Path; from seacd_drake.studies.sweep import "
-            "OutputLock; lock = OutputLock(Path(sys.argv[1])); lock.acquire(); "
-            "print('held', flush=True); time.sleep(60)")
-    proc = subprocess.Popen([sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE,
-                            text=True)
+    code = (
+        "import sys, time; from pathlib import Path; from seacd_drake.studies.sweep import "
+        "OutputLock; lock = OutputLock(Path(sys.argv[1])); lock.acquire(); "
+        "print('held', flush=True); time.sleep(60)"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE, text=True
+    )
     assert proc.stdout.readline().strip() == "held"
     return proc
 
@@ -182,8 +211,9 @@ def test_a_second_sweep_on_a_locked_file_exits_2_naming_the_holder(tmp_path, fak
     out = tmp_path / "rows.csv"
     holder = _hold_lock(out)
     try:
-        with pytest.raises(ConfigError, match=f"in use by another sweep \\(pid {holder.pid} "
-                                              f"on host "):
+        with pytest.raises(
+            ConfigError, match=f"in use by another sweep \\(pid {holder.pid} on host "
+        ):
             sweep.run_sweep(_spec(), out, workers=1, progress=False)
         assert not out.exists()
         spec = tmp_path / "spec.yaml"
@@ -205,15 +235,20 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_rows_over_its_stale_lock
     SIGKILL (no handler runs, the lock file stays) resumes to the rows of an
     uninterrupted run, one per run id."""
     spec_file = tmp_path / "spec.yaml"
-    spec_file.write_text("scenario: ideal\nstrategies: [passive]\n"
-                         "set: {duration: 1.6, metrics_window: 0.5}\n"
-                         "random: {count: 12, seed: 5, fields: {k: {scale: [0.8, 1.2]}}}\n")
+    spec_file.write_text(
+        "scenario: ideal\nstrategies: [passive]\n"
+        "set: {duration: 1.6, metrics_window: 0.5}\n"
+        "random: {count: 12, seed: 5, fields: {k: {scale: [0.8, 1.2]}}}\n"
+    )
     spec = sweep.load_spec(spec_file)
     reference = sweep.run_sweep(spec, tmp_path / "reference.csv", workers=1, progress=False)
     out = tmp_path / "rows.csv"
     seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
-    proc = subprocess.Popen([seacd, "sweep", str(spec_file), "--out", str(out), "--workers",
-                             "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [seacd, "sweep", str(spec_file), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 60
     while not (out.exists() and out.read_bytes().count(b"\n") >= 3):
         assert time.monotonic() < deadline and proc.poll() is None
@@ -274,7 +309,10 @@ def test_an_interrupted_retry_keeps_one_row_per_run_the_latest(tmp_path, monkeyp
         sweep.run_sweep(spec, out, workers=1, progress=False, retry_errors=True)
     rows = sweep.read_rows(out)
     assert [(r["run_id"], r["status"]) for r in rows] == [
-        ("g000-passive", "ok"), ("g001-passive", "ok"), ("g002-passive", "error")]
+        ("g000-passive", "ok"),
+        ("g001-passive", "ok"),
+        ("g002-passive", "error"),
+    ]
     if suffix == ".csv":  # the old error row is still in the file, before the new one
         assert out.read_text().count("g001-passive") == 2
 
@@ -285,18 +323,22 @@ def test_an_interrupted_retry_keeps_one_row_per_run_the_latest(tmp_path, monkeyp
     assert (resumed.held, resumed.errors, resumed.complete) == (3, 0, True)
     rows = sweep.read_rows(out)
     assert [r["run_id"] for r in rows] == ["g000-passive", "g001-passive", "g002-passive"]
-    assert [r["ise_deg2s"] for r in rows] == [fake_run(sweep.expand(spec)[0])["ise_deg2s"],
-                                              7.0, 7.0]
+    assert [r["ise_deg2s"] for r in rows] == [
+        fake_run(sweep.expand(spec)[0])["ise_deg2s"],
+        7.0,
+        7.0,
+    ]
     if suffix == ".csv":
         assert out.read_text().count("\n") == 4  # header + one line per run, rewritten
 
 
-def test_duplicated_rows_are_kept_once_and_the_file_rewritten_in_run_order(
-        tmp_path, fake, capsys):
+def test_duplicated_rows_are_kept_once_and_the_file_rewritten_in_run_order(tmp_path, fake, capsys):
     spec_file = tmp_path / "spec.yaml"
-    spec_file.write_text("scenario: ideal\nstrategies: [passive, bang-bang]\n"
-                         "set: {duration: 1.6, metrics_window: 0.5}\n"
-                         "grid: {b_high: [10, 40, 160]}\n")
+    spec_file.write_text(
+        "scenario: ideal\nstrategies: [passive, bang-bang]\n"
+        "set: {duration: 1.6, metrics_window: 0.5}\n"
+        "grid: {b_high: [10, 40, 160]}\n"
+    )
     out = tmp_path / "rows.csv"
     spec = sweep.load_spec(spec_file)
     sweep.run_sweep(spec, out, workers=1, progress=False)
@@ -316,8 +358,11 @@ def test_the_cli_summary_counts_retried_error_rows(tmp_path, fake, capsys):
     out = tmp_path / "rows.csv"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1"]) == 0
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--retry-errors"]) == 0
-    first, second = [line for line in capsys.readouterr().err.splitlines()
-                     if line.startswith("sweep: ") and " runs in " in line]  # the summaries
+    first, second = [
+        line
+        for line in capsys.readouterr().err.splitlines()
+        if line.startswith("sweep: ") and " runs in " in line
+    ]  # the summaries
     assert "2 runs in" in first and "1 failed; 0 already done" in first
     assert "1 runs in" in second and "1 failed (1 error rows retried); 1 already done" in second
     assert "the file holds 2 of the 2 runs in the spec, 1 with errors" in second
@@ -348,9 +393,14 @@ def test_timing_columns_aside_the_rerun_file_equals_the_first(tmp_path, fake):
 
 #: derandomized, no database, no shrinking (as tests/test_properties.py);
 #: each example is two to four sweeps of six pure runs: milliseconds
-JOURNAL = settings(max_examples=60, deadline=None, derandomize=True, database=None,
-                   phases=(Phase.explicit, Phase.generate),
-                   suppress_health_check=[HealthCheck.too_slow])
+JOURNAL = settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    phases=(Phase.explicit, Phase.generate),
+    suppress_health_check=[HealthCheck.too_slow],
+)
 PROPERTY_SPEC = _spec(grid={"b_high": [10, -1, 40]})  # 6 runs, 2 of them error rows
 NO_NEWLINE = st.binary(min_size=1, max_size=40).filter(lambda b: b"\n" not in b)
 #: what an interruption can leave after the last complete line: that line
@@ -399,17 +449,22 @@ def _reference(tmp: Path, suffix: str) -> tuple:
     if suffix not in _REFERENCE:
         out = tmp / f"reference{suffix}"
         sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False)
-        _REFERENCE[suffix] = (_reproducible(sweep.read_rows(out)),
-                              _without_timing(out) if suffix == ".csv" else None)
+        _REFERENCE[suffix] = (
+            _reproducible(sweep.read_rows(out)),
+            _without_timing(out) if suffix == ".csv" else None,
+        )
     return _REFERENCE[suffix]
 
 
 @JOURNAL
-@given(suffix=st.sampled_from([".csv", ".parquet"]),
-       stops=st.lists(st.tuples(st.integers(1, 6), DAMAGE), max_size=3),
-       retry=st.booleans())
+@given(
+    suffix=st.sampled_from([".csv", ".parquet"]),
+    stops=st.lists(st.tuples(st.integers(1, 6), DAMAGE), max_size=3),
+    retry=st.booleans(),
+)
 def test_any_interruption_and_damaged_last_line_resume_to_the_uninterrupted_file(
-        monkeypatch_module, tmp_path_factory, suffix, stops, retry):
+    monkeypatch_module, tmp_path_factory, suffix, stops, retry
+):
     """Interrupt a sweep at random runs (Ctrl-C inside a run), damage the
     last line as a kill mid-write would, resume (with or without
     --retry-errors): the final file is the uninterrupted run's, timing
@@ -437,8 +492,7 @@ def test_any_interruption_and_damaged_last_line_resume_to_the_uninterrupted_file
             pass
         _damage(damaged, how)
     monkeypatch_module.setattr(sweep, "run_task", fake_run)
-    report = sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False,
-                             retry_errors=retry)
+    report = sweep.run_sweep(PROPERTY_SPEC, out, workers=1, progress=False, retry_errors=retry)
     assert report.complete and report.held == 6
     assert _reproducible(sweep.read_rows(out)) == rows
     if suffix == ".csv":
@@ -481,8 +535,12 @@ print("ran", report.ran)
 @pytest.mark.parametrize("delay", [0.0, 0.3])
 def test_two_sweeps_started_together_run_each_run_once(tmp_path, delay):
     out = tmp_path / "rows.csv"
-    procs = [subprocess.Popen([sys.executable, "-c", CONCURRENT, str(out), str(d)],
-                              stdout=subprocess.PIPE, text=True) for d in (0.0, delay)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", CONCURRENT, str(out), str(d)], stdout=subprocess.PIPE, text=True
+        )
+        for d in (0.0, delay)
+    ]
     results = [(p.wait(timeout=60), p.stdout.read().split()) for p in procs]
     ran = sum(int(words[1]) for code, words in results if code == 0)
     refused = [words for code, words in results if code == 2]

@@ -31,8 +31,9 @@ T = 0.005
 D = math.radians
 
 
-def _pid_duties(pid: DiscretePid, reference: PiecewiseLinearMotion, measured: float,
-                ticks: int) -> list[float]:
+def _pid_duties(
+    pid: DiscretePid, reference: PiecewiseLinearMotion, measured: float, ticks: int
+) -> list[float]:
     """The PID's duty right after each of its first ``ticks`` ticks."""
     builder = DiagramBuilder()
     builder.AddSystem(pid)
@@ -80,8 +81,7 @@ def test_pid_saturates_and_slew_limits():
     assert wide.step(-30.0, 0.0, -30.0, 0.0)[1] == pytest.approx(-225.0)
     # With the board's duty acceleration limit, 2000 %/s = 10 % per tick.
     duties = _pid_duties(DiscretePid(2.5, 0.0, 2.0, T, slew_rate=2000.0), step, 0.0, 9)
-    assert duties == pytest.approx([-10.0, -20.0, -30.0, -40.0, -50.0, -60.0, -70.0,
-                                    -75.0, -75.0])
+    assert duties == pytest.approx([-10.0, -20.0, -30.0, -40.0, -50.0, -60.0, -70.0, -75.0, -75.0])
 
 
 def test_pid_one_encoder_line_is_full_duty():
@@ -91,20 +91,27 @@ def test_pid_one_encoder_line_is_full_duty():
     assert duty == 100.0
 
 
-def _servo_run(dead_time: float, times: list[float], clock: float | None = None,
-               phase: int = 0) -> list[float]:
+def _servo_run(
+    dead_time: float, times: list[float], clock: float | None = None, phase: int = 0
+) -> list[float]:
     force_map = LeverForceMap(D(60.0), 400.0, 2.0)
-    servo = CaliperServo(D(60.0) / 0.2, force_map, frame_period=0.02, dead_time=dead_time,
-                         clock_period=clock, frame_phase=phase)
+    servo = CaliperServo(
+        D(60.0) / 0.2,
+        force_map,
+        frame_period=0.02,
+        dead_time=dead_time,
+        clock_period=clock,
+        frame_phase=phase,
+    )
     builder = DiagramBuilder()
     builder.AddSystem(servo)
-    command = builder.AddSystem(MotionReference(
-        PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0)))))
+    command = builder.AddSystem(
+        MotionReference(PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0))))
+    )
     builder.Connect(command.get_reference_output_port(), servo.get_lever_command_input_port())
     simulator = Simulator(builder.Build())
     simulator.get_mutable_context().SetAccuracy(1e-8)
-    servo.set_initial_state(servo.GetMyMutableContextFromRoot(simulator.get_mutable_context()),
-                            0.0)
+    servo.set_initial_state(servo.GetMyMutableContextFromRoot(simulator.get_mutable_context()), 0.0)
     simulator.Initialize()
     context = servo.GetMyContextFromRoot(simulator.get_context())
     angles = []
@@ -214,9 +221,11 @@ def test_locked_caliper_makes_the_joint_one_inertia():
     builder = DiagramBuilder()
     builder.AddSystem(plant)
     tau = 1.0  # N·m on the shaft, far inside the clamped static limit (14 N·m)
-    for port, value in ((plant.get_motor_torque_input_port(), tau),
-                        (plant.get_external_torque_input_port(), 0.0),
-                        (plant.get_damper_command_input_port(), scenario.caliper.Fn_max)):
+    for port, value in (
+        (plant.get_motor_torque_input_port(), tau),
+        (plant.get_external_torque_input_port(), 0.0),
+        (plant.get_damper_command_input_port(), scenario.caliper.Fn_max),
+    ):
         source = builder.AddSystem(ConstantVectorSource([value]))
         builder.Connect(source.get_output_port(), port)
     simulator = Simulator(builder.Build())
@@ -225,8 +234,11 @@ def test_locked_caliper_makes_the_joint_one_inertia():
     simulator.get_mutable_integrator().set_target_accuracy(1e-8)
     plant.set_initial_state(plant.GetMyMutableContextFromRoot(root))
     simulator.AdvanceTo(0.5)
-    e, wl, thm, wm = plant.GetMyContextFromRoot(simulator.get_context()) \
-        .get_continuous_state_vector().CopyToVector()
+    e, wl, thm, wm = (
+        plant.GetMyContextFromRoot(simulator.get_context())
+        .get_continuous_state_vector()
+        .CopyToVector()
+    )
     t = 0.5
     assert plant.is_stuck(plant.GetMyContextFromRoot(simulator.get_context()))
     assert e == 0.0 and wl == wm
@@ -236,21 +248,20 @@ def test_locked_caliper_makes_the_joint_one_inertia():
 
 
 def _bang_bang_commands(error: PiecewiseLinearMotion, until: float) -> list[tuple]:
-    controller = SampledBangBangController(0.0, 1.0, hold_window=0.4, arm_time=0.1,
-                                           threshold=D(0.01), period=T)
+    controller = SampledBangBangController(
+        0.0, 1.0, hold_window=0.4, arm_time=0.1, threshold=D(0.01), period=T
+    )
     builder = DiagramBuilder()
     builder.AddSystem(controller)
     source = builder.AddSystem(MotionReference(error))
-    builder.Connect(source.get_reference_output_port(),
-                    controller.get_measured_error_input_port())
+    builder.Connect(source.get_reference_output_port(), controller.get_measured_error_input_port())
     simulator = Simulator(builder.Build())
     simulator.Initialize()
     context = controller.GetMyContextFromRoot(simulator.get_context())
     out = []
     for k in range(int(round(until / T)) + 1):
         simulator.AdvanceTo(k * T + 1e-9)
-        out.append((round(k * T, 6),
-                    controller.get_damper_command_output_port().Eval(context)[0]))
+        out.append((round(k * T, 6), controller.get_damper_command_output_port().Eval(context)[0]))
     return out
 
 
@@ -288,7 +299,8 @@ def test_sampled_metrics_on_a_synthetic_record():
     # whose samples reach -0.5 deg (t = 5.75 s): from -3 to +0.5, 3.5 deg.
     assert m["late_tracking_peak_to_peak_deg"] == pytest.approx(3.5)
     assert m["ise_deg2s"] == pytest.approx(
-        np.sum(np.degrees(error[(t >= 1.0) & (t < 5.0)]) ** 2) * T)
+        np.sum(np.degrees(error[(t >= 1.0) & (t < 5.0)]) ** 2) * T
+    )
     # By hand: the extremes at tau = 0, 0.5, ..., 2.0 are -50, +30.3, -18.4,
     # +11.2, -6.8 deg (beyond the 6 deg band), then 4.1 (inside): -+-+- is
     # four swings across the band, two oscillations.
@@ -309,8 +321,7 @@ def test_largest_error_is_the_whole_move_not_the_overshoot():
     assert m["largest_error_deg"] == pytest.approx(14.0)
     assert m["max_overshoot_deg"] == pytest.approx(9.74)
     # A mirrored move (error of the other sign) gives the same numbers.
-    mirrored = sampled_metrics(t, -error, tracking, move_start=1.0, move=-D(120.0),
-                               window=4.0)
+    mirrored = sampled_metrics(t, -error, tracking, move_start=1.0, move=-D(120.0), window=4.0)
     assert mirrored["largest_error_deg"] == pytest.approx(14.0)
     assert mirrored["max_overshoot_deg"] == pytest.approx(9.74)
     # Past the crossing on the lag side it counts too: a -16 deg swing back.
@@ -320,8 +331,9 @@ def test_largest_error_is_the_whole_move_not_the_overshoot():
     assert m2["max_overshoot_deg"] == pytest.approx(9.74)
     # No sample after the move: no largest error.
     early = t < 1.0
-    none = sampled_metrics(t[early], error[early], tracking[early], move_start=1.0,
-                           move=D(120.0), window=4.0)
+    none = sampled_metrics(
+        t[early], error[early], tracking[early], move_start=1.0, move=D(120.0), window=4.0
+    )
     assert none["largest_error_deg"] is None
 
 
@@ -334,16 +346,15 @@ def test_oscillations_count_swings_across_the_band():
     after = [-50.0, -20.0, -3.0, 4.0, 10.0, 2.0, 8.0, -7.0, -5.0, 5.0, 5.9, -7.0, 6.5, 0.0]
     error = np.radians(before + after)
     t = 0.5 + T * np.arange(error.size)
-    m = sampled_metrics(t, error, error, move_start=t[len(before)], move=D(120.0),
-                        window=4.0)
+    m = sampled_metrics(t, error, error, move_start=t[len(before)], move=D(120.0), window=4.0)
     assert m["oscillations"] == 1.5
     # A negative move counts the mirrored error the same.
-    mirrored = sampled_metrics(t, -error, -error, move_start=t[len(before)],
-                               move=D(-120.0), window=4.0)
+    mirrored = sampled_metrics(
+        t, -error, -error, move_start=t[len(before)], move=D(-120.0), window=4.0
+    )
     assert mirrored["oscillations"] == 1.5
     # No sample after the move: no count (not zero).
-    none = sampled_metrics(t, error, error, move_start=t[-1] + 1.0, move=D(120.0),
-                           window=4.0)
+    none = sampled_metrics(t, error, error, move_start=t[-1] + 1.0, move=D(120.0), window=4.0)
     assert none["oscillations"] is None
 
 
@@ -382,12 +393,22 @@ def test_whole_testbed_diagram_locked_short_run():
     first = int(np.argmax(after))
     assert s["duty"][first] == 0.0 and s["duty"][first + 1] == 100.0
     summary = run.summary()
-    for key in ("crossing_time_s", "max_overshoot_deg", "largest_error_deg",
-                "ringing_time_s",
-                "settling_time_s", "ise_deg2s", "damping_effort_s", "damper_energy_j",
-                "peak_spring_torque_nm", "peak_damper_torque_nm", "damper_switches",
-                "energy_balance_error_j", "late_peak_to_peak_deg",
-                "late_tracking_peak_to_peak_deg"):
+    for key in (
+        "crossing_time_s",
+        "max_overshoot_deg",
+        "largest_error_deg",
+        "ringing_time_s",
+        "settling_time_s",
+        "ise_deg2s",
+        "damping_effort_s",
+        "damper_energy_j",
+        "peak_spring_torque_nm",
+        "peak_damper_torque_nm",
+        "damper_switches",
+        "energy_balance_error_j",
+        "late_peak_to_peak_deg",
+        "late_tracking_peak_to_peak_deg",
+    ):
         assert key in summary
 
 

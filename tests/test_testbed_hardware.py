@@ -111,33 +111,41 @@ def test_worm_fields_are_validated():
         make_scenario("testbed", overrides=["coil_time_constant=-0.1"])
     with pytest.raises(ConfigError, match="R2 = 0.01 is out of range"):
         make_scenario("testbed", overrides=["R2=0.01"])
-    with pytest.raises(ConfigError, match="servo_fault = 'stuck' is not accepted with "
-                       "testbed_damper = mr"):
+    with pytest.raises(
+        ConfigError, match="servo_fault = 'stuck' is not accepted with testbed_damper = mr"
+    ):
         make_scenario("testbed", overrides=["testbed_damper=mr", "servo_fault=stuck"])
 
 
 def test_field_loss_on_the_mr_bench_drops_the_yield_stress_to_zero():
     # damper_fault field_loss: the coil circuit opens, no yield stress from then on
-    scenario = make_scenario("testbed", overrides=[
-        "testbed_damper=mr", "duration=1.6", "damper_fault=field_loss",
-        "damper_fault_time=1.2"])
+    scenario = make_scenario(
+        "testbed",
+        overrides=[
+            "testbed_damper=mr",
+            "duration=1.6",
+            "damper_fault=field_loss",
+            "damper_fault_time=1.2",
+        ],
+    )
     result = simulate(scenario, "locked")
     assert result.status == "ok", result.error
     t, trace = result.trace.time, result.trace
     assert np.all(trace["yield_stress"][t < 1.2] > 0.0)
     plant_input = np.where(t > 1.2)[0]
-    assert plant_input.size and np.all(trace["damper_torque"][plant_input]
-                                       == pytest.approx(scenario.damper_law().c_visc
-                                                        * (trace["wl"] - trace["wm"])
-                                                        [plant_input], abs=1e-9))
+    assert plant_input.size and np.all(
+        trace["damper_torque"][plant_input]
+        == pytest.approx(
+            scenario.damper_law().c_visc * (trace["wl"] - trace["wm"])[plant_input], abs=1e-9
+        )
+    )
 
 
 # ---------------------------------------------------------------- MR damper on the bench
 
 
 def _mr_run(strategy: str, *overrides: str):
-    scenario = make_scenario("testbed", overrides=["testbed_damper=mr", "duration=1.6",
-                                                   *overrides])
+    scenario = make_scenario("testbed", overrides=["testbed_damper=mr", "duration=1.6", *overrides])
     result = simulate(scenario, strategy)
     assert result.status == "ok", result.error
     return scenario, result
@@ -165,8 +173,7 @@ def test_mr_yield_stress_follows_the_coil_drivers_first_order_lag(time_constant)
     # at the 5 ms samples themselves
     ticks = t_step + 0.005 * np.arange(1, 20)
     at = np.interp(ticks, t, sigma)
-    assert at == pytest.approx(on * (1.0 - np.exp(-(ticks - t_step) / time_constant)),
-                               rel=1e-6)
+    assert at == pytest.approx(on * (1.0 - np.exp(-(ticks - t_step) / time_constant)), rel=1e-6)
 
 
 def test_mr_damper_on_the_bench_makes_the_bingham_torque_of_that_yield_stress():
@@ -176,31 +183,37 @@ def test_mr_damper_on_the_bench_makes_the_bingham_torque_of_that_yield_stress():
     slipping = trace["slipping"] == 1.0
     assert slipping.any() and (~slipping).any()  # it sticks and it slips
     edot = trace["wl"] - trace["wm"]
-    expected = (trace["direction"] * law.c_yield * trace["yield_stress"]
-                + law.c_visc * edot)
-    assert trace["damper_torque"][slipping] == pytest.approx(expected[slipping],
-                                                             rel=1e-9, abs=1e-9)
+    expected = trace["direction"] * law.c_yield * trace["yield_stress"] + law.c_visc * edot
+    assert trace["damper_torque"][slipping] == pytest.approx(expected[slipping], rel=1e-9, abs=1e-9)
     # stuck, it holds at most the yield torque of the present yield stress
     # (1e-6 N·m: the breakaway's witness isolation; the worst seen is 2.4e-8)
     stuck = ~slipping
-    assert np.all(np.abs(trace["damper_torque"][stuck])
-                  <= law.c_yield * trace["yield_stress"][stuck] + 1e-6)
+    assert np.all(
+        np.abs(trace["damper_torque"][stuck]) <= law.c_yield * trace["yield_stress"][stuck] + 1e-6
+    )
 
 
 # ---------------------------------------------------------------- every combination
 
 
-COMBINATIONS = [(damper, backdrivable) for damper in ("caliper", "mr")
-                for backdrivable in ("true", "false")]
+COMBINATIONS = [
+    (damper, backdrivable) for damper in ("caliper", "mr") for backdrivable in ("true", "false")
+]
 STRATEGIES = ("passive", "locked", "bang-bang", "trajectory-aware", "mpc")
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
 @pytest.mark.parametrize("damper, backdrivable", COMBINATIONS)
 def test_every_strategy_runs_on_every_combination(damper, backdrivable, strategy):
-    scenario = make_scenario("testbed", overrides=[
-        f"testbed_damper={damper}", f"motor_backdrivable={backdrivable}",
-        "duration=1.5", "move_start=0.3"])
+    scenario = make_scenario(
+        "testbed",
+        overrides=[
+            f"testbed_damper={damper}",
+            f"motor_backdrivable={backdrivable}",
+            "duration=1.5",
+            "move_start=0.3",
+        ],
+    )
     if damper == "mr" and strategy == "mpc":
         with pytest.raises(ConfigError, match="testbed_damper = mr"):
             simulate(scenario, strategy)
@@ -223,8 +236,14 @@ def test_every_strategy_runs_on_every_combination(damper, backdrivable, strategy
 
 @pytest.mark.parametrize("damper, backdrivable", COMBINATIONS)
 def test_clipped_lqr_refuses_the_test_bed_with_one_line(damper, backdrivable):
-    scenario = make_scenario("testbed", overrides=[
-        f"testbed_damper={damper}", f"motor_backdrivable={backdrivable}", "duration=1.5"])
+    scenario = make_scenario(
+        "testbed",
+        overrides=[
+            f"testbed_damper={damper}",
+            f"motor_backdrivable={backdrivable}",
+            "duration=1.5",
+        ],
+    )
     with pytest.raises(ValueError, match="cannot be linearized") as err:
         simulate(scenario, "clipped-lqr")
     assert "\n" not in str(err.value)
@@ -233,14 +252,14 @@ def test_clipped_lqr_refuses_the_test_bed_with_one_line(damper, backdrivable):
 def test_on_the_bench_the_locked_worm_gear_does_not_move():
     # the SEA on the self-locking bench: the spring loads the gear while the
     # PID's duty is too small to drive it, and the gear locks again and again
-    scenario = make_scenario("testbed", overrides=["motor_backdrivable=false",
-                                                   "duration=2.5"])
+    scenario = make_scenario("testbed", overrides=["motor_backdrivable=false", "duration=2.5"])
     result = simulate(scenario, "passive")
     assert result.status == "ok", result.error
     trace = result.trace
     locked = np.flatnonzero(trace["gear_moving"] == LOCKED)
-    intervals = [i for i in np.split(locked, np.flatnonzero(np.diff(locked) != 1) + 1)
-                 if i.size > 1]
+    intervals = [
+        i for i in np.split(locked, np.flatnonzero(np.diff(locked) != 1) + 1) if i.size > 1
+    ]
     held = sum(trace.time[i[-1]] - trace.time[i[0]] for i in intervals)
     assert len(intervals) > 10 and held > 0.5
     # within a locked interval the output angle stays put (to the witness

@@ -38,10 +38,15 @@ def _setup(scenario) -> StrategySetup:
     low, high = scenario.command_range()
     pid = getattr(scenario, "pid", None)
     return StrategySetup(
-        damper=scenario.damper_law(), command_low=low, command_high=high,
-        motion=scenario.move.motion(), move_start=scenario.move.move_start,
-        params=scenario.control, scenario=scenario,
-        sample_period=None if pid is None else pid.control_period)
+        damper=scenario.damper_law(),
+        command_low=low,
+        command_high=high,
+        motion=scenario.move.motion(),
+        move_start=scenario.move.move_start,
+        params=scenario.control,
+        scenario=scenario,
+        sample_period=None if pid is None else pid.control_period,
+    )
 
 
 # ---- prediction model --------------------------------------------------------
@@ -56,16 +61,19 @@ def _linear_case_in_drake(scenario, normal_force: float, ticks: int) -> np.ndarr
     gear = scenario.gearmotor.parameters()
     pid_cfg = scenario.pid
     builder = DiagramBuilder()
-    plant = builder.AddSystem(SeaPlant(
-        scenario.damper_law(), scenario.Jl, scenario.k,
-        Jm=scenario.shaft_inertia + gear.inertia,
-        bm=scenario.shaft_friction + gear.viscous + gear.back_emf_damping))
+    plant = builder.AddSystem(
+        SeaPlant(
+            scenario.damper_law(),
+            scenario.Jl,
+            scenario.k,
+            Jm=scenario.shaft_inertia + gear.inertia,
+            bm=scenario.shaft_friction + gear.viscous + gear.back_emf_damping,
+        )
+    )
     pid = builder.AddSystem(DiscretePid(pid_cfg.kp, pid_cfg.ki, pid_cfg.kd, T))
-    reference = builder.AddSystem(MotionReference(ramp_move(math.radians(120.0), STEP_TIME,
-                                                            0.0)))
+    reference = builder.AddSystem(MotionReference(ramp_move(math.radians(120.0), STEP_TIME, 0.0)))
     arm_angle = builder.AddSystem(MatrixGain(np.array([[1.0, 0.0, 1.0, 0.0]])))
-    bearing = builder.AddSystem(MatrixGain(np.array([[0.0, -scenario.arm_friction, 0.0,
-                                                      0.0]])))
+    bearing = builder.AddSystem(MatrixGain(np.array([[0.0, -scenario.arm_friction, 0.0, 0.0]])))
     drive = builder.AddSystem(MatrixGain(np.array([[gear.stall_torque / 100.0]])))
     force = builder.AddSystem(ConstantVectorSource([normal_force]))
     builder.Connect(plant.get_state_output_port(), arm_angle.get_input_port())
@@ -84,8 +92,11 @@ def _linear_case_in_drake(scenario, normal_force: float, ticks: int) -> np.ndarr
     out = []
     for k in range(ticks + 1):
         simulator.AdvanceTo(k * T)
-        e, wl, thm, wm = plant.GetMyContextFromRoot(simulator.get_context()) \
-            .get_continuous_state_vector().CopyToVector()[:4]
+        e, wl, thm, wm = (
+            plant.GetMyContextFromRoot(simulator.get_context())
+            .get_continuous_state_vector()
+            .CopyToVector()[:4]
+        )
         out.append([thm + e, wl, thm, wm])
     return np.array(out)
 
@@ -151,16 +162,22 @@ def _servo_levers(scenario, phase: int, command_tick: int, ticks: int) -> np.nda
     tick ``command_tick``."""
     cfg = scenario.servo
     full = math.radians(cfg.lever_full_deg)
-    servo = CaliperServo(cfg.rate, LeverForceMap(full, 400.0, cfg.lever_exponent),
-                         frame_period=cfg.servo_frame_period, dead_time=cfg.servo_dead_time,
-                         clock_period=T, frame_phase=phase)
+    servo = CaliperServo(
+        cfg.rate,
+        LeverForceMap(full, 400.0, cfg.lever_exponent),
+        frame_period=cfg.servo_frame_period,
+        dead_time=cfg.servo_dead_time,
+        clock_period=T,
+        frame_phase=phase,
+    )
     builder = DiagramBuilder()
     builder.AddSystem(servo)
     # written by the controller's update at that tick: the servo sees it from
     # its next frame on (simultaneous updates read the state before them)
     when = command_tick * T + 1e-4
-    command = builder.AddSystem(MotionReference(
-        PiecewiseLinearMotion(times=(when, when), angles=(0.0, full))))
+    command = builder.AddSystem(
+        MotionReference(PiecewiseLinearMotion(times=(when, when), angles=(0.0, full)))
+    )
     builder.Connect(command.get_reference_output_port(), servo.get_lever_command_input_port())
     simulator = Simulator(builder.Build())
     root = simulator.get_mutable_context()
@@ -190,8 +207,9 @@ def test_servo_lag_model_matches_the_servo_on_average_over_frame_phases(dead_tim
     assert lag.delay_ticks == round(dead_time / 0.02) * frame_ticks + 3
     runs = np.array([_servo_levers(scenario, p, 10, ticks) for p in range(frame_ticks)])
     # the model from the command tick: the pipeline holds the old command
-    model = lag.follow(0.0, np.concatenate([np.zeros(lag.delay_ticks),
-                                            np.ones(ticks - lag.delay_ticks)]))
+    model = lag.follow(
+        0.0, np.concatenate([np.zeros(lag.delay_ticks), np.ones(ticks - lag.delay_ticks)])
+    )
     mean = runs.mean(axis=0)
     ramp = (model > 2 * frame_ticks * lag.step) & (model < 1 - 2 * frame_ticks * lag.step)
     assert ramp.sum() > 20
@@ -206,9 +224,13 @@ def test_servo_lag_model_matches_the_servo_on_average_over_frame_phases(dead_tim
 
 def _qp(scenario, kick_margin: bool = False, **settings) -> LeverQp:
     model = Prediction(scenario, T, kick_margin=kick_margin)
-    return LeverQp(model, ServoLag.of_scenario(scenario, T), 40,
-                   LeverWeights(error=1.0, tracking=0.0, damping=2000.0),
-                   SolverSettings(**settings))
+    return LeverQp(
+        model,
+        ServoLag.of_scenario(scenario, T),
+        40,
+        LeverWeights(error=1.0, tracking=0.0, damping=2000.0),
+        SolverSettings(**settings),
+    )
 
 
 def _situations(count: int, seed: int = 5):
@@ -217,8 +239,16 @@ def _situations(count: int, seed: int = 5):
     rng = np.random.default_rng(seed)
     for _ in range(count):
         thl = rng.uniform(-0.2, 2.2)
-        x0 = np.array([thl, rng.uniform(-8, 8), thl + rng.uniform(-1.0, 1.0),
-                       rng.uniform(-10, 10), rng.uniform(-50, 50), rng.uniform(-120, 120)])
+        x0 = np.array(
+            [
+                thl,
+                rng.uniform(-8, 8),
+                thl + rng.uniform(-1.0, 1.0),
+                rng.uniform(-10, 10),
+                rng.uniform(-50, 50),
+                rng.uniform(-120, 120),
+            ]
+        )
         lever = rng.uniform(0, 1)
         queue = np.clip(lever + rng.uniform(-0.1, 0.1, 3), 0, 1)
         refs = np.full(41, math.radians(120.0))
@@ -241,8 +271,16 @@ def test_qp_matches_clarabel_through_qpsolvers():
     rng = np.random.default_rng(2)
     for _ in range(8):
         thl = rng.uniform(0.0, 1.5)
-        x0 = np.array([thl, rng.uniform(0, 6), thl + rng.uniform(-0.6, 0.6),
-                       rng.uniform(0, 6), rng.uniform(0, 60), rng.uniform(-60, 60)])
+        x0 = np.array(
+            [
+                thl,
+                rng.uniform(0, 6),
+                thl + rng.uniform(-0.6, 0.6),
+                rng.uniform(0, 6),
+                rng.uniform(0, 60),
+                rng.uniform(-60, 60),
+            ]
+        )
         lever = rng.uniform(0.0, 0.3)
         queue = np.clip(lever + rng.uniform(-0.05, 0.05, 3), 0, 1)
         refs = np.full(41, math.radians(120.0))
@@ -252,8 +290,7 @@ def test_qp_matches_clarabel_through_qpsolvers():
         ok_b, zb, _, _ = clarabel_qp.solve_qp(H, q, A, lo, up, lam)
         assert ok_a and status == "solved" and ok_b
         np.testing.assert_allclose(za, zb, atol=1e-5)
-        assert 0.5 * za @ H @ za + q @ za == pytest.approx(0.5 * zb @ H @ zb + q @ zb,
-                                                           abs=1e-7)
+        assert 0.5 * za @ H @ za + q @ za == pytest.approx(0.5 * zb @ H @ zb + q @ zb, abs=1e-7)
         assert np.sum((za > 1e-4) & (za < 1 - 1e-4)) > 10  # not a solution on the box
 
 
@@ -265,9 +302,19 @@ def _reference_solve(H, q, A, lo, up) -> np.ndarray:
     eq = has_l & has_u & (lo == up)
     G = sp.csc_matrix(np.vstack([A[has_u & ~eq], -A[has_l & ~eq]]))
     h = np.concatenate([up[has_u & ~eq], -lo[has_l & ~eq]])
-    z = qpsolvers.solve_qp(sp.csc_matrix(H), q, G, h, sp.csc_matrix(A[eq]), up[eq],
-                           solver="clarabel", tol_gap_abs=1e-10, tol_gap_rel=1e-10,
-                           tol_feas=1e-10, max_iter=500)
+    z = qpsolvers.solve_qp(
+        sp.csc_matrix(H),
+        q,
+        G,
+        h,
+        sp.csc_matrix(A[eq]),
+        up[eq],
+        solver="clarabel",
+        tol_gap_abs=1e-10,
+        tol_gap_rel=1e-10,
+        tol_feas=1e-10,
+        max_iter=500,
+    )
     assert z is not None
     return z
 
@@ -319,8 +366,12 @@ def test_linearized_qp_is_the_rollouts_cost_where_the_model_is_affine():
     scenario = make_scenario("testbed", None, ["lever_exponent=1"])
     qp = _qp(scenario, kick_margin=True, backend="daqp-direct")
     # the cost's formula, without the terminal cost (a Lyapunov solution)
-    plain = LeverQp(qp.model, qp.servo, 40, LeverWeights(error=1.0, tracking=0.5,
-                                                         damping=2000.0, terminal=False))
+    plain = LeverQp(
+        qp.model,
+        qp.servo,
+        40,
+        LeverWeights(error=1.0, tracking=0.5, damping=2000.0, terminal=False),
+    )
     rng = np.random.default_rng(4)
     checked = 0
     for x0, lever, queue, refs, duty, _ in _situations(40, seed=9):
@@ -329,21 +380,24 @@ def test_linearized_qp_is_the_rollouts_cost_where_the_model_is_affine():
         roll = qp.model.rollout(x0, lam, refs[:-1], duty)
         inside = np.all((lam > 1e-3) & (lam < 1 - 1e-3))  # the steps below: no clipping
         x = roll.x
-        direct = (T * DEG**2 * (np.sum((x[1:, 0] - x[1:, 2]) ** 2)
-                                + 0.5 * np.sum((x[1:, 0] - refs[1:]) ** 2))
-                  + T * 2000.0 * np.sum(lam))
+        direct = T * DEG**2 * (
+            np.sum((x[1:, 0] - x[1:, 2]) ** 2) + 0.5 * np.sum((x[1:, 0] - refs[1:]) ** 2)
+        ) + T * 2000.0 * np.sum(lam)
         assert plain.cost(roll, lam, refs) == pytest.approx(direct, rel=1e-12)
         ratios = []
         for _ in range(3 if inside else 0):
             step = rng.uniform(-1e-4, 1e-4, 40)
-            step[:qp.servo.delay_ticks] = 0.0
+            step[: qp.servo.delay_ticks] = 0.0
             z = lam + step
             moved = qp.model.rollout(x0, z, refs[:-1], duty)
-            if not (np.array_equal(moved.modes, roll.modes)
-                    and np.array_equal(moved.duty_fixed, roll.duty_fixed)):
+            if not (
+                np.array_equal(moved.modes, roll.modes)
+                and np.array_equal(moved.duty_fixed, roll.duty_fixed)
+            ):
                 break
-            model_change = (0.5 * z @ H @ z + q @ z - 0.5 * lam @ H @ lam - q @ lam
-                            - 1e-7 * step @ step)
+            model_change = (
+                0.5 * z @ H @ z + q @ z - 0.5 * lam @ H @ lam - q @ lam - 1e-7 * step @ step
+            )
             ratios.append((qp.cost(moved, z, refs) - qp.cost(roll, lam, refs)) / model_change)
         else:
             if not ratios:
@@ -378,16 +432,19 @@ def test_plan_and_command_are_realizable(kick_margin):
 
 
 def test_mpc_name_dispatches_on_the_scenario():
-    assert isinstance(make_strategy("mpc", _setup(make_scenario("testbed"))),
-                      testbed_mpc.TestbedMpcController)
-    assert isinstance(make_strategy("mpc", _setup(make_scenario("ideal"))),
-                      MpcDamperController)
+    assert isinstance(
+        make_strategy("mpc", _setup(make_scenario("testbed"))), testbed_mpc.TestbedMpcController
+    )
+    assert isinstance(make_strategy("mpc", _setup(make_scenario("ideal"))), MpcDamperController)
 
 
-@pytest.mark.parametrize("assignment, field", [
-    ("mpc_period=0.001", "mpc_period"),
-    ("terminal_cost=locked", "terminal_cost"),
-])
+@pytest.mark.parametrize(
+    "assignment, field",
+    [
+        ("mpc_period=0.001", "mpc_period"),
+        ("terminal_cost=locked", "terminal_cost"),
+    ],
+)
 def test_bad_testbed_mpc_fields_are_refused_in_one_line(assignment, field):
     scenario = make_scenario("testbed", None, [assignment])
     with pytest.raises(ValueError, match=field) as info:
@@ -422,8 +479,7 @@ def test_model_constants_come_from_the_scenario_or_the_mpc_fields():
     scenario = make_scenario("testbed", None, ["Jl=0.09", "k=0.9"])
     model = make_strategy("mpc", _setup(scenario)).qp.model
     assert (model.Jl, model.k) == (0.09, 0.9)
-    nominal = make_scenario("testbed", None, ["Jl=0.09", "k=0.9", "model_Jl=0.07",
-                                              "model_k=0.8"])
+    nominal = make_scenario("testbed", None, ["Jl=0.09", "k=0.9", "model_Jl=0.07", "model_k=0.8"])
     model = make_strategy("mpc", _setup(nominal)).qp.model
     assert (model.Jl, model.k) == (0.07, 0.8)
 
@@ -434,8 +490,9 @@ def test_servo_model_is_the_scenarios_or_the_data_sheets():
     a controller designed from the data sheet assumes."""
     slow = ["servo_travel_time=0.3", "servo_dead_time=0.04"]
     actual = make_strategy("mpc", _setup(make_scenario("testbed", None, slow))).qp.servo
-    sheet = make_strategy("mpc", _setup(make_scenario(
-        "testbed", None, [*slow, "servo_model=datasheet"]))).qp.servo
+    sheet = make_strategy(
+        "mpc", _setup(make_scenario("testbed", None, [*slow, "servo_model=datasheet"]))
+    ).qp.servo
     assert actual.step == pytest.approx(T / 0.3)
     assert actual.delay_ticks == 2 * 4 + 3  # two whole frames of dead time + the frame wait
     assert sheet.step == pytest.approx(T / 0.2)
@@ -447,12 +504,14 @@ def test_every_failed_solve_falls_back_to_the_sampled_bang_bang_and_is_counted()
     """All QPs failing (qp_fault): the lever commands are exactly the test
     bed's bang-bang (the same sampled law on the same readings)."""
     sets = ["duration=2.5"]
-    failing = simulate(make_scenario("testbed", None, [*sets, "qp_fault=fail",
-                                                       "qp_failure_rate=1.0"]), "mpc")
+    failing = simulate(
+        make_scenario("testbed", None, [*sets, "qp_fault=fail", "qp_failure_rate=1.0"]), "mpc"
+    )
     bang_bang = simulate(make_scenario("testbed", None, sets), "bang-bang")
     assert failing.status == bang_bang.status == "ok"
     summary = failing.summary()
     assert summary["mpc_fallbacks"] == summary["mpc_updates"] == round(2.5 / T)
-    np.testing.assert_array_equal(failing.trace.samples["command"],
-                                  bang_bang.trace.samples["command"])
+    np.testing.assert_array_equal(
+        failing.trace.samples["command"], bang_bang.trace.samples["command"]
+    )
     assert np.max(bang_bang.trace.samples["command"]) > 0.0  # it did clamp

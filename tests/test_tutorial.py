@@ -26,8 +26,9 @@ def _text(nb) -> str:
 def test_tutorial_notebook_runs_and_writes_its_figures_and_page(tmp_path):
     shutil.copy(NOTEBOOK, tmp_path / "tutorial.ipynb")
     nb = nbformat.read(tmp_path / "tutorial.ipynb", as_version=4)
-    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
     text = _text(nb)
     # the linearization cell printed the closed-form comparison for each level
     assert re.search(r"wn = [\d.]+ rad/s \(closed form [\d.]+\)", text)

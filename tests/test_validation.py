@@ -49,14 +49,23 @@ def _cli_args(extra: list[str]) -> list[str]:
     for flag in ("--scenario", "--strategy"):
         if flag in extra:  # the case replaces the default
             i = args.index(flag)
-            del args[i:i + 2]
+            del args[i : i + 2]
     return args + extra
 
 
-@pytest.mark.parametrize("extra, field, value", ISSUE_CASES + [
-    pytest.param(*MR_CASE, marks=pytest.mark.skipif(
-        "mr" not in SCENARIOS, reason="the mr scenario has not landed yet")),
-], ids=lambda x: " ".join(x) if isinstance(x, list) else None)
+@pytest.mark.parametrize(
+    "extra, field, value",
+    ISSUE_CASES
+    + [
+        pytest.param(
+            *MR_CASE,
+            marks=pytest.mark.skipif(
+                "mr" not in SCENARIOS, reason="the mr scenario has not landed yet"
+            ),
+        ),
+    ],
+    ids=lambda x: " ".join(x) if isinstance(x, list) else None,
+)
 def test_issue_bad_inputs_exit_2_with_one_line(extra, field, value):
     proc = run_cli(*_cli_args(extra))
     assert proc.returncode == 2, proc.stderr
@@ -110,46 +119,52 @@ def test_unknown_scenario_is_a_config_error():
         scenario_class("nope")
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("b_high", r"--set 'b_high' has no value: expected b_high=VALUE, accepted >= 0"),
-    ("b_high=", r"has no value"),
-    ("=5", r"--set '=5' is malformed: expected KEY=VALUE"),
-    ("Jl=abc", r"Jl = 'abc' is not accepted: a number, > 0"),
-    ("Jl=1=2", r"Jl = '1=2' is not accepted: a number"),
-    ("Jl=inf", r"Jl = inf is not accepted: a finite number"),
-    ("Jl=0", r"Jl = 0 is out of range: accepted > 0"),
-    ("k=-80", r"k = -80 is out of range: accepted > 0"),
-    ("b0=-1", r"b0 = -1 is out of range: accepted >= 0"),
-    ("integrator=euler", r"integrator = 'euler' is not accepted: one of auto"),
-    ("move_time=0", r"move_time = 0 is out of range: accepted > 0"),
-    ("duration=1.0", r"duration = 1 is out of range: accepted > move_start \+ move_time"),
-    ("hold_window=0", r"hold_window = 0 is out of range: accepted > 0"),
-    ("command_fault=boom", r"command_fault = 'boom' is not accepted: one of none, nan"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("b_high", r"--set 'b_high' has no value: expected b_high=VALUE, accepted >= 0"),
+        ("b_high=", r"has no value"),
+        ("=5", r"--set '=5' is malformed: expected KEY=VALUE"),
+        ("Jl=abc", r"Jl = 'abc' is not accepted: a number, > 0"),
+        ("Jl=1=2", r"Jl = '1=2' is not accepted: a number"),
+        ("Jl=inf", r"Jl = inf is not accepted: a finite number"),
+        ("Jl=0", r"Jl = 0 is out of range: accepted > 0"),
+        ("k=-80", r"k = -80 is out of range: accepted > 0"),
+        ("b0=-1", r"b0 = -1 is out of range: accepted >= 0"),
+        ("integrator=euler", r"integrator = 'euler' is not accepted: one of auto"),
+        ("move_time=0", r"move_time = 0 is out of range: accepted > 0"),
+        ("duration=1.0", r"duration = 1 is out of range: accepted > move_start \+ move_time"),
+        ("hold_window=0", r"hold_window = 0 is out of range: accepted > 0"),
+        ("command_fault=boom", r"command_fault = 'boom' is not accepted: one of none, nan"),
+    ],
+)
 def test_set_messages(text, expected):
     with pytest.raises(ConfigError, match=expected) as info:
         make_scenario("ideal", overrides=[text])
     assert "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("nope: 1", r"'nope' is unknown for scenario 'ideal': accepted"),
-    ("damper: {nope: 1}", r"'nope' is unknown for damper: accepted b0, b_high"),
-    ("damper: 5", r"damper = 5 is not accepted: a mapping of b0, b_high"),
-    ("damper: {b_high: -5}", r"b_high = -5 is out of range"),
-    ("Jl: abc", r"Jl = 'abc' is not accepted: a number"),
-    ("Jl: .nan", r"Jl = nan is not accepted: a finite number"),
-    ("Jl: true", r"Jl = True is not accepted: a number"),
-    ("Jl: [1, 2]", r"Jl = \[1, 2\] is not accepted: a number"),
-    ("Jl: ~", r"Jl = None is not accepted"),
-    ("simulation: {integrator: 3}", r"integrator = 3 is not accepted: one of"),
-    ("kind: mr", r"kind = 'mr' is not accepted"),
-    ("[1, 2]", r"must hold a mapping of fields"),
-    ("{", r"is not valid YAML"),
-    ("x: 2001-02-30", r"is not valid YAML: day is out of range"),
-    ("a: !!python/object:os.system x", r"is not valid YAML"),
-    ("[" * 5000, r"is not valid YAML"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("nope: 1", r"'nope' is unknown for scenario 'ideal': accepted"),
+        ("damper: {nope: 1}", r"'nope' is unknown for damper: accepted b0, b_high"),
+        ("damper: 5", r"damper = 5 is not accepted: a mapping of b0, b_high"),
+        ("damper: {b_high: -5}", r"b_high = -5 is out of range"),
+        ("Jl: abc", r"Jl = 'abc' is not accepted: a number"),
+        ("Jl: .nan", r"Jl = nan is not accepted: a finite number"),
+        ("Jl: true", r"Jl = True is not accepted: a number"),
+        ("Jl: [1, 2]", r"Jl = \[1, 2\] is not accepted: a number"),
+        ("Jl: ~", r"Jl = None is not accepted"),
+        ("simulation: {integrator: 3}", r"integrator = 3 is not accepted: one of"),
+        ("kind: mr", r"kind = 'mr' is not accepted"),
+        ("[1, 2]", r"must hold a mapping of fields"),
+        ("{", r"is not valid YAML"),
+        ("x: 2001-02-30", r"is not valid YAML: day is out of range"),
+        ("a: !!python/object:os.system x", r"is not valid YAML"),
+        ("[" * 5000, r"is not valid YAML"),
+    ],
+)
 def test_yaml_messages(text, expected):
     with pytest.raises(ConfigError, match=expected) as info:
         parse_yaml("ideal", text, "config file 'x.yaml'")
@@ -190,7 +205,7 @@ def test_unreadable_config_files(tmp_path):
 #: leaf-name patterns and the bound each must document: (kind, bound)
 #: "gt0" strictly positive; "ge0" non-negative; "ge1" at least one.
 PHYSICAL_RULES = [
-    (r"^J[a-z]*$", "gt0"),                      # inertias
+    (r"^J[a-z]*$", "gt0"),  # inertias
     (r"^k(_[a-z]+)?$|stiffness|spring_rate", "gt0"),  # spring rates
     (r"^b(0|m|_[a-z]+)?$|damping|viscosity", "ge0"),  # damping
     (r"period", "gt0"),
@@ -222,8 +237,9 @@ def test_defaults_validate_and_names_are_unique(kind):
     validate(cls())
 
 
-@pytest.mark.parametrize("kind, name, path, f, tp",
-                         list(_all_fields()), ids=lambda x: x if isinstance(x, str) else "")
+@pytest.mark.parametrize(
+    "kind, name, path, f, tp", list(_all_fields()), ids=lambda x: x if isinstance(x, str) else ""
+)
 def test_every_field_documents_unit_meaning_and_range(kind, name, path, f, tp):
     meta = f.metadata
     assert meta.get("doc"), f"{kind}.{name} has no doc"
@@ -265,17 +281,23 @@ def _outside(meta: dict, integer: bool) -> list[float]:
         if bound is None:
             continue
         if integer:
-            values.append({"gt": math.floor(bound), "ge": math.ceil(bound) - 1,
-                           "lt": math.ceil(bound), "le": math.floor(bound) + 1}[key])
+            values.append(
+                {
+                    "gt": math.floor(bound),
+                    "ge": math.ceil(bound) - 1,
+                    "lt": math.ceil(bound),
+                    "le": math.floor(bound) + 1,
+                }[key]
+            )
         else:
             step = max(abs(bound) * 1e-6, 1e-9)
-            values.append({"gt": bound, "ge": bound - step, "lt": bound,
-                           "le": bound + step}[key])
+            values.append({"gt": bound, "ge": bound - step, "lt": bound, "le": bound + step}[key])
     return values
 
 
-@pytest.mark.parametrize("kind, name, path, f, tp",
-                         list(_all_fields()), ids=lambda x: x if isinstance(x, str) else "")
+@pytest.mark.parametrize(
+    "kind, name, path, f, tp", list(_all_fields()), ids=lambda x: x if isinstance(x, str) else ""
+)
 def test_every_bound_and_non_finite_value_is_rejected_with_one_line(kind, name, path, f, tp):
     if tp not in (int, float):
         return

@@ -21,8 +21,9 @@ KILL = "__import__('os')._exit(3)"
 
 def test_a_crashing_item_is_reported_and_the_others_still_run():
     items = ["1 + 1", KILL, "2 * 3", "sum(range(5))", KILL, "7"]
-    results = dict(resilient_map(eval, items, 2, on_crash=lambda item: "crashed",
-                                 order=[5, 4, 3, 2, 1, 0]))
+    results = dict(
+        resilient_map(eval, items, 2, on_crash=lambda item: "crashed", order=[5, 4, 3, 2, 1, 0])
+    )
     assert results == {0: 2, 1: "crashed", 2: 6, 3: 10, 4: "crashed", 5: 7}
 
 
@@ -69,13 +70,17 @@ linux_only = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="ne
 def test_pool_workers_die_within_seconds_when_the_sweep_is_sigkilled(tmp_path):
     spec = tmp_path / "spec.yaml"  # runs of several seconds: killed mid-run
     # 200,000 steps a run (max_step 0.2 ms): seconds even on an idle machine
-    spec.write_text("scenario: ideal\nstrategies: [passive]\n"
-                    "set: {duration: 40.0, max_step: 0.0002}\n"
-                    "grid: {b_high: [10, 20, 30, 40]}\n")
+    spec.write_text(
+        "scenario: ideal\nstrategies: [passive]\n"
+        "set: {duration: 40.0, max_step: 0.0002}\n"
+        "grid: {b_high: [10, 20, 30, 40]}\n"
+    )
     seacd = os.path.join(os.path.dirname(sys.executable), "seacd")
-    proc = subprocess.Popen([seacd, "sweep", str(spec), "--out", str(tmp_path / "rows.csv"),
-                             "--workers", "2"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [seacd, "sweep", str(spec), "--out", str(tmp_path / "rows.csv"), "--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 60
         workers: set[int] = set()
@@ -101,11 +106,15 @@ def test_pool_workers_die_within_seconds_when_the_sweep_is_sigkilled(tmp_path):
 def test_the_watchdog_alone_ends_a_process_whose_parent_died():
     """The portable fallback, without the kernel's parent-death signal: a
     grandchild watching its parent outlives it by at most a few periods."""
-    grandchild = ("import os, time; from seacd_drake.studies.workers import watch_parent; "
-                  "watch_parent(os.getppid(), 0.1); print(os.getpid(), flush=True); "
-                  "time.sleep(60)")
-    middle = ("import subprocess, sys, time; subprocess.Popen([sys.executable, '-c', "
-              f"{grandchild!r}]); time.sleep(60)")
+    grandchild = (
+        "import os, time; from seacd_drake.studies.workers import watch_parent; "
+        "watch_parent(os.getppid(), 0.1); print(os.getpid(), flush=True); "
+        "time.sleep(60)"
+    )
+    middle = (
+        "import subprocess, sys, time; subprocess.Popen([sys.executable, '-c', "
+        f"{grandchild!r}]); time.sleep(60)"
+    )
     proc = subprocess.Popen([sys.executable, "-c", middle], stdout=subprocess.PIPE, text=True)
     pid = int(proc.stdout.readline())
     try:
@@ -121,9 +130,12 @@ def test_the_watchdog_alone_ends_a_process_whose_parent_died():
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
 def test_on_linux_the_kernel_is_asked_to_signal_a_worker_when_its_parent_dies():
-    code = ("import ctypes, os; from seacd_drake.studies.workers import die_with_parent; "
-            "print(die_with_parent(os.getppid())); sig = ctypes.c_int(); "
-            "ctypes.CDLL(None).prctl(2, ctypes.byref(sig), 0, 0, 0); print(sig.value)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=60).stdout.split()
+    code = (
+        "import ctypes, os; from seacd_drake.studies.workers import die_with_parent; "
+        "print(die_with_parent(os.getppid())); sig = ctypes.c_int(); "
+        "ctypes.CDLL(None).prctl(2, ctypes.byref(sig), 0, 0, 0); print(sig.value)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    ).stdout.split()
     assert out == ["True", str(int(signal.SIGKILL))]  # PR_GET_PDEATHSIG reads it back

@@ -23,8 +23,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 #: installed package -> source folder (pyproject's package-dir)
-SOURCES = {"": ROOT / "seacd_drake", "controllers": ROOT / "controllers",
-           "diagrams": ROOT / "diagrams"}
+SOURCES = {
+    "": ROOT / "seacd_drake",
+    "controllers": ROOT / "controllers",
+    "diagrams": ROOT / "diagrams",
+}
 
 
 def private_imports() -> list[str]:
@@ -35,10 +38,14 @@ def private_imports() -> list[str]:
         for path in sorted(folder.rglob("*.py")):
             for node in ast.walk(ast.parse(path.read_text(), str(path))):
                 if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
-                        "seacd_drake"):
-                    found += [f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} "
-                              f"import {a.name}" for a in node.names
-                              if a.name.startswith("_") and not a.name.startswith("__")]
+                    "seacd_drake"
+                ):
+                    found += [
+                        f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} "
+                        f"import {a.name}"
+                        for a in node.names
+                        if a.name.startswith("_") and not a.name.startswith("__")
+                    ]
     return found
 
 
@@ -70,16 +77,23 @@ def stage(into: Path) -> Path:
 
 def lint_imports() -> subprocess.CompletedProcess:
     """``lint-imports`` on the staged package, with this checkout's contracts."""
-    exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or \
-        shutil.which("lint-imports")
+    exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which(
+        "lint-imports"
+    )
     if exe is None:
-        raise SystemExit("lint-imports not found: pip install import-linter "
-                         "(it is in the test extra)")
+        raise SystemExit(
+            "lint-imports not found: pip install import-linter (it is in the test extra)"
+        )
     with tempfile.TemporaryDirectory() as tmp:
         staged = stage(Path(tmp))
         env = {**os.environ, "PYTHONPATH": str(staged)}
-        return subprocess.run([exe, "--no-cache", str(ROOT / "pyproject.toml")],
-                              cwd=staged, env=env, capture_output=True, text=True)
+        return subprocess.run(
+            [exe, "--no-cache", str(ROOT / "pyproject.toml")],
+            cwd=staged,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
 
 
 def main() -> int:

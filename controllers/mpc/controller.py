@@ -85,8 +85,7 @@ class EffortWindow:
         at all: budget left after ``spent``, or the period wholly outside."""
         return self.budget - spent > 0.0 or fraction == 0.0
 
-    def spend(self, level: float, spent: float, fraction: float,
-              dt: float) -> tuple[float, float]:
+    def spend(self, level: float, spent: float, fraction: float, dt: float) -> tuple[float, float]:
         """``level`` clipped to what the budget leaves for a period of ``dt``
         with ``fraction`` of it inside the window, and the effort spent
         after that period (the budget is kept by construction)."""
@@ -129,8 +128,10 @@ class MpcDamperController(LeafSystem):
         self._N = qp.N
         self._preview = None
         if motion is not None:
-            self._preview = (np.array(motion.times, dtype=float),
-                             np.array(motion.angles, dtype=float))
+            self._preview = (
+                np.array(motion.times, dtype=float),
+                np.array(motion.angles, dtype=float),
+            )
         self._error_port = self.DeclareVectorInputPort(
             "arm_motor_error", BasicVector(ArmMotorError.size)
         )
@@ -144,7 +145,8 @@ class MpcDamperController(LeafSystem):
         # error, fallback's window end, plan valid, plan: the last solution's
         # torques shifted by one period (N)]
         self._memory_index = self.DeclareDiscreteState(
-            np.concatenate([[0.0, 0.0, -math.inf, 0.0], np.zeros(self._N)]))
+            np.concatenate([[0.0, 0.0, -math.inf, 0.0], np.zeros(self._N)])
+        )
         self._damper_command_port = self.DeclareStateOutputPort(
             "damper_command", self._command_index
         )
@@ -260,10 +262,12 @@ class MpcDamperController(LeafSystem):
 
 # ---------------------------------------------------------------- factory
 
+
 def _prescribed_model(setup: StrategySetup, damper: DamperRange, dt: float):
     scenario, config = setup.scenario, setup.scenario.mpc
-    return prescribed_prediction(config.model_inertia(scenario.Jl),
-                                 config.model_stiffness(scenario.k), damper, dt)
+    return prescribed_prediction(
+        config.model_inertia(scenario.Jl), config.model_stiffness(scenario.k), damper, dt
+    )
 
 
 #: scenario kind -> prediction model builder
@@ -274,8 +278,9 @@ PREDICTION_MODELS = {
 }
 
 
-def move_cost(model: LinearPrediction, motion: PiecewiseLinearMotion, q_error: float,
-              start: float) -> float:
+def move_cost(
+    model: LinearPrediction, motion: PiecewiseLinearMotion, q_error: float, start: float
+) -> float:
     """Cost (``sum dt*q*e^2``, to infinity) of the planned move from rest, with
     the damper held as ``model`` has it: the move is previewed period by
     period, then the cost-to-go closes the sum."""
@@ -294,8 +299,9 @@ def move_cost(model: LinearPrediction, motion: PiecewiseLinearMotion, q_error: f
     return math.inf if P is None else total + float(x @ P @ x)
 
 
-def best_constant_level(setup: StrategySetup, damper: DamperRange, dt: float,
-                        levels: int = 41) -> float:
+def best_constant_level(
+    setup: StrategySetup, damper: DamperRange, dt: float, levels: int = 41
+) -> float:
     """The constant damping level with the least cost of the planned move:
     the continuation the terminal cost assumes (a design-time choice from
     the nominal move, also for the reactive MPC)."""
@@ -304,9 +310,12 @@ def best_constant_level(setup: StrategySetup, damper: DamperRange, dt: float,
     best, best_cost = 0.0, math.inf
     for level in np.linspace(0.0, 1.0, levels):
         shifted = DamperRange(
-            damper.command_low, damper.command_high,
-            damper.yield_low + level * damper.extra_yield, damper.yield_high,
-            damper.viscous_low + level * damper.extra_viscous, damper.viscous_high,
+            damper.command_low,
+            damper.command_high,
+            damper.yield_low + level * damper.extra_yield,
+            damper.yield_high,
+            damper.viscous_low + level * damper.extra_viscous,
+            damper.viscous_high,
         )
         cost = move_cost(build(setup, shifted, dt), setup.motion, q, setup.move_start)
         if cost < best_cost:
@@ -332,8 +341,9 @@ def make_mpc(setup: StrategySetup) -> MpcDamperController:
             f"(it has one for {', '.join(PREDICTION_MODELS)})"
         )
     if config is None:
-        raise ValueError(f"strategy 'mpc' is not available for scenario {scenario.kind!r}: "
-                         "it has no mpc fields")
+        raise ValueError(
+            f"strategy 'mpc' is not available for scenario {scenario.kind!r}: it has no mpc fields"
+        )
     damper = DamperRange.from_law(setup.damper, setup.command_low, setup.command_high)
     dt = config.mpc_period
     model = PREDICTION_MODELS[scenario.kind](setup, damper, dt)

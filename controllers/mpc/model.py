@@ -55,13 +55,14 @@ class DamperRange:
                 f"command_high = {high:g} is out of range: accepted > command_low = {low:g}"
             )
         mid = 0.5 * (low + high)
-        values = [(float(law.yield_torque(c)), float(law.viscous_coefficient(c)))
-                  for c in (low, mid, high)]
+        values = [
+            (float(law.yield_torque(c)), float(law.viscous_coefficient(c)))
+            for c in (low, mid, high)
+        ]
         (y0, c0), (ym, cm), (y1, c1) = values
         scale_y = max(abs(y0), abs(y1), 1e-300)
         scale_c = max(abs(c0), abs(c1), 1e-300)
-        if (abs(ym - 0.5 * (y0 + y1)) > 1e-9 * scale_y
-                or abs(cm - 0.5 * (c0 + c1)) > 1e-9 * scale_c):
+        if abs(ym - 0.5 * (y0 + y1)) > 1e-9 * scale_y or abs(cm - 0.5 * (c0 + c1)) > 1e-9 * scale_c:
             raise ValueError(
                 f"damper law {type(law).__name__} is not affine in its command between "
                 f"{low:g} and {high:g}: the MPC's torque-to-command map needs it"
@@ -148,8 +149,7 @@ def zero_order_hold(Ac: np.ndarray, Bc: np.ndarray, dt: float) -> tuple[np.ndarr
     return Md[:n, :n], Md[:n, n:]
 
 
-def prescribed_prediction(Jl: float, k: float, damper: DamperRange, dt: float
-                          ) -> LinearPrediction:
+def prescribed_prediction(Jl: float, k: float, damper: DamperRange, dt: float) -> LinearPrediction:
     """Prescribed motor motion (thesis chapters 2 and 5): ``x = [e, wl]``.
 
     ``Jl dwl/dt = -k e - c_low (wl - wm) - s*yield_low - v``, ``de/dt = wl - wm``;
@@ -164,8 +164,13 @@ def prescribed_prediction(Jl: float, k: float, damper: DamperRange, dt: float
     Bc = np.array([[0.0, -1.0, 0.0], [-1.0 / Jl, c / Jl, -1.0 / Jl]])
     A, Bd = zero_order_hold(Ac, Bc, dt)
     return LinearPrediction(
-        A=A, B=Bd[:, 0], W=Bd[:, 1:], error_row=np.array([1.0, 0.0]), dt=float(dt),
+        A=A,
+        B=Bd[:, 0],
+        W=Bd[:, 1:],
+        error_row=np.array([1.0, 0.0]),
+        dt=float(dt),
         motor_velocity_input=0,
         baseline_yield_input=1 if damper.yield_low != 0.0 else None,
-        Ac=Ac, Ac_viscous=np.array([[0.0, 0.0], [0.0, -1.0 / Jl]]),
+        Ac=Ac,
+        Ac_viscous=np.array([[0.0, 0.0], [0.0, -1.0 / Jl]]),
     )

@@ -115,9 +115,15 @@ class SolverSettings:
         off, warm starts, rho adapted every 25 iterations, termination
         checked every 5; then the caller's ``fixed`` ones and ``extra``."""
         options = dict(
-            verbose=False, eps_abs=self.tolerance, eps_rel=self.tolerance,
-            max_iter=self.max_iter, polishing=False, warm_starting=True,
-            adaptive_rho=True, adaptive_rho_interval=25, check_termination=5,
+            verbose=False,
+            eps_abs=self.tolerance,
+            eps_rel=self.tolerance,
+            max_iter=self.max_iter,
+            polishing=False,
+            warm_starting=True,
+            adaptive_rho=True,
+            adaptive_rho_interval=25,
+            check_termination=5,
             time_limit=self.time_limit if self.time_limit > 0 else 1e10,
         )
         options.update(fixed)
@@ -131,11 +137,11 @@ class SolverSettings:
         name = "osqp" if self.backend == "qpsolvers-osqp" else self.backend
         if name not in qpsolvers.available_solvers:
             # osqp itself is the direct backend; through qpsolvers it is qpsolvers-osqp
-            accepted = ["osqp"] + ["qpsolvers-osqp" if n == "osqp" else n
-                                   for n in qpsolvers.available_solvers]
+            accepted = ["osqp"] + [
+                "qpsolvers-osqp" if n == "osqp" else n for n in qpsolvers.available_solvers
+            ]
             raise ValueError(
-                f"qp_solver = {self.backend!r} is not installed: accepted "
-                + ", ".join(accepted)
+                f"qp_solver = {self.backend!r} is not installed: accepted " + ", ".join(accepted)
             )
         return name
 
@@ -192,8 +198,8 @@ class DamperTorqueQp:
         for k in range(1, N + 1):
             for j in range(k):
                 Akj = powers[k - 1 - j]
-                Gam[(k - 1) * n:k * n, j] = (Akj @ B)[:, 0]
-                Psi[(k - 1) * n:k * n, j * nw:(j + 1) * nw] = Akj @ W
+                Gam[(k - 1) * n : k * n, j] = (Akj @ B)[:, 0]
+                Psi[(k - 1) * n : k * n, j * nw : (j + 1) * nw] = Akj @ W
         Ce = np.kron(np.eye(N), ce.reshape(1, n))
         self._Fe, self._Ge, self._He = Ce @ Phi, Ce @ Gam, Ce @ Psi  # e_1..e_N
         self._PhiN, self._GamN, self._PsiN = Phi[-n:], Gam[-n:], Psi[-n:]
@@ -212,17 +218,29 @@ class DamperTorqueQp:
         self._Q = m.dt * q_error
         P_term = self._terminal_matrix(q_error)
         self._P_term = np.zeros((m.num_states,) * 2) if P_term is None else P_term
-        H = 2.0 * vs * vs * (self._Q * self._Ge.T @ self._Ge
-                             + self._GamN.T @ self._P_term @ self._GamN)
+        H = (
+            2.0
+            * vs
+            * vs
+            * (self._Q * self._Ge.T @ self._Ge + self._GamN.T @ self._P_term @ self._GamN)
+        )
         self._cost_norm = float(max(np.max(np.diag(H)), 1e-300))
         H = H / self._cost_norm + 2.0 * REGULARIZATION * np.eye(N)
         self._P = sp.csc_matrix(np.triu(H))
         self._P_full = sp.csc_matrix(H)
         # q of v~ = q_x0 @ x0 + q_w @ w (the free response's cost gradient)
-        self._q_x0 = 2.0 * vs * (self._Q * self._Ge.T @ self._Fe
-                                 + self._GamN.T @ self._P_term @ self._PhiN) / self._cost_norm
-        self._q_w = 2.0 * vs * (self._Q * self._Ge.T @ self._He
-                                + self._GamN.T @ self._P_term @ self._PsiN) / self._cost_norm
+        self._q_x0 = (
+            2.0
+            * vs
+            * (self._Q * self._Ge.T @ self._Fe + self._GamN.T @ self._P_term @ self._PhiN)
+            / self._cost_norm
+        )
+        self._q_w = (
+            2.0
+            * vs
+            * (self._Q * self._Ge.T @ self._He + self._GamN.T @ self._P_term @ self._PsiN)
+            / self._cost_norm
+        )
         # [ebar_free; ebar with a plan; q_v] = prediction @ x0
         # (+ prediction_w @ w, + Gd @ plan in the middle block)
         self._prediction = np.vstack([self._Fd, self._Fd, self._q_x0])
@@ -281,7 +299,7 @@ class DamperTorqueQp:
         self._side, self._bound = np.zeros(m), np.zeros(m)  # box rows: bound 0
         # full level over the horizon: the realizability rows, transposed
         self._full_rows = np.arange(N, 2 * N)
-        self._full_t = self._A_dense[N:2 * N].T
+        self._full_t = self._A_dense[N : 2 * N].T
         self._periods = np.arange(N)
 
     @property
@@ -302,8 +320,11 @@ class DamperTorqueQp:
         m = self._A_shape[0]
         self._osqp = osqp.OSQP()
         self._osqp.setup(
-            P=self._P, q=np.zeros(self.N), A=self._A_matrix(self._A_data),
-            l=np.full(m, -OSQP_INFINITY), u=np.full(m, OSQP_INFINITY),
+            P=self._P,
+            q=np.zeros(self.N),
+            A=self._A_matrix(self._A_data),
+            l=np.full(m, -OSQP_INFINITY),
+            u=np.full(m, OSQP_INFINITY),
             **self.settings.osqp_options(),
         )
         self._osqp_ext = self._osqp._solver
@@ -319,9 +340,14 @@ class DamperTorqueQp:
         self._daqp = daqp.Model()
         self._daqp_A = np.ascontiguousarray(self._A_dense[N:])
         self._daqp_sense = np.zeros(m, dtype=np.int32)
-        flag = self._daqp.setup(self._H_dense, np.zeros(N), self._daqp_A,
-                                np.full(m, OSQP_INFINITY), np.full(m, -OSQP_INFINITY),
-                                self._daqp_sense)
+        flag = self._daqp.setup(
+            self._H_dense,
+            np.zeros(N),
+            self._daqp_A,
+            np.full(m, OSQP_INFINITY),
+            np.full(m, -OSQP_INFINITY),
+            self._daqp_sense,
+        )
         flag = flag[0] if isinstance(flag, tuple) else flag
         if flag < 0:  # pragma: no cover - H is positive definite by construction
             raise ValueError(f"DAQP setup of the MPC's QP failed (exit flag {flag})")
@@ -402,8 +428,8 @@ class DamperTorqueQp:
         if w is not None:
             out += self._prediction_w @ np.asarray(w, dtype=float).ravel()
         if plan is not None:
-            out[N:2 * N] += self._Gd @ plan
-        ebar_free, ebar, q_v = out[:N], out[N:2 * N], out[2 * N:]
+            out[N : 2 * N] += self._Gd @ plan
+        ebar_free, ebar, q_v = out[:N], out[N : 2 * N], out[2 * N :]
         signs = self._pattern(ebar, ebar_free)
         if not np.count_nonzero(signs):  # nothing to damp over the horizon: v = 0 exactly
             return self._nothing_to_damp(ebar_free, 0, 0)
@@ -411,7 +437,7 @@ class DamperTorqueQp:
         # add at the predicted speeds; the cost divided by r² keeps P (and so
         # OSQP's factorization) fixed while the problem stays well scaled.
         dC, dY = self._dC, self._dY
-        speed = max(_top(out[:2 * N]), -_bottom(out[:2 * N]))
+        speed = max(_top(out[: 2 * N]), -_bottom(out[: 2 * N]))
         r = max((dY + dC * speed) / self.vs, MIN_TORQUE_UNIT)
         unit = r * self.vs
         edge = ebar_free * (dC / unit)
@@ -458,9 +484,18 @@ class DamperTorqueQp:
                 self._fill_bounds(signs, edge_low, edge_high, reversal_edge)
                 ok, zz, yy, iters, status, obj = self._solve_once(q, self._l, self._u, z, y)
             if self.recorded is not None:
-                self.recorded.append(RecordedQp(q.copy(), self._l.copy(), self._u.copy(), unit,
-                                                solves == 0, bool(ok), zz.copy() if ok else None,
-                                                status))
+                self.recorded.append(
+                    RecordedQp(
+                        q.copy(),
+                        self._l.copy(),
+                        self._u.copy(),
+                        unit,
+                        solves == 0,
+                        bool(ok),
+                        zz.copy() if ok else None,
+                        status,
+                    )
+                )
             total_iter += iters
             solves += 1
             if not ok:
@@ -470,8 +505,18 @@ class DamperTorqueQp:
             if best is None or obj < best.objective:
                 levels = signs * v
                 levels /= limit
-                best = QpSolution(True, v, ebar_v, signs, levels, total_iter, solves, status,
-                                  None if yy is None else yy * r, obj)
+                best = QpSolution(
+                    True,
+                    v,
+                    ebar_v,
+                    signs,
+                    levels,
+                    total_iter,
+                    solves,
+                    status,
+                    None if yy is None else yy * r,
+                    obj,
+                )
             new_signs = self._pattern(ebar_v, ebar_free)
             if not np.count_nonzero(new_signs != signs):
                 break
@@ -482,49 +527,80 @@ class DamperTorqueQp:
                 z, y = zz, yy
                 hint, threshold = yy, ACTIVE_HINT
         if best is None:
-            return QpSolution(False, np.zeros(N), ebar_free, signs, np.zeros(N),
-                              total_iter, solves, status)
+            return QpSolution(
+                False, np.zeros(N), ebar_free, signs, np.zeros(N), total_iter, solves, status
+            )
         best.iterations, best.solves, best.active_set_solves = total_iter, solves, guessed
         return best
 
-    def _fill_bounds(self, signs: np.ndarray, edge_low: np.ndarray, edge_high: np.ndarray,
-                     reversal_edge: np.ndarray | None) -> None:
+    def _fill_bounds(
+        self,
+        signs: np.ndarray,
+        edge_low: np.ndarray,
+        edge_high: np.ndarray,
+        reversal_edge: np.ndarray | None,
+    ) -> None:
         """``l``, ``u`` of the piece of ``signs`` (rows: see _build_constraints)."""
         N, l, u = self.N, self._l, self._u
         positive, negative = signs > 0.0, signs < 0.0
         l[:N] = np.where(negative, -OSQP_INFINITY, 0.0)
         u[:N] = np.where(positive, OSQP_INFINITY, 0.0)
-        l[N:2 * N] = np.where(negative, edge_low, -OSQP_INFINITY)
-        u[N:2 * N] = np.where(positive, edge_high, OSQP_INFINITY)
+        l[N : 2 * N] = np.where(negative, edge_low, -OSQP_INFINITY)
+        u[N : 2 * N] = np.where(positive, edge_high, OSQP_INFINITY)
         if reversal_edge is not None:
-            l[2 * N:3 * N] = np.where(positive, reversal_edge, -OSQP_INFINITY)
-            u[2 * N:3 * N] = np.where(negative, reversal_edge, OSQP_INFINITY)
+            l[2 * N : 3 * N] = np.where(positive, reversal_edge, -OSQP_INFINITY)
+            u[2 * N : 3 * N] = np.where(negative, reversal_edge, OSQP_INFINITY)
 
-    def _fill_rows(self, signs: np.ndarray, edge_low: np.ndarray, edge_high: np.ndarray,
-                   reversal_edge: np.ndarray | None) -> None:
+    def _fill_rows(
+        self,
+        signs: np.ndarray,
+        edge_low: np.ndarray,
+        edge_high: np.ndarray,
+        reversal_edge: np.ndarray | None,
+    ) -> None:
         """The same piece, row by row, for the active-set solve: ``side``
         (+1 upper bound only, -1 lower only, 0 both equal or none) and the
         finite bound (box rows: 0)."""
         N, side, bound = self.N, self._side, self._bound
         np.negative(signs, out=side[:N])
-        side[N:2 * N] = signs
-        bound[N:2 * N] = edge_high if edge_low is edge_high else np.where(
-            signs > 0.0, edge_high, edge_low)
+        side[N : 2 * N] = signs
+        bound[N : 2 * N] = (
+            edge_high if edge_low is edge_high else np.where(signs > 0.0, edge_high, edge_low)
+        )
         if reversal_edge is not None:
-            np.negative(signs, out=side[2 * N:])
-            bound[2 * N:] = reversal_edge
+            np.negative(signs, out=side[2 * N :])
+            bound[2 * N :] = reversal_edge
 
-    def _nothing_to_damp(self, ebar_free: np.ndarray, iterations: int, solves: int
-                         ) -> QpSolution:
+    def _nothing_to_damp(self, ebar_free: np.ndarray, iterations: int, solves: int) -> QpSolution:
         zeros = self._zeros
-        return QpSolution(True, zeros, ebar_free, zeros, zeros, iterations, solves,
-                          "no damping possible", None, 0.0)
+        return QpSolution(
+            True,
+            zeros,
+            ebar_free,
+            zeros,
+            zeros,
+            iterations,
+            solves,
+            "no damping possible",
+            None,
+            0.0,
+        )
 
     def idle(self, x0: np.ndarray, w: np.ndarray | None) -> QpSolution:
         """The plan with no extra torque (nothing solved)."""
         zeros = self._zeros
-        return QpSolution(True, zeros, self.free_speeds(np.asarray(x0, dtype=float), w),
-                          zeros, zeros, 0, 0, "idle", None, 0.0)
+        return QpSolution(
+            True,
+            zeros,
+            self.free_speeds(np.asarray(x0, dtype=float), w),
+            zeros,
+            zeros,
+            0,
+            0,
+            "idle",
+            None,
+            0.0,
+        )
 
     def _pattern(self, ebar: np.ndarray, ebar_free: np.ndarray) -> np.ndarray:
         """Signs of ``ebar``, zero in the dead band and wherever ``v = 0`` would
@@ -533,9 +609,14 @@ class DamperTorqueQp:
         s[(np.abs(ebar) < self.speed_deadband) | (s * ebar_free < 0.0)] = 0.0
         return s
 
-    def _solve_active_set(self, q: np.ndarray, signs: np.ndarray, hint: np.ndarray | None,
-                          threshold: float, bound_scale: float
-                          ) -> tuple[np.ndarray, np.ndarray, float, str] | None:
+    def _solve_active_set(
+        self,
+        q: np.ndarray,
+        signs: np.ndarray,
+        hint: np.ndarray | None,
+        threshold: float,
+        bound_scale: float,
+    ) -> tuple[np.ndarray, np.ndarray, float, str] | None:
         """The optimum of the piece if one of three active sets is its own,
         else None: no extra torque (every sign-box row active), full level
         over the whole horizon (every realizability row active), or the rows
@@ -571,8 +652,13 @@ class DamperTorqueQp:
             return self._zeros, y, 0.0, "none"
         if np.count_nonzero(signs) == N:  # full level over the whole horizon
             solved = self._vertex(q, self._full_rows, self._full_t)
-            found = None if solved is None else self._certify(
-                q, solved[0], solved[1], self._full_rows, solved[2], tol_p, tol_d)
+            found = (
+                None
+                if solved is None
+                else self._certify(
+                    q, solved[0], solved[1], self._full_rows, solved[2], tol_p, tol_d
+                )
+            )
             if found is not None:
                 return *found, "full"
         if hint is None:
@@ -598,8 +684,9 @@ class DamperTorqueQp:
             active[violation > tol_p] = True
         return None
 
-    def _equality_qp(self, q: np.ndarray, rows: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    def _equality_qp(
+        self, q: np.ndarray, rows: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """Minimum of the QP with ``rows`` held at their bounds: (rows, in
         the order of the multipliers, x, H x + q, multipliers), or None
         (more rows than torques, or singular)."""
@@ -625,8 +712,9 @@ class DamperTorqueQp:
         x = sol[:N]
         return rows, x, self._H_dense @ x + q, sol[N:]
 
-    def _vertex(self, q: np.ndarray, rows: np.ndarray, At: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    def _vertex(
+        self, q: np.ndarray, rows: np.ndarray, At: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """A vertex's (x, H x + q, multipliers): ``At`` is the transpose of
         its active rows in period order (upper triangular, Fortran order)."""
         x, info = _trtrs(At, self._bound[rows], lower=0, trans=1)
@@ -638,9 +726,16 @@ class DamperTorqueQp:
             return None
         return x, g, lam
 
-    def _certify(self, q: np.ndarray, x: np.ndarray, g: np.ndarray, rows: np.ndarray,
-                 lam: np.ndarray, tol_p: float, tol_d: float
-                 ) -> tuple[np.ndarray, np.ndarray, float] | None:
+    def _certify(
+        self,
+        q: np.ndarray,
+        x: np.ndarray,
+        g: np.ndarray,
+        rows: np.ndarray,
+        lam: np.ndarray,
+        tol_p: float,
+        tol_d: float,
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
         """(x, y, objective) if ``x`` meets every row and the multipliers
         ``lam`` of the active ``rows`` have their bounds' signs; each test is
         False for NaN."""
@@ -658,8 +753,14 @@ class DamperTorqueQp:
             return self._solve_osqp(q, l, u, z, y)
         return self._solve_qpsolvers(q, l, u)
 
-    def _solve_compiled(self, x0: np.ndarray, w: np.ndarray | None, plan: np.ndarray | None,
-                        warm_y: np.ndarray | None, warm_start: bool) -> QpSolution:
+    def _solve_compiled(
+        self,
+        x0: np.ndarray,
+        w: np.ndarray | None,
+        plan: np.ndarray | None,
+        warm_y: np.ndarray | None,
+        warm_start: bool,
+    ) -> QpSolution:
         """:meth:`solve` with the daqp-direct backend: the same pieces and
         sign iterations, each step one compiled call
         (:mod:`~seacd_drake.controllers.mpc.kernels`).
@@ -686,18 +787,30 @@ class DamperTorqueQp:
         wf = self._k_empty if w is None else np.ascontiguousarray(w, dtype=float).ravel()
         pl = self._k_empty if plan is None else np.ascontiguousarray(plan, dtype=float)
         count, r, unit, bound_scale, damping_cost = kern.prepare(
-            x0, wf, pl, self._k_P0t, self._k_Pwt, self._k_Gdt, self._k_params, out, signs)
+            x0, wf, pl, self._k_P0t, self._k_Pwt, self._k_Gdt, self._k_params, out, signs
+        )
         if not count:  # nothing to damp over the horizon: v = 0 exactly
             return self._nothing_to_damp(out[:N].copy(), 0, 0)
-        ebar = out[N:2 * N]
+        ebar = out[N : 2 * N]
         total_iter = solves = guessed = 0
         best: QpSolution | None = None
         status = "not solved"
         prev_x = prev_lam = None
         for _ in range(self.settings.sign_iterations):
             zero, tol_p, tol_d, stale = kern.piece(
-                signs, ebar, out, r, unit, bound_scale, damping_cost, self._k_params, l, u, q,
-                self._daqp_lam)
+                signs,
+                ebar,
+                out,
+                r,
+                unit,
+                bound_scale,
+                damping_cost,
+                self._k_params,
+                l,
+                u,
+                q,
+                self._daqp_lam,
+            )
             ok = True
             if zero:
                 x, iters, obj, status = self._zeros, 1, 0.0, "solved (v = 0)"
@@ -709,14 +822,23 @@ class DamperTorqueQp:
                 if count == N:  # every sign nonzero: try full level over the horizon
                     x, lam = np.empty(N), np.empty(l.size)
                     if kern.full_level(signs, l, u, q, self._A_dense, self._H_dense, x, lam):
-                        obj = kern.certify(x, lam, q, l, u, self._A_dense, self._H_dense,
-                                           self._A_dense_t, tol_p, tol_d)
+                        obj = kern.certify(
+                            x,
+                            lam,
+                            q,
+                            l,
+                            u,
+                            self._A_dense,
+                            self._H_dense,
+                            self._A_dense_t,
+                            tol_p,
+                            tol_d,
+                        )
                     if obj == obj:
                         iters, status = 1, "solved (full level)"
                         guessed += 1
             if not obj == obj:
-                x, lam, flag, iters, obj = self._daqp_piece(q, tol_p, tol_d,
-                                                            warm_start, stale)
+                x, lam, flag, iters, obj = self._daqp_piece(q, tol_p, tol_d, warm_start, stale)
                 if obj == obj:
                     status = "solved (daqp)"
                     guessed += 1
@@ -732,31 +854,51 @@ class DamperTorqueQp:
                     iters += more
                     status = f"{status} (osqp: daqp exit {flag})"
             if self.recorded is not None:
-                self.recorded.append(RecordedQp(q.copy(), l.copy(), u.copy(), unit,
-                                                solves == 0, bool(ok), x.copy() if ok else None,
-                                                status))
+                self.recorded.append(
+                    RecordedQp(
+                        q.copy(),
+                        l.copy(),
+                        u.copy(),
+                        unit,
+                        solves == 0,
+                        bool(ok),
+                        x.copy() if ok else None,
+                        status,
+                    )
+                )
             total_iter += iters
             solves += 1
             if not ok:
                 break
             prev_x, prev_lam = x, lam
             v, ebar_v, levels, new_signs = (np.empty(N) for _ in range(4))
-            changed, count = kern.advance(x, unit, out, ebar, self._k_Gdt, signs,
-                                          self._k_params, v, ebar_v, levels, new_signs)
+            changed, count = kern.advance(
+                x, unit, out, ebar, self._k_Gdt, signs, self._k_params, v, ebar_v, levels, new_signs
+            )
             if best is None or obj < best.objective:
-                best = QpSolution(True, v, ebar_v, signs.copy(), levels, total_iter, solves,
-                                  status, lam * r, obj)
+                best = QpSolution(
+                    True, v, ebar_v, signs.copy(), levels, total_iter, solves, status, lam * r, obj
+                )
             if not changed or not count:  # same pattern, or v = 0 its only point
                 break
             signs, ebar = new_signs, ebar_v
         if best is None:
-            return QpSolution(False, np.zeros(N), out[:N].copy(), signs.copy(), np.zeros(N),
-                              total_iter, solves, status)
+            return QpSolution(
+                False,
+                np.zeros(N),
+                out[:N].copy(),
+                signs.copy(),
+                np.zeros(N),
+                total_iter,
+                solves,
+                status,
+            )
         best.iterations, best.solves, best.active_set_solves = total_iter, solves, guessed
         return best
 
-    def _daqp_piece(self, q: np.ndarray, tol_p: float, tol_d: float, warm: bool,
-                    stale: bool) -> tuple[np.ndarray, np.ndarray, int, int, float]:
+    def _daqp_piece(
+        self, q: np.ndarray, tol_p: float, tol_d: float, warm: bool, stale: bool
+    ) -> tuple[np.ndarray, np.ndarray, int, int, float]:
         """DAQP on the piece in ``_l``, ``_u``: (x, multipliers, exit flag,
         iterations, certified objective or NaN). From the last working set
         (``stale``: without its rows that lost their bound), and once more
@@ -770,8 +912,14 @@ class DamperTorqueQp:
                 model.update(f=q, bupper=u, blower=l, sense=sense)
             elif stale:  # keep the working set's rows that still have their bound
                 lam = self._daqp_lam
-                np.copyto(sense, np.where((lam > 0.0) & (u < OSQP_INFINITY), 1,
-                                          np.where((lam < 0.0) & (l > -OSQP_INFINITY), 3, 0)))
+                np.copyto(
+                    sense,
+                    np.where(
+                        (lam > 0.0) & (u < OSQP_INFINITY),
+                        1,
+                        np.where((lam < 0.0) & (l > -OSQP_INFINITY), 3, 0),
+                    ),
+                )
                 model.update(f=q, bupper=u, blower=l, sense=sense)
             else:
                 model.update(f=q, bupper=u, blower=l)
@@ -780,8 +928,9 @@ class DamperTorqueQp:
             self._daqp_lam = lam = info["lam"]
             obj = math.nan
             if flag in (1, 2):  # optimal, or within DAQP's soft tolerance
-                obj = self._kern.certify(x, lam, q, l, u, self._A_dense, self._H_dense,
-                                         self._A_dense_t, tol_p, tol_d)
+                obj = self._kern.certify(
+                    x, lam, q, l, u, self._A_dense, self._H_dense, self._A_dense_t, tol_p, tol_d
+                )
             if obj == obj or start == "empty":
                 return x, lam, flag, iters, obj
         raise AssertionError("unreachable")  # pragma: no cover
@@ -808,7 +957,8 @@ class DamperTorqueQp:
         # feasible: the command is clipped to the realizable range anyway.
         ok = bool(np.all(np.isfinite(x))) and (
             info.status_val in OSQP_OK_STATUSES
-            or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
+            or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL)
+        )
         return ok, x.copy(), solver.solution.y.copy(), int(info.iter), info.status, info.obj_val
 
     def _solve_qpsolvers(self, q, l, u):
@@ -857,10 +1007,10 @@ class DamperTorqueQp:
         N = self.N
         groups = y.size // N
         out = np.empty_like(y)
-        grid, shifted = y[:groups * N].reshape(groups, N), out[:groups * N].reshape(groups, N)
+        grid, shifted = y[: groups * N].reshape(groups, N), out[: groups * N].reshape(groups, N)
         shifted[:, :-1] = grid[:, 1:]
         shifted[:, -1] = grid[:, -1]
-        out[groups * N:] = y[groups * N:]
+        out[groups * N :] = y[groups * N :]
         return out
 
     @staticmethod

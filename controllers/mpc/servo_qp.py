@@ -112,14 +112,21 @@ class LeverWeights:
 class LeverQp:
     """Servo-limited lever plan over the hybrid test-bed model (module doc)."""
 
-    def __init__(self, model: TestbedPrediction, servo: ServoLag, horizon: int,
-                 weights: LeverWeights, settings: SolverSettings | None = None) -> None:
+    def __init__(
+        self,
+        model: TestbedPrediction,
+        servo: ServoLag,
+        horizon: int,
+        weights: LeverWeights,
+        settings: SolverSettings | None = None,
+    ) -> None:
         if horizon < 1:
             raise ValueError(f"horizon = {horizon} is out of range: accepted >= 1")
         if servo.delay_ticks >= horizon:
             raise ValueError(
                 f"horizon = {horizon} is out of range: accepted > the servo's delay of "
-                f"{servo.delay_ticks} periods")
+                f"{servo.delay_ticks} periods"
+            )
         self.model, self.servo, self.N = model, servo, int(horizon)
         self.weights = weights
         self.settings = settings or SolverSettings()
@@ -131,8 +138,9 @@ class LeverQp:
         if weights.terminal:
             A = model.passive_A()
             if max(abs(np.linalg.eigvals(A))) < 1.0 - 1e-12:
-                Q = (self._q_error * np.outer(_E_ROW, _E_ROW)
-                     + self._q_track * np.outer([1.0, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0]))
+                Q = self._q_error * np.outer(_E_ROW, _E_ROW) + self._q_track * np.outer(
+                    [1.0, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0]
+                )
                 P = solve_discrete_lyapunov(A.T, Q)
                 self._P_term = 0.5 * (P + P.T)
         # how c enters a slipping step, indexed [mode + 1]; the holding-torque
@@ -175,7 +183,7 @@ class LeverQp:
         self._lo, self._up = np.full(self._m, -OSQP_INFINITY), np.full(self._m, OSQP_INFINITY)
         self._lo[d:N], self._up[d:N] = 0.0, 1.0
         if math.isfinite(step):
-            self._lo[N:2 * N], self._up[N:2 * N] = -step, step
+            self._lo[N : 2 * N], self._up[N : 2 * N] = -step, step
 
     # ------------------------------------------------------------ solver
     def _pattern(self):
@@ -195,8 +203,7 @@ class LeverQp:
         upper = np.triu(np.ones((N, N)))
         P = sp.csc_matrix(upper)
         prow, pcol = np.nonzero(upper)
-        Pi = sp.csc_matrix((np.arange(prow.size, dtype=float) + 1.0, (prow, pcol)),
-                           shape=(N, N))
+        Pi = sp.csc_matrix((np.arange(prow.size, dtype=float) + 1.0, (prow, pcol)), shape=(N, N))
         pperm = Pi.data.astype(int) - 1
         self._P_rows, self._P_cols = prow[pperm], pcol[pperm]
         return P, dense
@@ -212,7 +219,11 @@ class LeverQp:
         m = dense.shape[0]
         self._osqp = osqp.OSQP()
         self._osqp.setup(
-            P=P, q=np.zeros(N), A=A, l=np.full(m, -OSQP_INFINITY), u=np.full(m, OSQP_INFINITY),
+            P=P,
+            q=np.zeros(N),
+            A=A,
+            l=np.full(m, -OSQP_INFINITY),
+            u=np.full(m, OSQP_INFINITY),
             **s.osqp_options(scaling=0),
         )
 
@@ -226,24 +237,38 @@ class LeverQp:
         self._daqp_ready = False
         #: the pipeline's levels are equalities (DAQP's sense 5: active, immutable)
         self._sense = np.zeros(self._m, dtype=np.int32)
-        self._sense[:self.servo.delay_ticks] = 5
+        self._sense[: self.servo.delay_ticks] = 5
 
     # ------------------------------------------------------------ pieces
     def feasible_plan(self, lever: float, queue: np.ndarray, plan: np.ndarray) -> np.ndarray:
         """``plan`` moved onto the servo's constraints: the pipeline's levels
         first, then each level within one rate step of the one before."""
         out = np.empty(self.N)
-        feasible_kernel(float(lever), np.asarray(queue, dtype=float),
-                        np.asarray(plan, dtype=float), self.servo.delay_ticks,
-                        float(self.servo.step), out)
+        feasible_kernel(
+            float(lever),
+            np.asarray(queue, dtype=float),
+            np.asarray(plan, dtype=float),
+            self.servo.delay_ticks,
+            float(self.servo.step),
+            out,
+        )
         return out
 
     def cost(self, roll: Rollout, levers: np.ndarray, refs: np.ndarray) -> float:
         """The objective of a rollout (module doc), deg²·s; ``refs``: the
         commanded arm angle at the N + 1 ticks of the horizon."""
-        return float(plan_cost(roll.x, np.asarray(levers, dtype=float),
-                               np.asarray(refs, dtype=float), self._q_error, self._q_track,
-                               self._P_term, self.model.dt, float(self.weights.damping)))
+        return float(
+            plan_cost(
+                roll.x,
+                np.asarray(levers, dtype=float),
+                np.asarray(refs, dtype=float),
+                self._q_error,
+                self._q_track,
+                self._P_term,
+                self.model.dt,
+                float(self.weights.damping),
+            )
+        )
 
     def _slope(self, lam: np.ndarray) -> np.ndarray:
         """d c / d lam of the linearization (tangent, or secant near 0)."""
@@ -252,8 +277,15 @@ class LeverQp:
         return out
 
     # ------------------------------------------------------------ one QP
-    def linearized(self, x0: np.ndarray, lever: float, queue: np.ndarray, refs: np.ndarray,
-                   first_duty: float | None, plan: np.ndarray | None = None):
+    def linearized(
+        self,
+        x0: np.ndarray,
+        lever: float,
+        queue: np.ndarray,
+        refs: np.ndarray,
+        first_duty: float | None,
+        plan: np.ndarray | None = None,
+    ):
         """The first QP of :meth:`solve` (dense ``H``, ``q``, ``A``, ``l``,
         ``u``: minimize ``z'Hz/2 + q'z`` subject to ``l <= Az <= u``; copies)
         and the plan it is linearized at: for cross-checks of the solvers."""
@@ -267,11 +299,35 @@ class LeverQp:
         m, N, d = self.model, self.N, self.servo.delay_ticks
         lo, up = self._lo, self._up
         linearize_kernel(
-            roll.modes, roll.duty_fixed, roll.hold, roll.force, roll.x, refs, lam,
-            self._slope(lam), m.transitions, self._force_cols, self._hold_rows, self._P_term,
-            self._q_error, self._q_track, m.dt, float(self.weights.damping), m.static,
-            m.grip_margin, REGULARIZATION, self._G, self._Ge, self._Gt, self._H, self._q,
-            self._A[2 * N:], lo[2 * N:], up[2 * N:], OSQP_INFINITY)
+            roll.modes,
+            roll.duty_fixed,
+            roll.hold,
+            roll.force,
+            roll.x,
+            refs,
+            lam,
+            self._slope(lam),
+            m.transitions,
+            self._force_cols,
+            self._hold_rows,
+            self._P_term,
+            self._q_error,
+            self._q_track,
+            m.dt,
+            float(self.weights.damping),
+            m.static,
+            m.grip_margin,
+            REGULARIZATION,
+            self._G,
+            self._Ge,
+            self._Gt,
+            self._H,
+            self._q,
+            self._A[2 * N :],
+            lo[2 * N :],
+            up[2 * N :],
+            OSQP_INFINITY,
+        )
         lo[:d] = up[:d] = lam[:d]  # the servo's pipeline
         step = self.servo.step
         if math.isfinite(step):
@@ -327,20 +383,33 @@ class LeverQp:
 
     def _solve_osqp(self, H, q, A, lo, up, warm):
         solver = self._osqp
-        solver.update(Px=H[self._P_rows, self._P_cols], Ax=A[self._A_rows, self._A_cols],
-                      q=q, l=lo, u=up)
+        solver.update(
+            Px=H[self._P_rows, self._P_cols], Ax=A[self._A_rows, self._A_cols], q=q, l=lo, u=up
+        )
         solver.warm_start(x=warm)
         result = solver.solve(raise_error=False)
         info = result.info
         x = result.x
-        ok = x is not None and bool(np.all(np.isfinite(x))) and (
-            info.status_val in OSQP_OK_STATUSES
-            or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL))
+        ok = (
+            x is not None
+            and bool(np.all(np.isfinite(x)))
+            and (
+                info.status_val in OSQP_OK_STATUSES
+                or (info.status_val == OSQP_MAX_ITER and info.prim_res <= ACCEPT_RESIDUAL)
+            )
+        )
         return ok, (None if x is None else np.array(x)), int(info.iter), info.status
 
     # ------------------------------------------------------------ the plan
-    def solve(self, x0: np.ndarray, lever: float, queue: np.ndarray, refs: np.ndarray,
-              first_duty: float | None, plan: np.ndarray | None = None) -> QpSolution:
+    def solve(
+        self,
+        x0: np.ndarray,
+        lever: float,
+        queue: np.ndarray,
+        refs: np.ndarray,
+        first_duty: float | None,
+        plan: np.ndarray | None = None,
+    ) -> QpSolution:
         """The lever plan from the estimated state ``x0``, the current lever
         level, the servo's pipeline ``queue`` and the reference per period.
 
@@ -366,24 +435,50 @@ class LeverQp:
             cost = self.cost(new_roll, new, refs)
             if cost < best_cost:
                 best_lam, best_roll, best_cost = new, new_roll, cost
-            converged = (np.max(np.abs(new - lam)) < CONVERGED
-                         and np.array_equal(new_roll.modes, roll.modes))
+            converged = np.max(np.abs(new - lam)) < CONVERGED and np.array_equal(
+                new_roll.modes, roll.modes
+            )
             lam, roll = new, new_roll
             if converged:
                 break
         torque = self._torques(best_roll)
         edot = best_roll.x[1:, 1] - best_roll.x[1:, 3]
-        return QpSolution(solved, torque, edot, best_roll.modes.astype(float), best_lam,
-                          iterations, solves, status, None, best_cost)
+        return QpSolution(
+            solved,
+            torque,
+            edot,
+            best_roll.modes.astype(float),
+            best_lam,
+            iterations,
+            solves,
+            status,
+            None,
+            best_cost,
+        )
 
-    def idle(self, x0: np.ndarray, lever: float, queue: np.ndarray, refs: np.ndarray,
-             first_duty: float | None) -> QpSolution:
+    def idle(
+        self,
+        x0: np.ndarray,
+        lever: float,
+        queue: np.ndarray,
+        refs: np.ndarray,
+        first_duty: float | None,
+    ) -> QpSolution:
         """The plan that releases as fast as the servo can (nothing solved)."""
         lam = self.feasible_plan(lever, queue, np.zeros(self.N))
         roll = self.model.rollout(x0, lam, refs[:-1], first_duty)
-        return QpSolution(True, self._torques(roll), roll.x[1:, 1] - roll.x[1:, 3],
-                          roll.modes.astype(float), lam, 0, 0, "idle", None,
-                          self.cost(roll, lam, refs))
+        return QpSolution(
+            True,
+            self._torques(roll),
+            roll.x[1:, 1] - roll.x[1:, 3],
+            roll.modes.astype(float),
+            lam,
+            0,
+            0,
+            "idle",
+            None,
+            self.cost(roll, lam, refs),
+        )
 
     def _torques(self, roll: Rollout) -> np.ndarray:
         slipping = roll.modes != STUCK

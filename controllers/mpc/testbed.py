@@ -67,19 +67,25 @@ ARM_DISTURBANCE = 0.02
 MOTOR_DISTURBANCE = 0.2
 
 
-def observer_gain(model: TestbedPrediction, arm_line: float, motor_line: float,
-                  slack: float, noise: float) -> np.ndarray:
+def observer_gain(
+    model: TestbedPrediction, arm_line: float, motor_line: float, slack: float, noise: float
+) -> np.ndarray:
     """Steady-state Kalman gain (4 x 2) of the open-caliper model for readings
     ``[arm, motor]`` (rad): quantization, free play and encoder noise."""
     A = model.slip_A
     C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
     # a torque held over the period on the arm / on the motor side
     dt = model.dt
-    G = np.array([[0.5 * dt**2 / model.Jl, 0.0], [dt / model.Jl, 0.0],
-                  [0.0, 0.5 * dt**2 / model.Jm], [0.0, dt / model.Jm]])
+    G = np.array(
+        [
+            [0.5 * dt**2 / model.Jl, 0.0],
+            [dt / model.Jl, 0.0],
+            [0.0, 0.5 * dt**2 / model.Jm],
+            [0.0, dt / model.Jm],
+        ]
+    )
     Q = G @ np.diag([ARM_DISTURBANCE**2, MOTOR_DISTURBANCE**2]) @ G.T
-    R = np.diag([arm_line**2 / 12.0 + noise**2,
-                 motor_line**2 / 12.0 + slack**2 / 12.0 + noise**2])
+    R = np.diag([arm_line**2 / 12.0 + noise**2, motor_line**2 / 12.0 + slack**2 / 12.0 + noise**2])
     P = solve_discrete_are(A.T, C.T, Q, R)
     return P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
 
@@ -87,10 +93,19 @@ def observer_gain(model: TestbedPrediction, arm_line: float, motor_line: float,
 class TestbedMpcController(LeafSystem):
     """Delay-aware lever MPC on the test bed (see module doc)."""
 
-    def __init__(self, model: TestbedPrediction, qp: LeverQp, gain: np.ndarray,
-                 pid: DiscretePid, motion: PiecewiseLinearMotion, preview: bool,
-                 command_high: float, window: EffortWindow, fallback: FallbackLaw,
-                 threshold: float) -> None:
+    def __init__(
+        self,
+        model: TestbedPrediction,
+        qp: LeverQp,
+        gain: np.ndarray,
+        pid: DiscretePid,
+        motion: PiecewiseLinearMotion,
+        preview: bool,
+        command_high: float,
+        window: EffortWindow,
+        fallback: FallbackLaw,
+        threshold: float,
+    ) -> None:
         super().__init__()
         self._model, self._qp, self._gain, self._pid = model, qp, gain, pid
         self._servo = qp.servo
@@ -113,9 +128,11 @@ class TestbedMpcController(LeafSystem):
         #: fallback: [sign of the last counted side, window end]
         self._fallback_index = self.DeclareDiscreteState([0.0, -math.inf])
         self._damper_command_port = self.DeclareStateOutputPort(
-            "damper_command", self._command_index)
+            "damper_command", self._command_index
+        )
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=self._dt, offset_sec=0.0, update=self._on_tick)
+            period_sec=self._dt, offset_sec=0.0, update=self._on_tick
+        )
         self.DeclareInitializationPublishEvent(self._on_initialize)
         self._stats = SolveStatistics()
 
@@ -148,8 +165,9 @@ class TestbedMpcController(LeafSystem):
         grid = t + self._dt * np.arange(self._N + 1)
         return np.interp(grid, self._times, self._angles)
 
-    def _observe(self, context: Context, state: State, t: float, reference: float,
-                 arm: float, motor: float) -> tuple[np.ndarray, float]:
+    def _observe(
+        self, context: Context, state: State, t: float, reference: float, arm: float, motor: float
+    ) -> tuple[np.ndarray, float]:
         """Advance the observer and the PID replica (``reference``: the
         commanded arm angle now): (x0 for the plan, duty now)."""
         memory = context.get_discrete_state(self._observer_index).value()
@@ -168,14 +186,21 @@ class TestbedMpcController(LeafSystem):
         new_integral, duty = self._pid.step(error, integral, previous, memory[7])
         x0 = np.concatenate([z, [integral, previous]])
         state.get_mutable_discrete_state(self._observer_index).SetFromVector(
-            np.concatenate([[1.0], z, [new_integral, error, duty]]))
+            np.concatenate([[1.0], z, [new_integral, error, duty]])
+        )
         return x0, duty
 
     def _fallback_level(self, context: Context, state: State, t: float, e: float) -> float:
         side, window_end = context.get_discrete_state(self._fallback_index).value()
-        side, window_end = advance_sampled_window(side, window_end, e, t, self._threshold,
-                                                  self._fallback.arm_time,
-                                                  self._fallback.hold_window)
+        side, window_end = advance_sampled_window(
+            side,
+            window_end,
+            e,
+            t,
+            self._threshold,
+            self._fallback.arm_time,
+            self._fallback.hold_window,
+        )
         state.get_mutable_discrete_state(self._fallback_index).SetFromVector([side, window_end])
         return 1.0 if t < window_end else 0.0
 
@@ -206,8 +231,7 @@ class TestbedMpcController(LeafSystem):
             level = fallback_level
             self._stats.fallbacks += 1
             next_plan = np.full(self._N, level)
-        level, spent = self._window.spend(min(max(level, 0.0), 1.0), spent, fraction,
-                                          self._dt)
+        level, spent = self._window.spend(min(max(level, 0.0), 1.0), spent, fraction, self._dt)
         state.get_mutable_discrete_state(self._spent_index).SetAtIndex(0, spent)
         state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, level * self._high)
         state.get_mutable_discrete_state(self._plan_index).SetFromVector(next_plan)
@@ -215,12 +239,15 @@ class TestbedMpcController(LeafSystem):
         targets = np.concatenate([queue, [level]])
         lever_next = float(self._servo.follow(lever, targets[:1])[0])
         state.get_mutable_discrete_state(self._servo_index).SetFromVector(
-            np.concatenate([[lever_next], targets[1:]]))
-        self._stats.record(solution, (time.perf_counter() - start) * 1e6,
-                           (time.process_time() - cpu_start) * 1e6)
+            np.concatenate([[lever_next], targets[1:]])
+        )
+        self._stats.record(
+            solution, (time.perf_counter() - start) * 1e6, (time.process_time() - cpu_start) * 1e6
+        )
 
 
 # ---------------------------------------------------------------- factory
+
 
 def _servo_model(scenario: Scenario) -> Any:
     """The scenario the servo-lag model is read from: the scenario itself, or
@@ -229,8 +256,11 @@ def _servo_model(scenario: Scenario) -> Any:
     if scenario.mpc.servo_model == "actual":
         return scenario
     sheet = {f.name: f.default for f in dc.fields(type(scenario.servo))}
-    servo = dc.replace(scenario.servo, servo_travel_time=sheet["servo_travel_time"],
-                       servo_dead_time=sheet["servo_dead_time"])
+    servo = dc.replace(
+        scenario.servo,
+        servo_travel_time=sheet["servo_travel_time"],
+        servo_dead_time=sheet["servo_dead_time"],
+    )
     return dc.replace(scenario, servo=servo)
 
 
@@ -242,30 +272,49 @@ def make_testbed_mpc(setup: StrategySetup) -> TestbedMpcController:
     if abs(config.mpc_period - period) > 1e-12:
         raise ValueError(
             f"mpc_period = {config.mpc_period:g} is out of range: accepted the test bed's "
-            f"control_period = {period:g} s (the MPC runs on the bench's clock)")
+            f"control_period = {period:g} s (the MPC runs on the bench's clock)"
+        )
     if config.terminal_cost == "locked":
-        raise ValueError("terminal_cost = 'locked' is not accepted on the test bed: accepted "
-                         "best-constant, passive (both: the open caliper's cost-to-go), none")
-    model = TestbedPrediction(scenario, period, Jl=config.model_inertia(scenario.Jl),
-                              k=config.model_stiffness(scenario.k),
-                              kick_margin=config.kick_margin)
+        raise ValueError(
+            "terminal_cost = 'locked' is not accepted on the test bed: accepted "
+            "best-constant, passive (both: the open caliper's cost-to-go), none"
+        )
+    model = TestbedPrediction(
+        scenario,
+        period,
+        Jl=config.model_inertia(scenario.Jl),
+        k=config.model_stiffness(scenario.k),
+        kick_margin=config.kick_margin,
+    )
     servo = ServoLag.instant()
     if config.servo_aware:
         servo = ServoLag.of_scenario(_servo_model(scenario), period)
     qp = LeverQp(
-        model, servo, config.horizon,
-        LeverWeights(error=config.error_weight, tracking=config.tracking_weight,
-                     damping=config.damping_weight,
-                     terminal=config.terminal_cost != "none"),
-        SolverSettings(backend=config.qp_solver, max_iter=config.max_iter,
-                       tolerance=config.qp_tolerance, time_limit=config.solve_time_limit,
-                       sign_iterations=config.sign_iterations),
+        model,
+        servo,
+        config.horizon,
+        LeverWeights(
+            error=config.error_weight,
+            tracking=config.tracking_weight,
+            damping=config.damping_weight,
+            terminal=config.terminal_cost != "none",
+        ),
+        SolverSettings(
+            backend=config.qp_solver,
+            max_iter=config.max_iter,
+            tolerance=config.qp_tolerance,
+            time_limit=config.solve_time_limit,
+            sign_iterations=config.sign_iterations,
+        ),
     )
     enc = scenario.encoders
-    gain = observer_gain(model, math.radians(enc.arm_encoder_deg),
-                         math.radians(enc.motor_encoder_deg),
-                         math.radians(scenario.slack.slack_deg),
-                         math.radians(enc.encoder_noise_deg))
+    gain = observer_gain(
+        model,
+        math.radians(enc.arm_encoder_deg),
+        math.radians(enc.motor_encoder_deg),
+        math.radians(scenario.slack.slack_deg),
+        math.radians(enc.encoder_noise_deg),
+    )
     pid = DiscretePid.of_config(scenario.pid)  # the replica of the bench's PID
     budget = config.effort_budget if config.effort_budget > 0 else math.inf
     window = EffortWindow(setup.move_start, scenario.simulation.metrics_window, budget)
@@ -273,8 +322,17 @@ def make_testbed_mpc(setup: StrategySetup) -> TestbedMpcController:
     fallback = FallbackLaw(p.hold_window, setup.move_start + p.arm_delay)
     qp = wrap_qp_faults(qp, scenario.faults)
     return TestbedMpcController(
-        model, qp, gain, pid, setup.motion, config.preview, setup.command_high, window,
-        fallback, math.radians(p.crossing_hysteresis_deg))
+        model,
+        qp,
+        gain,
+        pid,
+        setup.motion,
+        config.preview,
+        setup.command_high,
+        window,
+        fallback,
+        math.radians(p.crossing_hysteresis_deg),
+    )
 
 
 def make_mpc_strategy(setup: StrategySetup) -> LeafSystem:

@@ -29,10 +29,36 @@ _STUCK = 0
 
 
 @njit(cache=True)
-def rollout_kernel(x0, levers, refs, first_duty, has_first_duty, trans, r_cols, d_cols,
-                   t_col, duty_x, duty_of_r, duty_limit, exponent, hold_z, hold_of_duty,
-                   static, grip_margin, kinetic, edot_end, edot_duty, edot_tau, stuck_speed,
-                   xs, modes, fixed, duties, holds, forces):
+def rollout_kernel(
+    x0,
+    levers,
+    refs,
+    first_duty,
+    has_first_duty,
+    trans,
+    r_cols,
+    d_cols,
+    t_col,
+    duty_x,
+    duty_of_r,
+    duty_limit,
+    exponent,
+    hold_z,
+    hold_of_duty,
+    static,
+    grip_margin,
+    kinetic,
+    edot_end,
+    edot_duty,
+    edot_tau,
+    stuck_speed,
+    xs,
+    modes,
+    fixed,
+    duties,
+    holds,
+    forces,
+):
     """The hybrid model over ``len(levers)`` periods, into ``xs`` (N + 1, 6),
     ``modes``, ``fixed``, ``duties``, ``holds``, ``forces`` (N each)."""
     n = levers.shape[0]
@@ -50,19 +76,29 @@ def rollout_kernel(x0, levers, refs, first_duty, has_first_duty, trans, r_cols, 
                 duty = math.copysign(duty_limit, duty)
                 fx = True
         lever = min(max(levers[i], 0.0), 1.0)
-        c = lever ** exponent
+        c = lever**exponent
         edot = x1_ - x3_
-        hold = (hold_z[0] * x0_ + hold_z[1] * x1_ + hold_z[2] * x2_ + hold_z[3] * x3_
-                + hold_of_duty * duty)
+        hold = (
+            hold_z[0] * x0_
+            + hold_z[1] * x1_
+            + hold_z[2] * x2_
+            + hold_z[3] * x3_
+            + hold_of_duty * duty
+        )
         holdable = abs(hold) <= static * c - grip_margin
         if abs(edot) <= stuck_speed and holdable:
             mode = _STUCK
         else:
             mode = 1 if (edot > 0 or (edot == 0 and hold > 0)) else -1
             if c > 0.0 and holdable:
-                ahead = (edot_end[0] * x0_ + edot_end[1] * x1_ + edot_end[2] * x2_
-                         + edot_end[3] * x3_ + edot_duty * duty
-                         + edot_tau * (mode * kinetic * c))
+                ahead = (
+                    edot_end[0] * x0_
+                    + edot_end[1] * x1_
+                    + edot_end[2] * x2_
+                    + edot_end[3] * x3_
+                    + edot_duty * duty
+                    + edot_tau * (mode * kinetic * c)
+                )
                 if ahead * mode < 0.0:
                     mode = _STUCK
         m, f = mode + 1, 1 if fx else 0
@@ -143,9 +179,36 @@ def plan_cost(xs, levers, refs, q_error, q_track, P_term, dt, damping):
 
 
 @njit(cache=True)
-def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, force_cols,
-                     hold_rows, P_term, q_error, q_track, dt, damping, static, grip_margin,
-                     regularization, G, Ge, Gt, H, q, rows, lo_m, up_m, infinity):
+def linearize_kernel(
+    modes,
+    fixed,
+    holds,
+    forces,
+    xs,
+    refs,
+    lam,
+    slope,
+    trans,
+    force_cols,
+    hold_rows,
+    P_term,
+    q_error,
+    q_track,
+    dt,
+    damping,
+    static,
+    grip_margin,
+    regularization,
+    G,
+    Ge,
+    Gt,
+    H,
+    q,
+    rows,
+    lo_m,
+    up_m,
+    infinity,
+):
     """One QP linearized along a rollout (``LeverQp._qp``), into the caller's
     buffers: ``G`` (N + 1, 6, N) the sensitivities d x[k] / d lam, ``Ge`` and
     ``Gt`` (N, N) those of the error and of the arm angle, ``H`` (N, N) and
@@ -164,8 +227,7 @@ def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, f
             a0, a1, a2, a3, a4, a5 = A[i, 0], A[i, 1], A[i, 2], A[i, 3], A[i, 4], A[i, 5]
             out = G[k + 1, i]
             for j in range(k):  # contiguous in j: vectorized
-                out[j] = (a0 * g0[j] + a1 * g1[j] + a2 * g2[j] + a3 * g3[j] + a4 * g4[j]
-                          + a5 * g5[j])
+                out[j] = a0 * g0[j] + a1 * g1[j] + a2 * g2[j] + a3 * g3[j] + a4 * g4[j] + a5 * g5[j]
             G[k + 1, i, k] = 0.0
             for j in range(k + 1, n):
                 G[k + 1, i, j] = 0.0
@@ -210,9 +272,14 @@ def linearize_kernel(modes, fixed, holds, forces, xs, refs, lam, slope, trans, f
         if mode == _STUCK:
             hr = hold_rows[1 if fixed[k] else 0]
             for j in range(n):
-                rows[k, j] = sign * (hr[0] * G[k, 0, j] + hr[1] * G[k, 1, j] + hr[2] * G[k, 2, j]
-                                     + hr[3] * G[k, 3, j] + hr[4] * G[k, 4, j]
-                                     + hr[5] * G[k, 5, j])
+                rows[k, j] = sign * (
+                    hr[0] * G[k, 0, j]
+                    + hr[1] * G[k, 1, j]
+                    + hr[2] * G[k, 2, j]
+                    + hr[3] * G[k, 3, j]
+                    + hr[4] * G[k, 4, j]
+                    + hr[5] * G[k, 5, j]
+                )
             rows[k, k] -= static * slope[k]
         else:
             for j in range(n):

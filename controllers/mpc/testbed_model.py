@@ -103,8 +103,14 @@ class TestbedPrediction:
 
     num_states = 6
 
-    def __init__(self, scenario: Scenario, period: float, Jl: float | None = None,
-                 k: float | None = None, kick_margin: bool = False) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        period: float,
+        Jl: float | None = None,
+        k: float | None = None,
+        kick_margin: bool = False,
+    ) -> None:
         """The model of ``scenario``'s test bed; ``Jl`` and ``k`` given: the
         prediction's own arm inertia and spring rate (a controller designed
         for a nominal joint), else the scenario's. ``kick_margin``: a stuck
@@ -130,20 +136,26 @@ class TestbedPrediction:
         self.duty_of_x = np.array([-DEG * kE, 0.0, 0.0, 0.0, pid.ki, -pid.kd / T])
         self.duty_of_r = DEG * kE
         # slipping: z = [thl, wl, thm, wm], inputs [duty, tau]
-        Ac = np.array([[0.0, 1.0, 0.0, 0.0],
-                       [-k / Jl, -bl / Jl, k / Jl, 0.0],
-                       [0.0, 0.0, 0.0, 1.0],
-                       [k / Jm, 0.0, -k / Jm, -bm / Jm]])
+        Ac = np.array(
+            [
+                [0.0, 1.0, 0.0, 0.0],
+                [-k / Jl, -bl / Jl, k / Jl, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [k / Jm, 0.0, -k / Jm, -bm / Jm],
+            ]
+        )
         Bc = np.array([[0.0, 0.0], [0.0, -1.0 / Jl], [0.0, 0.0], [stall / Jm, 1.0 / Jm]])
         Az, Bz = zero_order_hold(Ac, Bc, T)
         self.slip_A, self.slip_duty, self.slip_tau = Az, Bz[:, 0], Bz[:, 1]
         # stuck: one body at the momentum-weighted speed, e frozen
         J, b = Jl + Jm, bl + bm
-        A2, B2 = zero_order_hold(np.array([[0.0, 1.0], [0.0, -b / J]]),
-                                 np.array([[0.0], [stall / J]]), T)
+        A2, B2 = zero_order_hold(
+            np.array([[0.0, 1.0], [0.0, -b / J]]), np.array([[0.0], [stall / J]]), T
+        )
         mean = np.array([0.0, Jl / J, 0.0, Jm / J])  # z -> common speed
-        self.stuck_A = (np.diag([1.0, 0.0, 1.0, 0.0])
-                        + np.outer([A2[0, 1], A2[1, 1], A2[0, 1], A2[1, 1]], mean))
+        self.stuck_A = np.diag([1.0, 0.0, 1.0, 0.0]) + np.outer(
+            [A2[0, 1], A2[1, 1], A2[0, 1], A2[1, 1]], mean
+        )
         self.stuck_duty = np.array([B2[0, 0], B2[1, 0], B2[0, 0], B2[1, 0]])
         # torque that holds a stuck pair: Jl*dw = -k*e - bl*w - tau, dw of the one body
         w_row = mean * (-bl + Jl * b / J)
@@ -173,17 +185,32 @@ class TestbedPrediction:
             duty_col, r_col = self._duty_columns[key]
             d_col = np.zeros(6)
             d_col[:4] = duty_col
-            self._fast[key] = (tuple(tuple(float(v) for v in row) for row in A),
-                               (tuple(r_col), tuple(d_col), tuple(t_col)))
+            self._fast[key] = (
+                tuple(tuple(float(v) for v in row) for row in A),
+                (tuple(r_col), tuple(d_col), tuple(t_col)),
+            )
             index = (key[0] + 1, int(key[1]))
             trans[index], r_cols[index], d_cols[index] = A, r_col, d_col
         self.transitions = trans
         self._kernel_model = (
-            trans, r_cols, d_cols, t_col, np.array(self.duty_of_x), float(self.duty_of_r),
-            float(self.duty_limit), float(self.exponent), np.array(self.hold_of_z),
-            float(self.hold_of_duty), float(self.static), float(self.grip_margin),
-            float(self.kinetic), np.array(self._edot_row), self._edot_duty, self._edot_tau,
-            STUCK_SPEED)
+            trans,
+            r_cols,
+            d_cols,
+            t_col,
+            np.array(self.duty_of_x),
+            float(self.duty_of_r),
+            float(self.duty_limit),
+            float(self.exponent),
+            np.array(self.hold_of_z),
+            float(self.hold_of_duty),
+            float(self.static),
+            float(self.grip_margin),
+            float(self.kinetic),
+            np.array(self._edot_row),
+            self._edot_duty,
+            self._edot_tau,
+            STUCK_SPEED,
+        )
 
     # ------------------------------------------------------------ pieces
     def force_fraction(self, lever: np.ndarray | float):
@@ -254,7 +281,7 @@ class TestbedPrediction:
             if abs(duty) > self.duty_limit:
                 duty, fixed = math.copysign(self.duty_limit, duty), True
         lever = min(max(float(lever), 0.0), 1.0)
-        c = lever ** self.exponent
+        c = lever**self.exponent
         edot = x1 - x3
         h = self._hold_z
         hold = h[0] * x0 + h[1] * x1 + h[2] * x2 + h[3] * x3 + self.hold_of_duty * duty
@@ -265,8 +292,14 @@ class TestbedPrediction:
             mode = SLIP_POSITIVE if (edot > 0 or (edot == 0 and hold > 0)) else SLIP_NEGATIVE
             if c > 0.0 and holdable:
                 e = self._edot_end
-                ahead = (e[0] * x0 + e[1] * x1 + e[2] * x2 + e[3] * x3 + self._edot_duty * duty
-                         + self._edot_tau * (mode * self.kinetic * c))
+                ahead = (
+                    e[0] * x0
+                    + e[1] * x1
+                    + e[2] * x2
+                    + e[3] * x3
+                    + self._edot_duty * duty
+                    + self._edot_tau * (mode * self.kinetic * c)
+                )
                 if ahead * mode < 0.0:
                     mode = STUCK  # friction stops the relative motion inside the step
         rows, (r_col, d_col, t_col) = self._fast[(mode, fixed)]
@@ -284,23 +317,40 @@ class TestbedPrediction:
             out.append(v)
         return out, mode, fixed, duty, (hold if mode == STUCK else 0.0), c
 
-    def rollout(self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray,
-                first_duty: float | None = None) -> Rollout:
+    def rollout(
+        self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray, first_duty: float | None = None
+    ) -> Rollout:
         """The hybrid model over ``len(levers)`` periods (references per
         period): :meth:`step` repeated, compiled
         (:func:`~seacd_drake.controllers.mpc.testbed_kernels.rollout_kernel`)."""
         N = len(levers)
-        roll = Rollout(np.empty((N + 1, 6)), np.empty(N, dtype=np.int64),
-                       np.empty(N, dtype=np.bool_), np.empty(N), np.empty(N), np.empty(N))
-        rollout_kernel(np.asarray(x0, dtype=float), np.asarray(levers, dtype=float),
-                       np.asarray(refs, dtype=float),
-                       0.0 if first_duty is None else float(first_duty),
-                       first_duty is not None, *self._kernel_model,
-                       roll.x, roll.modes, roll.duty_fixed, roll.duty, roll.hold, roll.force)
+        roll = Rollout(
+            np.empty((N + 1, 6)),
+            np.empty(N, dtype=np.int64),
+            np.empty(N, dtype=np.bool_),
+            np.empty(N),
+            np.empty(N),
+            np.empty(N),
+        )
+        rollout_kernel(
+            np.asarray(x0, dtype=float),
+            np.asarray(levers, dtype=float),
+            np.asarray(refs, dtype=float),
+            0.0 if first_duty is None else float(first_duty),
+            first_duty is not None,
+            *self._kernel_model,
+            roll.x,
+            roll.modes,
+            roll.duty_fixed,
+            roll.duty,
+            roll.hold,
+            roll.force,
+        )
         return roll
 
-    def rollout_by_steps(self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray,
-                         first_duty: float | None = None) -> Rollout:
+    def rollout_by_steps(
+        self, x0: np.ndarray, levers: np.ndarray, refs: np.ndarray, first_duty: float | None = None
+    ) -> Rollout:
         """:meth:`rollout` as a Python loop over :meth:`step`: the readable
         reference the compiled rollout is tested against."""
         N = len(levers)
@@ -308,17 +358,23 @@ class TestbedPrediction:
         modes, fixed, duty, hold, force = [], [], [], [], []
         x = xs[0]
         for i in range(N):
-            x, mode, fx, dt_, hd, c = self.step(x, levers[i], refs[i],
-                                                first_duty if i == 0 else None)
+            x, mode, fx, dt_, hd, c = self.step(
+                x, levers[i], refs[i], first_duty if i == 0 else None
+            )
             xs.append(x)
             modes.append(mode)
             fixed.append(fx)
             duty.append(dt_)
             hold.append(hd)
             force.append(c)
-        return Rollout(np.array(xs), np.array(modes, dtype=np.int64),
-                       np.array(fixed, dtype=bool), np.array(duty), np.array(hold),
-                       np.array(force))
+        return Rollout(
+            np.array(xs),
+            np.array(modes, dtype=np.int64),
+            np.array(fixed, dtype=bool),
+            np.array(duty),
+            np.array(hold),
+            np.array(force),
+        )
 
     def passive_A(self) -> np.ndarray:
         """``A`` of the open caliper with an unsaturated PID (the terminal

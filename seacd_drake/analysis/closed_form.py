@@ -85,9 +85,7 @@ class ExactSolution:
     def augmented(self, wm: float, b: float) -> np.ndarray:
         """``M`` with ``d/dt [e, wl, 1] = M [e, wl, 1]``."""
         Jl, k = self.Jl, self.k
-        return np.array([[0.0, 1.0, -wm],
-                         [-k / Jl, -b / Jl, b * wm / Jl],
-                         [0.0, 0.0, 0.0]])
+        return np.array([[0.0, 1.0, -wm], [-k / Jl, -b / Jl, b * wm / Jl], [0.0, 0.0, 0.0]])
 
     def propagate(self, x0: np.ndarray, wm: float, b: float, tau: float) -> np.ndarray:
         """Exact state after ``tau`` seconds (``expm`` of the augmented matrix)."""
@@ -119,8 +117,7 @@ class ExactSolution:
     def state(self, t) -> np.ndarray:
         """Exact ``[e, wl]`` at each time of ``t`` (shape ``(n, 2)``)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0,
-                      len(self.segments) - 1)
+        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0, len(self.segments) - 1)
         out = np.empty((t.size, 2))
         for i in np.unique(idx):
             mask = idx == i
@@ -136,8 +133,7 @@ class ExactSolution:
     def inputs(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Motor velocity and damper coefficient in force at each time."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0,
-                      len(self.segments) - 1)
+        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0, len(self.segments) - 1)
         wm = np.array([s.wm for s in self.segments])[idx]
         b = np.array([s.b for s in self.segments])[idx]
         return wm, b
@@ -147,8 +143,7 @@ class ExactSolution:
         return self.wl(t) - wm
 
     # ---------------------------------------------------------- integrals
-    def integrate(self, func: Callable, t_from: float, t_to: float,
-                  chunk: float = 0.05) -> float:
+    def integrate(self, func: Callable, t_from: float, t_to: float, chunk: float = 0.05) -> float:
         """``∫ func(t, e, wl, wm, b) dt`` by adaptive quadrature, split at
         every segment boundary (where the integrand may jump) and in chunks."""
         total = 0.0
@@ -179,16 +174,14 @@ class ExactSolution:
     def motor_work(self, t_from: float, t_to: float) -> float:
         """Work the prescribed motor does, ``∫ -(k e + b edot) wm dt``, J."""
         k = self.k
-        return self.integrate(lambda t, e, wl, wm, b: -(k * e + b * (wl - wm)) * wm,
-                              t_from, t_to)
+        return self.integrate(lambda t, e, wl, wm, b: -(k * e + b * (wl - wm)) * wm, t_from, t_to)
 
     def stored(self, t) -> np.ndarray:
         """Arm kinetic plus spring energy, J."""
         x = self.state(t)
         return 0.5 * self.Jl * x[:, 1] ** 2 + 0.5 * self.k * x[:, 0] ** 2
 
-    def ambiguous_rearm_time(self, threshold: float, sampling: float,
-                             t_from: float = 0.0) -> float:
+    def ambiguous_rearm_time(self, threshold: float, sampling: float, t_from: float = 0.0) -> float:
         """First time the hysteresis is too close to call, or ``inf``.
 
         :mod:`seacd_drake.systems.crossings` re-arms at the first *step start* with
@@ -217,8 +210,9 @@ class ExactSolution:
         return None
 
 
-def _first_root(f_grid: np.ndarray, is_event: Callable, f: Callable,
-                grid: np.ndarray) -> float | None:
+def _first_root(
+    f_grid: np.ndarray, is_event: Callable, f: Callable, grid: np.ndarray
+) -> float | None:
     """Earliest bracket on ``grid`` where ``is_event(f0, f1)``, refined by brentq."""
     hits = np.flatnonzero(is_event(f_grid[:-1], f_grid[1:]))
     if hits.size == 0:
@@ -233,8 +227,14 @@ def _first_root(f_grid: np.ndarray, is_event: Callable, f: Callable,
     return float(brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
-def solve(Jl: float, k: float, motion: PiecewiseLinearMotion, rule: SwitchingRule,
-          t_end: float, x0: Sequence[float] = (0.0, 0.0)) -> ExactSolution:
+def solve(
+    Jl: float,
+    k: float,
+    motion: PiecewiseLinearMotion,
+    rule: SwitchingRule,
+    t_end: float,
+    x0: Sequence[float] = (0.0, 0.0),
+) -> ExactSolution:
     """The exact response of the ideal scenario under ``rule`` on ``[0, t_end]``."""
     sol = ExactSolution(Jl, k, motion)
     t, x = 0.0, np.array(x0, dtype=float)
@@ -261,9 +261,12 @@ def solve(Jl: float, k: float, motion: PiecewiseLinearMotion, rule: SwitchingRul
     while t < t_end:
         wm = motion.evaluate(t)[1]
         # Next time an input changes on its own.
-        t_stop = min([t_end] + [tk for tk in knots if tk > t]
-                     + [s for s, _ in starts if s > t]
-                     + ([window_end] if math.isfinite(window_end) and window_end > t else []))
+        t_stop = min(
+            [t_end]
+            + [tk for tk in knots if tk > t]
+            + [s for s, _ in starts if s > t]
+            + ([window_end] if math.isfinite(window_end) and window_end > t else [])
+        )
         seg = Segment(t, t_stop, x.copy(), wm, b_now)
         n = max(2, math.ceil((t_stop - t) / SCAN_STEP) + 1)
         grid = np.linspace(t, t_stop, n)
@@ -276,12 +279,16 @@ def solve(Jl: float, k: float, motion: PiecewiseLinearMotion, rule: SwitchingRul
         if armed:
             # Drake's kCrossesZero: + to non-positive or - to non-negative.
             root = _first_root(
-                values, lambda a, b: ((a > 0) & (b <= 0)) | ((a < 0) & (b >= 0)), e_of, grid)
+                values, lambda a, b: ((a > 0) & (b <= 0)) | ((a < 0) & (b >= 0)), e_of, grid
+            )
             event = "crossing"
         else:
             root = _first_root(
-                np.abs(values) - rule.threshold, lambda a, b: (a < 0) & (b >= 0),
-                lambda s: abs(e_of(s)) - rule.threshold, grid)
+                np.abs(values) - rule.threshold,
+                lambda a, b: (a < 0) & (b >= 0),
+                lambda s: abs(e_of(s)) - rule.threshold,
+                grid,
+            )
             event = "rearm"
         if root is not None and root > t:
             event_t = root
@@ -341,5 +348,10 @@ def rule_for(scenario, strategy: str) -> SwitchingRule:
 
 def solve_scenario(scenario, strategy: str) -> ExactSolution:
     """Exact response of an ideal scenario (its Jl, k, move, duration)."""
-    return solve(scenario.Jl, scenario.k, scenario.move.motion(), rule_for(scenario, strategy),
-                 scenario.simulation.duration)
+    return solve(
+        scenario.Jl,
+        scenario.k,
+        scenario.move.motion(),
+        rule_for(scenario, strategy),
+        scenario.simulation.duration,
+    )

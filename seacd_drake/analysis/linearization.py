@@ -131,19 +131,23 @@ def linearization_obstacle(scenario: Scenario) -> str | None:
     for fname in ("slack", "slack_deg", "backlash", "backlash_deg", "free_play_deg"):
         value = _find_field(scenario, fname)
         if value is not None and value > 0:
-            return (f"free play ({fname} = {value:g}) has no derivative where the "
-                    "gear meets the shaft")
+            return (
+                f"free play ({fname} = {value:g}) has no derivative where the gear meets the shaft"
+            )
     law = scenario.damper_law()
-    if law.can_stick and all(
-            float(law.viscous_coefficient(c)) == 0.0 for c in law.command_range):
-        return ("Coulomb friction (the damper has a yield torque and no viscous "
-                "part) has no derivative at zero relative velocity")
+    if law.can_stick and all(float(law.viscous_coefficient(c)) == 0.0 for c in law.command_range):
+        return (
+            "Coulomb friction (the damper has a yield torque and no viscous "
+            "part) has no derivative at zero relative velocity"
+        )
     for name in ("Jl", "k", "damper_law"):
         if not hasattr(scenario, name):
             return f"scenario {scenario.kind!r} has no SEA plant parameters ({name})"
     if scenario.Jm is not None:
-        return ("the analysis linearizes the prescribed-motor plant; scenario "
-                f"{scenario.kind!r} integrates the motor too")
+        return (
+            "the analysis linearizes the prescribed-motor plant; scenario "
+            f"{scenario.kind!r} integrates the motor too"
+        )
     return None
 
 
@@ -206,7 +210,8 @@ def operating_point(plant, damping: float):
     context = plant.CreateDefaultContext()
     plant.set_initial_state(context)
     plant.get_damper_command_input_port().FixValue(
-        context, [_viscous_command(plant.damper, damping)])
+        context, [_viscous_command(plant.damper, damping)]
+    )
     plant.get_external_torque_input_port().FixValue(context, [0.0])
     plant.get_motor_motion_input_port().FixValue(context, [0.0, 0.0, 0.0])
     # slip, positive direction: the yield torque is a constant there
@@ -222,8 +227,12 @@ def linearize(plant, context, input_port, output_port) -> LinearModel:
     Taylor expansion through AutoDiffXd, in the context's mode.
     """
     if plant.get_damper_mode_output_port() is None:
-        lin = Linearize(plant, context, input_port_index=input_port.get_index(),
-                        output_port_index=output_port.get_index())
+        lin = Linearize(
+            plant,
+            context,
+            input_port_index=input_port.get_index(),
+            output_port_index=output_port.get_index(),
+        )
         return LinearModel(lin.A(), lin.B(), lin.C(), lin.D())
     ad = plant.ToAutoDiffXd()
     ctx = ad.CreateDefaultContext()
@@ -285,14 +294,17 @@ def analyze_level(plant, damping: float) -> LevelAnalysis:
     context = operating_point(plant, damping)
     motion = plant.get_motor_motion_input_port()
     motor_to_error = linearize(plant, context, motion, plant.get_arm_motor_error_output_port())
-    torque_to_arm = linearize(plant, context, plant.get_external_torque_input_port(),
-                              plant.get_joint_state_output_port())
+    torque_to_arm = linearize(
+        plant, context, plant.get_external_torque_input_port(), plant.get_joint_state_output_port()
+    )
     modes = Modes.from_matrix(damping, motor_to_error.A)
     level = LevelAnalysis(modes, motor_to_error, torque_to_arm)
-    level.error_peak = _peak(lambda w: motor_angle_response(motor_to_error, w),
-                             modes.natural_frequency)
-    level.arm_peak = _peak(lambda w: torque_to_arm.frequency_response(w)[:, 0, 0],
-                           modes.natural_frequency)
+    level.error_peak = _peak(
+        lambda w: motor_angle_response(motor_to_error, w), modes.natural_frequency
+    )
+    level.arm_peak = _peak(
+        lambda w: torque_to_arm.frequency_response(w)[:, 0, 0], modes.natural_frequency
+    )
     return level
 
 
@@ -308,22 +320,24 @@ class Analysis:
         """The JSON object of ``seacd analyze --json``."""
 
         def peaks(levels):
-            return [{
-                "damping_nms": lv.modes.damping,
-                "damping_ratio": lv.modes.damping_ratio,
-                "error_peak_frequency_rad_s": lv.error_peak.frequency,
-                "error_peak_gain": lv.error_peak.gain,
-                "arm_peak_frequency_rad_s": lv.arm_peak.frequency,
-                "arm_peak_gain_rad_per_nm": lv.arm_peak.gain,
-            } for lv in levels]
+            return [
+                {
+                    "damping_nms": lv.modes.damping,
+                    "damping_ratio": lv.modes.damping_ratio,
+                    "error_peak_frequency_rad_s": lv.error_peak.frequency,
+                    "error_peak_gain": lv.error_peak.gain,
+                    "arm_peak_frequency_rad_s": lv.arm_peak.frequency,
+                    "arm_peak_gain_rad_per_nm": lv.arm_peak.gain,
+                }
+                for lv in levels
+            ]
 
         return {
             "scenario": self.scenario.kind,
             "Jl": self.scenario.Jl,
             "k": self.scenario.k,
             "damping_levels_nms": [lv.modes.damping for lv in self.levels],
-            "eigenvalues": [[[z.real, z.imag] for z in lv.modes.eigenvalues]
-                            for lv in self.levels],
+            "eigenvalues": [[[z.real, z.imag] for z in lv.modes.eigenvalues] for lv in self.levels],
             "natural_frequency_rad_s": [lv.modes.natural_frequency for lv in self.levels],
             "damping_ratio": [lv.modes.damping_ratio for lv in self.levels],
             "A": [lv.motor_to_error.A.tolist() for lv in self.levels],

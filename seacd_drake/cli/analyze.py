@@ -16,13 +16,18 @@ from seacd_drake.report.modes_table import modes_markdown
 
 def add_analyze_parser(sub) -> None:
     p = sub.add_parser(
-        "analyze", help="vibration modes and Bode plots of a scenario's plant",
+        "analyze",
+        help="vibration modes and Bode plots of a scenario's plant",
         description="the plant's vibration modes and frequency "
-                    "response (Bode plots) at several damping levels")
+        "response (Bode plots) at several damping levels",
+    )
     add_scenario_args(p, strategy=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="Bode figure of several damping levels (.png, .pdf or .svg)")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="Bode figure of several damping levels (.png, .pdf or .svg)",
+    )
     p.set_defaults(func=_cmd_analyze)
 
 

@@ -21,19 +21,32 @@ from seacd_drake.cli.common import (
 def add_animate_parser(sub) -> None:
 
     p = sub.add_parser(
-        "animate", help="a run as a 3-D animation in one HTML page (no server)",
-        description="a run as a 3-D animation in one HTML page "
-                    "(opens in a browser, no server)")
+        "animate",
+        help="a run as a 3-D animation in one HTML page (no server)",
+        description="a run as a 3-D animation in one HTML page (opens in a browser, no server)",
+    )
     add_scenario_args(p)
     p.add_argument("--out", required=True, metavar="FILE.html", help="page to write")
-    p.add_argument("--fps", type=number(ge=1.0, le=1000.0), default=60.0,
-                   help="frames per second, 1 to 1000 (default 60)")
-    p.add_argument("--t-start", type=number(ge=0.0, unit="s"), default=None,
-                   help="start of the animated window, s, from 0 to the run's duration "
-                        "(default move_start - 0.3)")
-    p.add_argument("--t-end", type=number(gt=0.0, unit="s"), default=None,
-                   help="end of the window, s, after --t-start and up to the run's "
-                        "duration (default move_start + 4, or the run's end)")
+    p.add_argument(
+        "--fps",
+        type=number(ge=1.0, le=1000.0),
+        default=60.0,
+        help="frames per second, 1 to 1000 (default 60)",
+    )
+    p.add_argument(
+        "--t-start",
+        type=number(ge=0.0, unit="s"),
+        default=None,
+        help="start of the animated window, s, from 0 to the run's duration "
+        "(default move_start - 0.3)",
+    )
+    p.add_argument(
+        "--t-end",
+        type=number(gt=0.0, unit="s"),
+        default=None,
+        help="end of the window, s, after --t-start and up to the run's "
+        "duration (default move_start + 4, or the run's end)",
+    )
     p.set_defaults(func=_cmd_animate)
 
 
@@ -45,8 +58,10 @@ def _cmd_animate(args) -> int:
     time_window(args.t_start, args.t_end, duration)
     default_end = min(duration, scenario.move.move_start + 4.0)  # record_html's default
     if args.t_start is not None and args.t_end is None and not default_end > args.t_start:
-        raise ValueError(f"--t-start = {args.t_start:g} is not before the window's default "
-                         f"end ({default_end:g} s, move_start + 4): give --t-end too")
+        raise ValueError(
+            f"--t-start = {args.t_start:g} is not before the window's default "
+            f"end ({default_end:g} s, move_start + 4): give --t-end too"
+        )
     from seacd_drake.report.animation import record_html
     from seacd_drake.simulation.experiment import simulate
 
@@ -55,9 +70,7 @@ def _cmd_animate(args) -> int:
     if run.status != "ok":
         print(f"seacd: run failed: {run.error}", file=sys.stderr)
         return EXIT_RUN_FAILED
-    path, frames = record_html(run, args.out, fps=args.fps, t_start=args.t_start,
-                               t_end=args.t_end)
-    print(f"wrote {path} ({frames} frames, {path.stat().st_size / 1e6:.1f} MB)",
-          file=sys.stderr)
+    path, frames = record_html(run, args.out, fps=args.fps, t_start=args.t_start, t_end=args.t_end)
+    print(f"wrote {path} ({frames} frames, {path.stat().st_size / 1e6:.1f} MB)", file=sys.stderr)
     print(path)
     return EXIT_OK

@@ -22,9 +22,21 @@ from pathlib import Path
 
 from seacd_drake.studies.workers import max_workers
 
-__all__ = ["PathError", "describe_bounds", "integer", "number", "output_dir",
-           "output_file", "probe_writable_dir", "time_window", "workers",
-           "check_sweep_args", "FIGURE_SUFFIXES", "TABLE_SUFFIXES", "MAX_WORKERS"]
+__all__ = [
+    "PathError",
+    "describe_bounds",
+    "integer",
+    "number",
+    "output_dir",
+    "output_file",
+    "probe_writable_dir",
+    "time_window",
+    "workers",
+    "check_sweep_args",
+    "FIGURE_SUFFIXES",
+    "TABLE_SUFFIXES",
+    "MAX_WORKERS",
+]
 
 #: the longest file name component most file systems take, in bytes
 NAME_MAX = 255
@@ -34,15 +46,22 @@ class PathError(ValueError):
     """An output path that cannot be written (one line: option and path)."""
 
 
-def describe_bounds(gt: float | None = None, ge: float | None = None,
-                    lt: float | None = None, le: float | None = None,
-                    unit: str = "") -> str:
+def describe_bounds(
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    unit: str = "",
+) -> str:
     """``1 to 1000``, ``> 0 s``, ``>= 1``: the accepted range in words."""
     if ge is not None and le is not None:
         text = f"{ge:g} to {le:g}"
     else:
-        parts = [f"{op} {v:g}" for op, v in ((">", gt), (">=", ge), ("<", lt), ("<=", le))
-                 if v is not None]
+        parts = [
+            f"{op} {v:g}"
+            for op, v in ((">", gt), (">=", ge), ("<", lt), ("<=", le))
+            if v is not None
+        ]
         if gt is not None and le is not None:
             parts = [f"> {gt:g} and <= {le:g}"]
         text = " and ".join(parts) if parts else "any finite number"
@@ -50,12 +69,22 @@ def describe_bounds(gt: float | None = None, ge: float | None = None,
 
 
 def _in_bounds(value: float, gt, ge, lt, le) -> bool:
-    return ((gt is None or value > gt) and (ge is None or value >= ge)
-            and (lt is None or value < lt) and (le is None or value <= le))
+    return (
+        (gt is None or value > gt)
+        and (ge is None or value >= ge)
+        and (lt is None or value < lt)
+        and (le is None or value <= le)
+    )
 
 
-def number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None,
-           le: float | None = None, unit: str = "") -> Callable[[str], float]:
+def number(
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    unit: str = "",
+) -> Callable[[str], float]:
     """An argparse ``type``: a finite float in the given range."""
     accepted = describe_bounds(gt, ge, lt, le, unit)
 
@@ -64,10 +93,10 @@ def number(*, gt: float | None = None, ge: float | None = None, lt: float | None
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"{text[:40]!r} is not accepted: a number, {accepted}") from None
+                f"{text[:40]!r} is not accepted: a number, {accepted}"
+            ) from None
         if not math.isfinite(value) or not _in_bounds(value, gt, ge, lt, le):
-            raise argparse.ArgumentTypeError(
-                f"{text[:40]} is out of range: accepted {accepted}")
+            raise argparse.ArgumentTypeError(f"{text[:40]} is out of range: accepted {accepted}")
         return value
 
     parse.__name__ = "number"
@@ -83,10 +112,10 @@ def integer(*, ge: int | None = None, le: int | None = None) -> Callable[[str], 
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"{text[:40]!r} is not accepted: an integer, {accepted}") from None
+                f"{text[:40]!r} is not accepted: an integer, {accepted}"
+            ) from None
         if not _in_bounds(value, None, ge, None, le):
-            raise argparse.ArgumentTypeError(
-                f"{text[:40]} is out of range: accepted {accepted}")
+            raise argparse.ArgumentTypeError(f"{text[:40]} is out of range: accepted {accepted}")
         return value
 
     parse.__name__ = "integer"
@@ -96,14 +125,19 @@ def integer(*, ge: int | None = None, le: int | None = None) -> Callable[[str], 
 def time_window(t_start: float | None, t_end: float | None, duration: float) -> None:
     """``--t-start`` and ``--t-end`` inside ``[0, duration]``, start before end."""
     if t_start is not None and not t_start < duration:
-        raise ValueError(f"--t-start = {t_start:g} is out of range: accepted 0 to "
-                         f"{duration:g} s (the run's duration), before --t-end")
+        raise ValueError(
+            f"--t-start = {t_start:g} is out of range: accepted 0 to "
+            f"{duration:g} s (the run's duration), before --t-end"
+        )
     if t_end is not None and not t_end <= duration:
-        raise ValueError(f"--t-end = {t_end:g} is out of range: accepted up to "
-                         f"{duration:g} s (the run's duration)")
+        raise ValueError(
+            f"--t-end = {t_end:g} is out of range: accepted up to "
+            f"{duration:g} s (the run's duration)"
+        )
     if t_start is not None and t_end is not None and not t_end > t_start:
-        raise ValueError(f"--t-end = {t_end:g} is out of range: accepted > --t-start "
-                         f"({t_start:g} s)")
+        raise ValueError(
+            f"--t-end = {t_end:g} is out of range: accepted > --t-start ({t_start:g} s)"
+        )
 
 
 def _fail(option: str, path: Path, why: str) -> PathError:
@@ -147,8 +181,7 @@ def output_file(option: str, path: str | os.PathLike, suffixes: Sequence[str]) -
     """
     path = Path(os.path.expanduser(os.fspath(path)))
     if path.suffix.lower() not in suffixes:
-        raise _fail(option, path, f"is not accepted: a file name ending in "
-                                  f"{_words(suffixes)}")
+        raise _fail(option, path, f"is not accepted: a file name ending in {_words(suffixes)}")
     _check_names(option, path)
     if path.is_dir():
         raise _fail(option, path, "is a folder: expected a file")
@@ -190,8 +223,9 @@ MAX_WORKERS = max_workers()
 def workers(option: str, value: int | None) -> None:
     """``--workers`` is an integer from 1 to :data:`MAX_WORKERS` (or unset)."""
     if value is not None and not 1 <= value <= MAX_WORKERS:
-        raise ValueError(f"{option} = {value} is out of range: accepted 1 to {MAX_WORKERS} "
-                         "(4 per core)")
+        raise ValueError(
+            f"{option} = {value} is out of range: accepted 1 to {MAX_WORKERS} (4 per core)"
+        )
 
 
 def check_sweep_args(args: argparse.Namespace) -> None:
@@ -201,8 +235,9 @@ def check_sweep_args(args: argparse.Namespace) -> None:
     if args.out is not None:
         output_file("--out", args.out, TABLE_SUFFIXES)
     else:
-        output_file("--out", Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv",
-                    TABLE_SUFFIXES)
+        output_file(
+            "--out", Path("results") / "sweeps" / f"{Path(args.spec).stem}.csv", TABLE_SUFFIXES
+        )
     if args.plot is not None:
         output_file("--plot", args.plot, FIGURE_SUFFIXES)
 

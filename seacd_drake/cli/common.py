@@ -17,10 +17,24 @@ from seacd_drake.report.serialize import json_safe
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 2, 3
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "EXIT_RUN_FAILED", "OneLineParser", "UsageError",
-           "DEFAULT_SCENARIO", "DEFAULT_STRATEGY", "SCENARIO_HELP", "STRATEGY_HELP",
-           "add_scenario_args", "check_strategy", "choices_text", "json_safe", "print_json",
-           "resolve_selection", "scenario_from_args"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_OK",
+    "EXIT_RUN_FAILED",
+    "OneLineParser",
+    "UsageError",
+    "DEFAULT_SCENARIO",
+    "DEFAULT_STRATEGY",
+    "SCENARIO_HELP",
+    "STRATEGY_HELP",
+    "add_scenario_args",
+    "check_strategy",
+    "choices_text",
+    "json_safe",
+    "print_json",
+    "resolve_selection",
+    "scenario_from_args",
+]
 
 
 class UsageError(ValueError):
@@ -49,7 +63,7 @@ SCENARIO_HELP = {
     "impact": "the ideal SEA-CD meeting an obstacle during the move",
     "mr": "thesis ch. 5: prescribed motor ramp, rotary MR (yield-stress) damper",
     "testbed": "thesis ch. 3-4: the physical bench (gearmotor, free play, "
-               "servo-pulled caliper, encoders, 5 ms PID)",
+    "servo-pulled caliper, encoders, 5 ms PID)",
 }
 STRATEGY_HELP = {
     "passive": "the damper stays low (a plain SEA)",
@@ -76,33 +90,52 @@ def choices_text(kind: str, mark_default: bool = True) -> str:
     lines = SCENARIO_HELP if kind == "scenario" else STRATEGY_HELP
     default = DEFAULT_SCENARIO if kind == "scenario" else DEFAULT_STRATEGY
     width = max(len(name) for name in registry)
-    rows = [f"  {name:<{width}}  {lines.get(name) or _first_doc_line(registry[name])}"
-            + (" (default)" if mark_default and name == default else "")
-            for name in registry]
+    rows = [
+        f"  {name:<{width}}  {lines.get(name) or _first_doc_line(registry[name])}"
+        + (" (default)" if mark_default and name == default else "")
+        for name in registry
+    ]
     return ("scenarios" if kind == "scenario" else "strategies") + ":\n" + "\n".join(rows)
 
 
 def add_scenario_args(p: argparse.ArgumentParser, strategy: bool = True) -> None:
     """``--scenario``, ``--strategy`` (unless ``strategy`` is false), ``--config``
     and ``--set``; the registered scenarios (and strategies) in the epilog."""
-    p.add_argument("--scenario", default=None, metavar="NAME",
-                   help=f"scenario to simulate (listed below; default {DEFAULT_SCENARIO}, "
-                        f"or the config file's scenario:)")
+    p.add_argument(
+        "--scenario",
+        default=None,
+        metavar="NAME",
+        help=f"scenario to simulate (listed below; default {DEFAULT_SCENARIO}, "
+        f"or the config file's scenario:)",
+    )
     if strategy:
-        p.add_argument("--strategy", default=None, metavar="NAME",
-                       help=f"damper strategy: a name listed below, FILE.py:FACTORY or "
-                            f"module:FACTORY (default {DEFAULT_STRATEGY}, or the config "
-                            f"file's strategy:)")
-    p.add_argument("--config", metavar="FILE.yaml",
-                   help="YAML file of fields over the defaults; it may also name the "
-                        "scenario: and strategy: (the command line wins)")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE",
-                   help="set one field by its name (SI units and radians; names ending "
-                        "in _deg are degrees); seacd fields --scenario NAME lists them")
+        p.add_argument(
+            "--strategy",
+            default=None,
+            metavar="NAME",
+            help=f"damper strategy: a name listed below, FILE.py:FACTORY or "
+            f"module:FACTORY (default {DEFAULT_STRATEGY}, or the config "
+            f"file's strategy:)",
+        )
+    p.add_argument(
+        "--config",
+        metavar="FILE.yaml",
+        help="YAML file of fields over the defaults; it may also name the "
+        "scenario: and strategy: (the command line wins)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="set one field by its name (SI units and radians; names ending "
+        "in _deg are degrees); seacd fields --scenario NAME lists them",
+    )
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.epilog = "\n\n".join([choices_text("scenario")]
-                            + ([choices_text("strategy")] if strategy else []))
+    p.epilog = "\n\n".join(
+        [choices_text("scenario")] + ([choices_text("strategy")] if strategy else [])
+    )
 
 
 def resolve_selection(args: argparse.Namespace) -> None:

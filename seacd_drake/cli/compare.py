@@ -12,17 +12,28 @@ from seacd_drake.cli.common import EXIT_OK, add_scenario_args, scenario_from_arg
 
 def add_compare_parser(sub) -> None:
     p = sub.add_parser(
-        "compare", help="every strategy and the optimum on one scenario: table, plot",
+        "compare",
+        help="every strategy and the optimum on one scenario: table, plot",
         description="every strategy (and the offline optimum) on "
-                    "one scenario: table and overlay plot")
+        "one scenario: table and overlay plot",
+    )
     add_scenario_args(p, strategy=False)
     p.add_argument("--out", default=None, help="output folder (default results/compare-NAME)")
-    p.add_argument("--strategy", dest="strategies", action="append", metavar="NAME",
-                   help="only this strategy: a name, FILE.py:FACTORY or module:FACTORY "
-                        "(repeatable; default passive, locked, bang-bang, trajectory-aware, mpc)")
+    p.add_argument(
+        "--strategy",
+        dest="strategies",
+        action="append",
+        metavar="NAME",
+        help="only this strategy: a name, FILE.py:FACTORY or module:FACTORY "
+        "(repeatable; default passive, locked, bang-bang, trajectory-aware, mpc)",
+    )
     p.add_argument("--no-optimal", action="store_true", help="skip the offline optimum")
-    p.add_argument("--optimal-step", type=number(ge=1e-4, le=0.5, unit="s"), default=2e-3,
-                   help="grid of the optimal schedule, s, 0.0001 to 0.5 (default 0.002)")
+    p.add_argument(
+        "--optimal-step",
+        type=number(ge=1e-4, le=0.5, unit="s"),
+        default=2e-3,
+        help="grid of the optimal schedule, s, 0.0001 to 0.5 (default 0.002)",
+    )
     p.set_defaults(func=_cmd_compare)
 
 
@@ -35,12 +46,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     strategies = args.strategies or COMPARED
     names = planned_runs(scenario, strategies, with_optimal=not args.no_optimal)
     duration = scenario.simulation.duration
-    bar = ProgressBar(len(names), f"compare {scenario.kind}", expected_s=sum(
-        typical_run_s(scenario.kind, name, duration) for name in names))
+    bar = ProgressBar(
+        len(names),
+        f"compare {scenario.kind}",
+        expected_s=sum(typical_run_s(scenario.kind, name, duration) for name in names),
+    )
     try:
-        table = write_compare(scenario, out, with_optimal=not args.no_optimal,
-                              optimal_step=args.optimal_step, progress=bar,
-                              strategies=strategies)
+        table = write_compare(
+            scenario,
+            out,
+            with_optimal=not args.no_optimal,
+            optimal_step=args.optimal_step,
+            progress=bar,
+            strategies=strategies,
+        )
     finally:
         bar.close()
     print(table, end="")

@@ -19,32 +19,74 @@ from seacd_drake.studies.design import MIN_EVALUATIONS
 
 
 def add_design_parser(sub) -> None:
-    p = sub.add_parser("design", help="the smallest MR damper that meets metric targets",
-                       description="search the mr damper's geometry and field for the "
-                                   "smallest damper that meets every --target")
-    p.add_argument("--scenario", default="mr", help="scenario kind (only mr has the "
-                                                    "searched damper)")
-    p.add_argument("--strategy", default="mpc",
-                   help="damper strategy: a name, FILE.py:FACTORY or module:FACTORY")
-    p.add_argument("--target", dest="targets", action="append", default=[],
-                   metavar="KEY=VALUE",
-                   help="upper bound on a key of seacd run --json (repeatable)")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="KEY=VALUE", help="fix another scenario field during the search")
-    p.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...",
-                   help="coarse-grid values of a searched field (SI), replacing its default")
-    p.add_argument("--size", default="max_torque_nm", choices=("max_torque_nm", "volume_m3"),
-                   help="the size to minimize (the other breaks ties)")
-    p.add_argument("--starts", type=integer(ge=0, le=8), default=3,
-                   help="refinements (one per number of faces), 0: coarse grid only")
-    p.add_argument("--max-evaluations", type=integer(ge=MIN_EVALUATIONS, le=10_000), default=30,
-                   help="designs run by each refinement, at most")
+    p = sub.add_parser(
+        "design",
+        help="the smallest MR damper that meets metric targets",
+        description="search the mr damper's geometry and field for the "
+        "smallest damper that meets every --target",
+    )
+    p.add_argument(
+        "--scenario", default="mr", help="scenario kind (only mr has the searched damper)"
+    )
+    p.add_argument(
+        "--strategy",
+        default="mpc",
+        help="damper strategy: a name, FILE.py:FACTORY or module:FACTORY",
+    )
+    p.add_argument(
+        "--target",
+        dest="targets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="upper bound on a key of seacd run --json (repeatable)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="fix another scenario field during the search",
+    )
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="FIELD=V1,V2,...",
+        help="coarse-grid values of a searched field (SI), replacing its default",
+    )
+    p.add_argument(
+        "--size",
+        default="max_torque_nm",
+        choices=("max_torque_nm", "volume_m3"),
+        help="the size to minimize (the other breaks ties)",
+    )
+    p.add_argument(
+        "--starts",
+        type=integer(ge=0, le=8),
+        default=3,
+        help="refinements (one per number of faces), 0: coarse grid only",
+    )
+    p.add_argument(
+        "--max-evaluations",
+        type=integer(ge=MIN_EVALUATIONS, le=10_000),
+        default=30,
+        help="designs run by each refinement, at most",
+    )
     p.add_argument("--out", metavar="DIR", help="write design.md, designs.csv, pareto.png")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--workers", type=integer(ge=1, le=MAX_WORKERS), default=None,
-                   help="worker processes (default one per core; 1 runs in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the coarse grid on Dask: tcp://HOST:PORT, or local")
+    p.add_argument(
+        "--workers",
+        type=integer(ge=1, le=MAX_WORKERS),
+        default=None,
+        help="worker processes (default one per core; 1 runs in this process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the coarse grid on Dask: tcp://HOST:PORT, or local",
+    )
     p.set_defaults(func=_cmd_design)
 
 
@@ -61,21 +103,27 @@ def parse_grid(texts: list[str]) -> Any:
         key, sep, values = text.partition("=")
         key = key.strip()
         if key not in DESIGN_FIELDS:
-            raise ConfigError(f"--grid {key or text!r} is not accepted: a searched field, "
-                              f"{', '.join(DESIGN_FIELDS)}")
+            raise ConfigError(
+                f"--grid {key or text!r} is not accepted: a searched field, "
+                f"{', '.join(DESIGN_FIELDS)}"
+            )
         kind = int if key == "faces" else float
         try:
             parsed = tuple(kind(v) for v in values.split(",") if v.strip())
         except ValueError:
             parsed = ()
         if not sep or not parsed or not all(math.isfinite(v) for v in parsed):
-            raise ConfigError(f"--grid {key} = {values!r} is not accepted: a comma-separated "
-                              f"list of {'integers' if kind is int else 'numbers'}")
+            raise ConfigError(
+                f"--grid {key} = {values!r} is not accepted: a comma-separated "
+                f"list of {'integers' if kind is int else 'numbers'}"
+            )
         low, high = getattr(BOUNDS, key)
         for v in parsed:
             if not low <= v <= high:
-                raise ConfigError(f"--grid {key} = {v:g} is out of range: accepted {low:g} "
-                                  f"to {high:g} {units[key]} (manufacturable bounds)".rstrip())
+                raise ConfigError(
+                    f"--grid {key} = {v:g} is out of range: accepted {low:g} "
+                    f"to {high:g} {units[key]} (manufacturable bounds)".rstrip()
+                )
         lists[key] = parsed
     return dc.replace(DesignSpace(), **lists)
 
@@ -85,8 +133,10 @@ def _cmd_design(args) -> int:
     from seacd_drake.studies.sweep import check_scheduler
 
     if args.scenario != "mr":
-        raise ConfigError(f"--scenario {args.scenario!r} is not accepted: mr (the scenario "
-                          f"whose MR damper is searched)")
+        raise ConfigError(
+            f"--scenario {args.scenario!r} is not accepted: mr (the scenario "
+            f"whose MR damper is searched)"
+        )
     check_strategy(args.strategy)
     make_scenario("mr", overrides=args.overrides)  # a bad --set is one line, before anything
     targets = parse_targets(args.targets)
@@ -96,17 +146,32 @@ def _cmd_design(args) -> int:
     if args.scheduler:
         check_scheduler(args.scheduler)
     workers = args.workers or os.cpu_count() or 1
-    print(f"design: mr / {args.strategy}, {len(space.grid())} coarse designs, then "
-          f"{args.starts} refinement(s) of at most {args.max_evaluations} ...",
-          file=sys.stderr, flush=True)
-    result = search(args.strategy, targets, base=args.overrides, space=space,
-                    workers=workers, scheduler=args.scheduler, starts=args.starts,
-                    max_evaluations=args.max_evaluations, size=args.size, progress=True)
+    print(
+        f"design: mr / {args.strategy}, {len(space.grid())} coarse designs, then "
+        f"{args.starts} refinement(s) of at most {args.max_evaluations} ...",
+        file=sys.stderr,
+        flush=True,
+    )
+    result = search(
+        args.strategy,
+        targets,
+        base=args.overrides,
+        space=space,
+        workers=workers,
+        scheduler=args.scheduler,
+        starts=args.starts,
+        max_evaluations=args.max_evaluations,
+        size=args.size,
+        progress=True,
+    )
     summary = result.summary()
     walls = summary["stage_wall_s"]
-    print(f"design: {summary['evaluations']} designs in {result.wall_s:.1f} s (thesis run "
-          f"{walls['thesis_run']:.2f} s, coarse grid {walls['coarse']:.1f} s, refinements "
-          f"{walls['refine']:.1f} s)", file=sys.stderr)
+    print(
+        f"design: {summary['evaluations']} designs in {result.wall_s:.1f} s (thesis run "
+        f"{walls['thesis_run']:.2f} s, coarse grid {walls['coarse']:.1f} s, refinements "
+        f"{walls['refine']:.1f} s)",
+        file=sys.stderr,
+    )
     if args.out:
         from seacd_drake.report.design_figures import write_outputs
 
@@ -123,10 +188,13 @@ def _cmd_design(args) -> int:
         if closest is None:
             print("seacd: design: no design ran (every run failed)", file=sys.stderr)
         else:
-            missed = "; ".join(f"{m['key']} = {m['value']} > {m['target']:g}"
-                               for m in closest["misses"])
-            print(f"seacd: design: no design meets every target; the closest "
-                  f"({' '.join('--set ' + s for s in closest['set'])}) misses {missed}",
-                  file=sys.stderr)
+            missed = "; ".join(
+                f"{m['key']} = {m['value']} > {m['target']:g}" for m in closest["misses"]
+            )
+            print(
+                f"seacd: design: no design meets every target; the closest "
+                f"({' '.join('--set ' + s for s in closest['set'])}) misses {missed}",
+                file=sys.stderr,
+            )
         return EXIT_RUN_FAILED
     return EXIT_OK

@@ -14,15 +14,24 @@ DIAGRAM_SUFFIXES = (".dot", ".svg", ".png")
 
 def add_diagram_parser(sub) -> None:
     p = sub.add_parser(
-        "diagram", help="draw a scenario's block diagram (Graphviz DOT, SVG, PNG)",
-        description="draw the block diagram of a scenario and "
-                    "strategy (Graphviz DOT, SVG, PNG)")
+        "diagram",
+        help="draw a scenario's block diagram (Graphviz DOT, SVG, PNG)",
+        description="draw the block diagram of a scenario and strategy (Graphviz DOT, SVG, PNG)",
+    )
     add_scenario_args(p)
-    p.add_argument("--out", required=True, metavar="FILE",
-                   help="output file: .dot, .svg or .png (SVG and PNG need Graphviz; "
-                        "the DOT source is written beside them)")
-    p.add_argument("--depth", type=integer(ge=1, le=10), default=2,
-                   help="subsystem depth to draw, 1 to 10 (default 2)")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="FILE",
+        help="output file: .dot, .svg or .png (SVG and PNG need Graphviz; "
+        "the DOT source is written beside them)",
+    )
+    p.add_argument(
+        "--depth",
+        type=integer(ge=1, le=10),
+        default=2,
+        help="subsystem depth to draw, 1 to 10 (default 2)",
+    )
     p.set_defaults(func=_cmd_diagram)
 
 
@@ -35,8 +44,11 @@ def _cmd_diagram(args: argparse.Namespace) -> int:
     check_strategy(args.strategy)
     written = write_diagram(build(scenario, args.strategy), out, args.depth)
     if out.suffix.lower() != ".dot" and not graphviz_available():
-        print(f"Graphviz `dot` not found: wrote {written[0]} (the DOT source) instead of "
-              f"{out} (apt-get install graphviz for SVG/PNG)", file=sys.stderr)
+        print(
+            f"Graphviz `dot` not found: wrote {written[0]} (the DOT source) instead of "
+            f"{out} (apt-get install graphviz for SVG/PNG)",
+            file=sys.stderr,
+        )
     for path in written:
         print(path)
     return EXIT_OK

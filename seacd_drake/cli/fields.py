@@ -18,13 +18,18 @@ from seacd_drake.cli.common import (
 
 def add_fields_parser(sub) -> None:
     p = sub.add_parser(
-        "fields", help="every --set field of a scenario: default, unit, range, meaning",
-        description="list every --set field of a scenario: default, "
-                    "unit, accepted range, meaning",
+        "fields",
+        help="every --set field of a scenario: default, unit, range, meaning",
+        description="list every --set field of a scenario: default, unit, accepted range, meaning",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=choices_text("scenario"))
-    p.add_argument("--scenario", default=None, metavar="NAME",
-                   help=f"scenario (listed below; default {DEFAULT_SCENARIO})")
+        epilog=choices_text("scenario"),
+    )
+    p.add_argument(
+        "--scenario",
+        default=None,
+        metavar="NAME",
+        help=f"scenario (listed below; default {DEFAULT_SCENARIO})",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_fields)
 
@@ -54,10 +59,16 @@ def field_rows(kind: str) -> list[dict[str, Any]]:
         value: Any = defaults
         for part in path:
             value = getattr(value, part)
-        rows.append({"name": name, "part": ".".join(path[:-1]), "default": value,
-                     "unit": f.metadata.get("unit", ""),
-                     "accepted": _accepted(tp, f.metadata),
-                     "doc": f.metadata.get("doc", "")})
+        rows.append(
+            {
+                "name": name,
+                "part": ".".join(path[:-1]),
+                "default": value,
+                "unit": f.metadata.get("unit", ""),
+                "accepted": _accepted(tp, f.metadata),
+                "doc": f.metadata.get("doc", ""),
+            }
+        )
     return rows
 
 
@@ -80,11 +91,32 @@ def _cmd_fields(args: argparse.Namespace) -> int:
         return EXIT_OK
     from seacd_drake.report.tables import markdown
 
-    table = [{key: _cell(value) for key, value in
-              {**r, "default": _shown(r["default"]), "unit": r["unit"] or "-"}.items()}
-             for r in rows]
-    print(f"--set fields of scenario {args.scenario!r} (SI units and radians; names "
-          f"ending in _deg are degrees):\n")
-    print(markdown(table, [("name", "field"), ("default", "default"), ("unit", "unit"),
-                           ("accepted", "accepted"), ("doc", "meaning")]), end="")
+    table = [
+        {
+            key: _cell(value)
+            for key, value in {
+                **r,
+                "default": _shown(r["default"]),
+                "unit": r["unit"] or "-",
+            }.items()
+        }
+        for r in rows
+    ]
+    print(
+        f"--set fields of scenario {args.scenario!r} (SI units and radians; names "
+        f"ending in _deg are degrees):\n"
+    )
+    print(
+        markdown(
+            table,
+            [
+                ("name", "field"),
+                ("default", "default"),
+                ("unit", "unit"),
+                ("accepted", "accepted"),
+                ("doc", "meaning"),
+            ],
+        ),
+        end="",
+    )
     return EXIT_OK

@@ -27,10 +27,19 @@ from seacd_drake.cli.reproduce import add_reproduce_parser
 from seacd_drake.cli.run import add_run_parser
 from seacd_drake.cli.sweep import add_sweep_parser
 
-COMMANDS: list[Callable] = [add_run_parser, add_fields_parser, add_reproduce_parser,
-                            add_diagram_parser, add_analyze_parser, add_bench_parser,
-                            add_sweep_parser, add_animate_parser, add_optimal_parser,
-                            add_compare_parser, add_design_parser]
+COMMANDS: list[Callable] = [
+    add_run_parser,
+    add_fields_parser,
+    add_reproduce_parser,
+    add_diagram_parser,
+    add_analyze_parser,
+    add_bench_parser,
+    add_sweep_parser,
+    add_animate_parser,
+    add_optimal_parser,
+    add_compare_parser,
+    add_design_parser,
+]
 
 BLURB = """\
 Simulate a series elastic actuator whose damper can change strength during
@@ -70,13 +79,16 @@ class _WideHelp(argparse.RawDescriptionHelpFormatter):
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="seacd", description=BLURB, epilog=EPILOG,
-                           formatter_class=_WideHelp)
+    parser = OneLineParser(
+        prog="seacd", description=BLURB, epilog=EPILOG, formatter_class=_WideHelp
+    )
     parser.add_argument("--version", action="version", version=f"seacd {version()}")
-    parser.add_argument("--verbose", action="store_true",
-                        help="also print Drake's informational log lines")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser,
-                                metavar="COMMAND")
+    parser.add_argument(
+        "--verbose", action="store_true", help="also print Drake's informational log lines"
+    )
+    sub = parser.add_subparsers(
+        dest="command", required=True, parser_class=OneLineParser, metavar="COMMAND"
+    )
     for add in COMMANDS:
         add(sub)
     return parser

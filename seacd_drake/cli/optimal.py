@@ -23,17 +23,30 @@ from seacd_drake.cli.common import (
 def add_optimal_parser(sub) -> None:
 
     p = sub.add_parser(
-        "optimal", help="the best damping schedule knowing the whole run (a bound)",
+        "optimal",
+        help="the best damping schedule knowing the whole run (a bound)",
         description="the best damping schedule with full "
-                    "knowledge of the run (a bound for every strategy)")
+        "knowledge of the run (a bound for every strategy)",
+    )
     add_scenario_args(p, strategy=False)
-    p.add_argument("--step", type=number(ge=1e-4, le=0.5, unit="s"), default=2e-3,
-                   help="schedule grid, s, 0.0001 to 0.5 (default 0.002)")
-    p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt",
-                   help="nonlinear solver of the transcription")
+    p.add_argument(
+        "--step",
+        type=number(ge=1e-4, le=0.5, unit="s"),
+        default=2e-3,
+        help="schedule grid, s, 0.0001 to 0.5 (default 0.002)",
+    )
+    p.add_argument(
+        "--solver",
+        choices=("ipopt", "snopt"),
+        default="ipopt",
+        help="nonlinear solver of the transcription",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="figure of arm/motor position and error (.png, .pdf or .svg)")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="figure of arm/motor position and error (.png, .pdf or .svg)",
+    )
     p.add_argument("--schedule", metavar="FILE.csv", help="write the schedule (t, command)")
     p.set_defaults(func=_cmd_optimal)
 
@@ -47,10 +60,14 @@ def _cmd_optimal(args) -> int:
     if args.schedule:
         output_file("--schedule", args.schedule, (".csv",))
     scenario = scenario_from_args(args)
-    print(f"optimal schedule for {scenario.kind}, budget "
-          f"{scenario.mpc.effort_budget:g} s ...", file=sys.stderr, flush=True)
-    result = optimal_schedule(scenario, args.step, args.solver,
-                              progress=lambda m: print(m, file=sys.stderr, flush=True))
+    print(
+        f"optimal schedule for {scenario.kind}, budget {scenario.mpc.effort_budget:g} s ...",
+        file=sys.stderr,
+        flush=True,
+    )
+    result = optimal_schedule(
+        scenario, args.step, args.solver, progress=lambda m: print(m, file=sys.stderr, flush=True)
+    )
     summary = result.summary()
     if args.schedule:
         import numpy as np

@@ -18,13 +18,18 @@ from seacd_drake.cli.common import (
 
 def add_run_parser(sub) -> None:
     p = sub.add_parser(
-        "run", help="simulate one scenario with one strategy (table, JSON, plot)",
+        "run",
+        help="simulate one scenario with one strategy (table, JSON, plot)",
         description="simulate one scenario with one strategy: metrics "
-                    "as a table or JSON, optionally a plot")
+        "as a table or JSON, optionally a plot",
+    )
     add_scenario_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="figure of arm/motor position and error (.png, .pdf or .svg)")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="figure of arm/motor position and error (.png, .pdf or .svg)",
+    )
     p.set_defaults(func=_cmd_run)
 
 
@@ -36,8 +41,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         output_file("--plot", args.plot, FIGURE_SUFFIXES)
     scenario = scenario_from_args(args)
     check_strategy(args.strategy)
-    print(f"running {scenario.kind} / {args.strategy} for "
-          f"{scenario.simulation.duration:g} s ...", file=sys.stderr, flush=True)
+    print(
+        f"running {scenario.kind} / {args.strategy} for {scenario.simulation.duration:g} s ...",
+        file=sys.stderr,
+        flush=True,
+    )
     run = simulate(scenario, args.strategy)
     summary = run.summary()
     if args.plot:

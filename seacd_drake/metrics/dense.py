@@ -9,8 +9,13 @@ import numpy as np
 from seacd_drake.systems.recording import STEP_END, STEP_START, Trace
 
 #: derivative column of each Hermite-interpolated column
-RATES = {"e": "edot", "thl": "wl", "thm": "wm", "reference": "reference_rate",
-         "contact_torque": "contact_torque_rate"}
+RATES = {
+    "e": "edot",
+    "thl": "wl",
+    "thm": "wm",
+    "reference": "reference_rate",
+    "contact_torque": "contact_torque_rate",
+}
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
 

@@ -41,8 +41,9 @@ def peak_of(dense: DenseTrace, name: str, mask_steps: np.ndarray) -> float:
     return best
 
 
-def contact_metrics(dense: DenseTrace, move_start: float, spring_rate: float
-                    ) -> dict[str, float | int | None]:
+def contact_metrics(
+    dense: DenseTrace, move_start: float, spring_rate: float
+) -> dict[str, float | int | None]:
     cols = dense.trace.columns
     in_contact = cols["in_contact"] > 0.5
     held = dense.held("in_contact") > 0.5
@@ -61,6 +62,5 @@ def contact_metrics(dense: DenseTrace, move_start: float, spring_rate: float
         metrics["impact_speed_deg_s"] = math.degrees(float(cols["penetration_rate"][i]))
     after = dense.trace.time >= move_start
     joint = spring_rate * cols["e"] + cols["damper_torque"]
-    metrics["peak_joint_torque_nm"] = float(np.max(np.abs(joint[after]))) if after.any() \
-        else None
+    metrics["peak_joint_torque_nm"] = float(np.max(np.abs(joint[after]))) if after.any() else None
     return metrics

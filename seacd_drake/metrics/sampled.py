@@ -77,16 +77,14 @@ def sampled_metrics(
 
     amplitude = abs(move)
     ringing = last_outside(ea, ringing_fraction * amplitude)
-    settling = last_outside(np.asarray(tracking, dtype=float)[after],
-                            settling_fraction * amplitude)
+    settling = last_outside(np.asarray(tracking, dtype=float)[after], settling_fraction * amplitude)
     period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     in_window = ta < move_start + window
     ise = float(np.sum(np.degrees(ea[in_window]) ** 2) * period)
     late = t >= t[-1] - late_span + 0.5 * period if t.size else np.zeros(0, bool)
     late_p2p = math.degrees(float(np.ptp(err[late]))) if np.any(late) else None
     tracking_late = np.asarray(tracking, dtype=float)[late]
-    late_tracking_p2p = (math.degrees(float(np.ptp(tracking_late)))
-                         if tracking_late.size else None)
+    late_tracking_p2p = math.degrees(float(np.ptp(tracking_late))) if tracking_late.size else None
     largest = math.degrees(float(np.max(np.abs(ea)))) if ea.size else None
     oscillations = None
     if ea.size:

@@ -80,8 +80,9 @@ def _golden_max(f, lo: float, hi: float, iterations: int = 60) -> float:
     return max(fc, fd, f(lo), f(hi))
 
 
-def last_exceedance(dense: DenseTrace, signal, threshold: float, t_from: float,
-                    period: float) -> float | None:
+def last_exceedance(
+    dense: DenseTrace, signal, threshold: float, t_from: float, period: float
+) -> float | None:
     """Last time |signal| > threshold after ``t_from``; None if still at the end,
     or if the trace ends before ``t_from`` (a run stopped early says nothing).
 
@@ -98,8 +99,7 @@ def last_exceedance(dense: DenseTrace, signal, threshold: float, t_from: float,
     last = int(np.flatnonzero(over)[-1])
     if last == grid.size - 1:
         return None
-    return _bisect(lambda t: abs(signal(np.array([t]))[0]) - threshold,
-                   grid[last], grid[last + 1])
+    return _bisect(lambda t: abs(signal(np.array([t]))[0]) - threshold, grid[last], grid[last + 1])
 
 
 def first_rising_crossing(trace: Trace, t_from: float, sign: float) -> float | None:
@@ -133,21 +133,27 @@ def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | 
             peak = _golden_max(lambda t: float(err(np.array([t]))[0]), lo, hi)
             overshoot = math.degrees(max(peak, float(values[j])))
 
-    ringing = last_exceedance(dense, err, spec.ringing_fraction * amplitude, t_move,
-                              spec.sample_period)
+    ringing = last_exceedance(
+        dense, err, spec.ringing_fraction * amplitude, t_move, spec.sample_period
+    )
     if "reference" in trace.columns:
+
         def tracking(t):
             return dense.value("thl", t) - dense.value("reference", t)
     else:
         tracking = err
-    settling = last_exceedance(dense, tracking, spec.settling_fraction * amplitude,
-                               t_move, spec.sample_period)
+    settling = last_exceedance(
+        dense, tracking, spec.settling_fraction * amplitude, t_move, spec.sample_period
+    )
 
     ise = dense.integrate(lambda v: np.degrees(v) ** 2, "e", t_move, t_win)
 
     span = spec.command_high - spec.command_low
-    command = np.clip(dense.held("command"), min(spec.command_low, spec.command_high),
-                      max(spec.command_low, spec.command_high))
+    command = np.clip(
+        dense.held("command"),
+        min(spec.command_low, spec.command_high),
+        max(spec.command_low, spec.command_high),
+    )
     level = (command - spec.command_low) / span if span != 0 else np.zeros_like(command)
     effort = dense.held_integral(level, t_move, t_win)
     high = level >= 0.5
@@ -157,8 +163,9 @@ def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | 
     grid_all = np.arange(dense.t_begin, dense.t_end, spec.sample_period)
     e_max = max(np.max(np.abs(cols["e"])), np.max(np.abs(dense.value("e", grid_all))))
     stored = cols["arm_kinetic"] + cols["motor_kinetic"] + cols["spring"]
-    supplied = cols["motor_work"] + cols["external_work"] - cols["damper_energy"] \
-        - cols["friction_energy"]
+    supplied = (
+        cols["motor_work"] + cols["external_work"] - cols["damper_energy"] - cols["friction_energy"]
+    )
     balance = float((supplied[-1] - supplied[0]) - (stored[-1] - stored[0]))
 
     metrics: dict[str, float | int | None] = {
@@ -176,8 +183,7 @@ def compute_metrics(trace: Trace, spec: MetricsSpec) -> dict[str, float | int | 
     }
     if "slipping" in cols:
         slipping = dense.held("slipping") > 0.5
-        metrics["stick_time_s"] = dense.held_integral((~slipping).astype(float),
-                                                      t_move, math.inf)
+        metrics["stick_time_s"] = dense.held_integral((~slipping).astype(float), t_move, math.inf)
         # transitions from the move start on, like every other metric: a
         # change between two steps happens where the later one starts
         changed = (slipping[1:] != slipping[:-1]) & (dense.t0[1:] >= t_move)

@@ -64,8 +64,7 @@ def _frames(run, fps: float, t_start: float, t_end: float) -> dict[str, np.ndarr
 def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
     meshcat.SetObject("sea/motor/hub", Cylinder(HUB_RADIUS, 0.04), Rgba(0.25, 0.4, 0.8, 1))
     meshcat.SetObject("sea/motor/marker", Box(0.03, 0.03, 0.05), Rgba(1, 1, 1, 1))
-    meshcat.SetTransform("sea/motor/marker",
-                         RigidTransform(_polar(0.0, HUB_RADIUS * 0.75, 0.01)))
+    meshcat.SetTransform("sea/motor/marker", RigidTransform(_polar(0.0, HUB_RADIUS * 0.75, 0.01)))
     for i in range(COILS):
         meshcat.SetObject(f"sea/spring/coil{i}", Sphere(0.012), Rgba(0.2, 0.7, 0.3, 1))
     meshcat.SetObject("sea/arm/bar", Box(ARM_LENGTH, 0.03, 0.03), Rgba(0.9, 0.35, 0.2, 1))
@@ -76,9 +75,12 @@ def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
         # a block just beyond the arm's tip side, its face at the obstacle angle
         meshcat.SetObject("sea/obstacle", Box(0.04, 0.25, 0.12), Rgba(0.5, 0.5, 0.5, 1))
         centre = obstacle_angle + math.atan2(0.02, ARM_LENGTH)
-        meshcat.SetTransform("sea/obstacle", RigidTransform(
-            _rotation(obstacle_angle + math.pi / 2),
-            _polar(centre, ARM_LENGTH * 0.85, 0.05)))
+        meshcat.SetTransform(
+            "sea/obstacle",
+            RigidTransform(
+                _rotation(obstacle_angle + math.pi / 2), _polar(centre, ARM_LENGTH * 0.85, 0.05)
+            ),
+        )
         meshcat.SetObject("sea/contact", Sphere(0.04), Rgba(0.95, 0.1, 0.1, 1))
         meshcat.SetTransform("sea/contact", RigidTransform([0.0, 0.0, -50.0]))
     meshcat.SetProperty("/Background", "visible", False)
@@ -90,14 +92,15 @@ def _scene(meshcat: Meshcat, obstacle_angle: float | None) -> None:
 CAMERA_FOV_DEG = 75.0
 
 
-def camera_pose(thl: np.ndarray, obstacle_angle: float | None = None,
-                aspect: float = 1.5, margin: float = 1.5
-                ) -> tuple[np.ndarray, np.ndarray]:
+def camera_pose(
+    thl: np.ndarray, obstacle_angle: float | None = None, aspect: float = 1.5, margin: float = 1.5
+) -> tuple[np.ndarray, np.ndarray]:
     """Camera position and target (m) that frame the hub and every arm pose
     of ``thl`` (rad; and the obstacle): the box they span, seen from above
     and a little in front, at the distance where it just fits the view."""
-    angles = np.concatenate([np.asarray(thl, dtype=float),
-                             [] if obstacle_angle is None else [obstacle_angle]])
+    angles = np.concatenate(
+        [np.asarray(thl, dtype=float), [] if obstacle_angle is None else [obstacle_angle]]
+    )
     reach = ARM_LENGTH + 0.04
     xs = np.concatenate([reach * np.cos(angles), [-HUB_RADIUS, HUB_RADIUS]])
     ys = np.concatenate([reach * np.sin(angles), [-HUB_RADIUS, HUB_RADIUS]])
@@ -112,9 +115,16 @@ def camera_pose(thl: np.ndarray, obstacle_angle: float | None = None,
 
 
 #: metrics in the caption, when the run has them
-CAPTION_METRICS = ("crossing_time_s", "max_overshoot_deg", "largest_error_deg",
-                   "ringing_time_s", "ise_deg2s", "damping_effort_s",
-                   "peak_contact_torque_nm", "peak_spring_torque_nm")
+CAPTION_METRICS = (
+    "crossing_time_s",
+    "max_overshoot_deg",
+    "largest_error_deg",
+    "ringing_time_s",
+    "ise_deg2s",
+    "damping_effort_s",
+    "peak_contact_torque_nm",
+    "peak_spring_torque_nm",
+)
 
 
 def caption_text(scenario_kind: str, strategy: str, metrics: Mapping) -> tuple[str, str]:
@@ -123,8 +133,7 @@ def caption_text(scenario_kind: str, strategy: str, metrics: Mapping) -> tuple[s
     parts = []
     for key in CAPTION_METRICS:
         value = metrics.get(key)
-        if isinstance(value, int | float) and not isinstance(value, bool) \
-                and math.isfinite(value):
+        if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
             parts.append(f"{label(key)} {value:.3g}")
     return f"{scenario_kind} / {strategy}", " · ".join(parts)
 
@@ -133,8 +142,10 @@ def overlay_html(title: str, line: str, t_start: float, move_start: float) -> st
     """The caption, time readout and play/replay buttons, as HTML and a
     script that drives the page's Meshcat animator (``viewer.animator``)."""
     config = json.dumps({"t0": t_start, "move": move_start})
-    box = ("position:fixed;left:0;right:0;z-index:20;padding:8px 14px;"
-           "font:15px/1.35 sans-serif;background:rgba(255,255,255,0.9);color:#111")
+    box = (
+        "position:fixed;left:0;right:0;z-index:20;padding:8px 14px;"
+        "font:15px/1.35 sans-serif;background:rgba(255,255,255,0.9);color:#111"
+    )
     button = "font:15px sans-serif;padding:4px 14px;margin-right:8px;cursor:pointer"
     return f"""
 <div id="seacd-caption" style="{box};top:0">
@@ -204,8 +215,15 @@ def _quiet_meshcat(params: MeshcatParams) -> Meshcat:
         drake_log.setLevel(level)
 
 
-def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | None = None,
-                t_end: float | None = None, port: int | None = None) -> AnimationFile:
+def record_html(
+    run,
+    path: str | Path,
+    *,
+    fps: float = 60.0,
+    t_start: float | None = None,
+    t_end: float | None = None,
+    port: int | None = None,
+) -> AnimationFile:
     """Write the run's animation as a self-contained HTML page; returns the
     path and the number of frames."""
     scenario = run.scenario
@@ -236,16 +254,24 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
             for c in range(COILS):
                 s = (c + 0.5) / COILS
                 angle = thm + s * (thl - thm)
-                meshcat.SetTransform(f"sea/spring/coil{c}", RigidTransform(
-                    _polar(angle, SPRING_RADIUS + 0.015 * math.sin(2 * math.pi * c / 2),
-                           0.03)), ta)
+                meshcat.SetTransform(
+                    f"sea/spring/coil{c}",
+                    RigidTransform(
+                        _polar(angle, SPRING_RADIUS + 0.015 * math.sin(2 * math.pi * c / 2), 0.03)
+                    ),
+                    ta,
+                )
             if obstacle is not None:
                 # a red flash on the obstacle's face while the arm touches it
                 # (moved out of sight otherwise: transforms animate reliably)
                 touching = frames["in_contact"][i] > 0.5
-                meshcat.SetTransform("sea/contact", RigidTransform(
-                    _polar(obstacle, ARM_LENGTH * 0.9, 0.13) if touching
-                    else [0.0, 0.0, -50.0]), ta)
+                meshcat.SetTransform(
+                    "sea/contact",
+                    RigidTransform(
+                        _polar(obstacle, ARM_LENGTH * 0.9, 0.13) if touching else [0.0, 0.0, -50.0]
+                    ),
+                    ta,
+                )
         meshcat.StopRecording()
         meshcat.PublishRecording()
         html = meshcat.StaticHtml()
@@ -263,13 +289,21 @@ def record_html(run, path: str | Path, *, fps: float = 60.0, t_start: float | No
 
 #: headless Chromium on this kind of machine: no sandbox as root, no GPU, and
 #: no background networking (the network is closed)
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                  "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
 
 
-def _chromium(html: str | Path, extra: list[str], at_seconds: float,
-              size: tuple[int, int], timeout: float) -> str | None:
+def _chromium(
+    html: str | Path, extra: list[str], at_seconds: float, size: tuple[int, int], timeout: float
+) -> str | None:
     """Run headless Chromium on ``html`` with ``extra`` flags; its stdout,
     or None when no ``chromium`` is installed."""
     import shutil
@@ -281,16 +315,30 @@ def _chromium(html: str | Path, extra: list[str], at_seconds: float,
         return None
     with tempfile.TemporaryDirectory() as profile:
         done = subprocess.run(
-            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-             f"--window-size={size[0]},{size[1]}",
-             f"--virtual-time-budget={int(at_seconds * 1000)}", *extra,
-             Path(html).resolve().as_uri()],
-            check=True, capture_output=True, text=True, timeout=timeout)
+            [
+                browser,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={int(at_seconds * 1000)}",
+                *extra,
+                Path(html).resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
     return done.stdout
 
 
-def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
-               size: tuple[int, int] = (640, 480), timeout: float = 180.0) -> Path | None:
+def screenshot(
+    html: str | Path,
+    png: str | Path,
+    at_seconds: float = 1.4,
+    size: tuple[int, int] = (640, 480),
+    timeout: float = 180.0,
+) -> Path | None:
     """A PNG of the page ``at_seconds`` into its animation, by headless
     Chromium; None when no ``chromium`` is installed."""
     png = Path(png)
@@ -300,8 +348,7 @@ def screenshot(html: str | Path, png: str | Path, at_seconds: float = 1.4,
     return png
 
 
-def rendered_dom(html: str | Path, at_seconds: float = 1.4, timeout: float = 180.0
-                 ) -> str | None:
+def rendered_dom(html: str | Path, at_seconds: float = 1.4, timeout: float = 180.0) -> str | None:
     """The page's DOM ``at_seconds`` in (after its scripts ran), by headless
     Chromium's ``--dump-dom``; None when no ``chromium`` is installed."""
     return _chromium(html, ["--dump-dom"], at_seconds, (1200, 800), timeout)

@@ -52,15 +52,18 @@ def wants_log(values: Sequence[float | None], span: float = LOG_SPAN) -> bool:
     return max(positive) / min(positive) > span
 
 
-def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
-                     metrics: Sequence[tuple[str, str]] = BAR_METRICS,
-                     order: Sequence[str] | None = None) -> Path:
+def plot_metric_bars(
+    rows: Sequence[Mapping],
+    path: str | Path,
+    title: str = "",
+    metrics: Sequence[tuple[str, str]] = BAR_METRICS,
+    order: Sequence[str] | None = None,
+) -> Path:
     """One panel per metric, one bar per strategy (row); a panel spanning
     more than :data:`LOG_SPAN` is on a log axis, its zero bars written "0"."""
     names = [str(r["strategy"]) for r in rows]
     styles = styles_for(names)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8),
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
     x = np.arange(len(rows))
     for ax, (key, axis_label) in zip(axes.ravel(), metrics, strict=True):
         values = [_number(r.get(key)) for r in rows]
@@ -69,8 +72,7 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
         top = max([v for v in values if v is not None], default=1.0) or 1.0
         floor = min(positive, default=1.0) / 3.0 if log else 0.0
         heights = [v if v is not None and (v > 0 or not log) else 0.0 for v in values]
-        bars = ax.bar(x, heights, color=[st.color for st in styles],
-                      edgecolor="k", linewidth=0.4)
+        bars = ax.bar(x, heights, color=[st.color for st in styles], edgecolor="k", linewidth=0.4)
         for bar, v in zip(bars, values, strict=True):
             if v is None:
                 text, y = "n/a", floor if log else 0.0
@@ -78,8 +80,9 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
                 text, y = "0", floor
             else:
                 text, y = f"{v:.3g}", v * (1.05 if log else 1.0) + (0 if log else 0.01 * top)
-            ax.text(bar.get_x() + bar.get_width() / 2, y, text, ha="center",
-                    va="bottom", fontsize=7)
+            ax.text(
+                bar.get_x() + bar.get_width() / 2, y, text, ha="center", va="bottom", fontsize=7
+            )
         ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
         if log:
             ax.set_yscale("log")
@@ -94,9 +97,12 @@ def plot_metric_bars(rows: Sequence[Mapping], path: str | Path, title: str = "",
     return save_figure(fig, path)
 
 
-def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str | Path,
-                  optimum: Mapping[str, Sequence[tuple[float, float]]] | None = None,
-                  order: Sequence[str] | None = None) -> Path:
+def plot_tradeoff(
+    rows_by_scenario: Mapping[str, Sequence[Mapping]],
+    path: str | Path,
+    optimum: Mapping[str, Sequence[tuple[float, float]]] | None = None,
+    order: Sequence[str] | None = None,
+) -> Path:
     """Each strategy as a point (damping effort, ISE), one panel per scenario:
     the precision/compliance trade-off (down-left is better). Every strategy
     keeps its colour and marker in every panel. ``optimum`` adds a curve of
@@ -117,26 +123,37 @@ def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str |
             if ise <= 0:
                 zeros.append(name)
                 continue
-            ax.plot(effort, ise, linestyle="none", marker=style.marker, color=style.color,
-                    ms=9 if style.marker == "*" else 7, mec="k", mew=0.5,
-                    zorder=style.zorder, label=name)
+            ax.plot(
+                effort,
+                ise,
+                linestyle="none",
+                marker=style.marker,
+                color=style.color,
+                ms=9 if style.marker == "*" else 7,
+                mec="k",
+                mew=0.5,
+                zorder=style.zorder,
+                label=name,
+            )
         curve = sorted((optimum or {}).get(kind, []))
         if curve:
-            ax.plot(*zip(*curve, strict=True), "k--", lw=1.2, marker=".",
-                    label="offline optimum")
+            ax.plot(*zip(*curve, strict=True), "k--", lw=1.2, marker=".", label="offline optimum")
         if zeros:
-            ax.annotate("ISE 0: " + ", ".join(zeros), (0.02, 0.02),
-                        xycoords="axes fraction", fontsize=7)
+            ax.annotate(
+                "ISE 0: " + ", ".join(zeros), (0.02, 0.02), xycoords="axes fraction", fontsize=7
+            )
         ax.set_title(kind)
         ax.set_xlabel(label("damping_effort_s"))
         ax.set_ylabel(f"{label('ise_deg2s')}, log scale")
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    for ax in axes.ravel()[len(kinds):]:
+    for ax in axes.ravel()[len(kinds) :]:
         ax.set_visible(False)
-    fig.suptitle("Precision (ISE of the arm-motor error) against compliance "
-                 "(damping effort: s of full damping)")
+    fig.suptitle(
+        "Precision (ISE of the arm-motor error) against compliance "
+        "(damping effort: s of full damping)"
+    )
     return save_figure(fig, path)
 
 
@@ -144,9 +161,13 @@ def plot_tradeoff(rows_by_scenario: Mapping[str, Sequence[Mapping]], path: str |
 DISTRIBUTION_METRICS = [*BAR_METRICS, *columns(["damping_effort_s"])]
 
 
-def plot_distributions(rows: Sequence[Mapping], path: str | Path,
-                       metrics: Sequence[tuple[str, str]] = DISTRIBUTION_METRICS,
-                       title: str = "", order: Sequence[str] | None = None) -> Path:
+def plot_distributions(
+    rows: Sequence[Mapping],
+    path: str | Path,
+    metrics: Sequence[tuple[str, str]] = DISTRIBUTION_METRICS,
+    title: str = "",
+    order: Sequence[str] | None = None,
+) -> Path:
     """Box plots of each metric per strategy over many runs (e.g. a
     Monte Carlo sweep), strategies in ``order`` (else as they come), boxes in
     their strategy's colour. Each metric has its own panel and scale; a panel
@@ -156,16 +177,19 @@ def plot_distributions(rows: Sequence[Mapping], path: str | Path,
     (``n/a k``)."""
     rows = [r for r in rows if r.get("status", "ok") != "skipped"]
     present = list(dict.fromkeys(str(r["strategy"]) for r in rows))
-    strategies = [s for s in (order or []) if s in present] + \
-        [s for s in present if s not in (order or [])]
+    strategies = [s for s in (order or []) if s in present] + [
+        s for s in present if s not in (order or [])
+    ]
     styles = styles_for(strategies)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.4 * len(metrics), 4.0),
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.4 * len(metrics), 4.0), squeeze=False)
     for ax, (key, axis_label) in zip(axes.ravel(), metrics, strict=True):
         per_strategy = []
         for name in strategies:
-            values = [_number(r.get(key)) for r in rows if str(r["strategy"]) == name
-                      and r.get("status", "ok") == "ok"]
+            values = [
+                _number(r.get(key))
+                for r in rows
+                if str(r["strategy"]) == name and r.get("status", "ok") == "ok"
+            ]
             per_strategy.append(values)
         log = wants_log([v for values in per_strategy for v in values])
         data, ticks, all_zero = [], [], []
@@ -177,23 +201,27 @@ def plot_distributions(rows: Sequence[Mapping], path: str | Path,
                 kept = [v for v in kept if v > 0]
             data.append(kept or [np.nan])
             all_zero.append(log and not kept and zeros > 0)
-            notes = ([f"n/a {missing}"] if missing else []) + \
-                ([f"0: {zeros}"] if zeros and kept else [])
+            notes = ([f"n/a {missing}"] if missing else []) + (
+                [f"0: {zeros}"] if zeros and kept else []
+            )
             ticks.append(f"{name}\n({', '.join(notes)})" if notes else name)
-        box = ax.boxplot(data, showfliers=True, patch_artist=True,
-                         medianprops={"color": "k"})
+        box = ax.boxplot(data, showfliers=True, patch_artist=True, medianprops={"color": "k"})
         for patch, style in zip(box["boxes"], styles, strict=True):
             patch.set_facecolor(style.color)
             patch.set_alpha(0.75)
-        ax.set_xticks(range(1, len(strategies) + 1), ticks, rotation=30, ha="right",
-                      fontsize=8)
+        ax.set_xticks(range(1, len(strategies) + 1), ticks, rotation=30, ha="right", fontsize=8)
         if log:
             ax.set_yscale("log")
             ax.set_ylabel(f"{axis_label}, log scale")
             for i, flag in enumerate(all_zero):
                 if flag:
-                    ax.annotate("all 0", (i + 1, 0.03), xycoords=("data", "axes fraction"),
-                                ha="center", fontsize=8)
+                    ax.annotate(
+                        "all 0",
+                        (i + 1, 0.03),
+                        xycoords=("data", "axes fraction"),
+                        ha="center",
+                        fontsize=8,
+                    )
         else:
             ax.set_ylabel(axis_label)
         ax.grid(axis="y", alpha=0.3, which="both" if log else "major")

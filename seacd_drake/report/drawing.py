@@ -17,8 +17,9 @@ def graphviz_available() -> bool:
     return shutil.which("dot") is not None
 
 
-def render_dot(dot_text: str, out: str | Path,
-               formats: Sequence[str] = ("svg", "png")) -> list[Path]:
+def render_dot(
+    dot_text: str, out: str | Path, formats: Sequence[str] = ("svg", "png")
+) -> list[Path]:
     """Write ``out`` with suffix ``.dot``; also each of ``formats`` when the
     Graphviz ``dot`` binary is on PATH. Returns the files written."""
     out = Path(out)
@@ -29,8 +30,7 @@ def render_dot(dot_text: str, out: str | Path,
     if graphviz_available():
         for fmt in formats:
             target = out.with_suffix(f".{fmt}")
-            subprocess.run(["dot", f"-T{fmt}", str(dot_path), "-o", str(target)],
-                           check=True)
+            subprocess.run(["dot", f"-T{fmt}", str(dot_path), "-o", str(target)], check=True)
             written.append(target)
     return written
 

@@ -27,8 +27,7 @@ def plot_bode(analysis: Analysis, path: str | Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
     for level in analysis.bode:
         c = bode_curves(level, w)
-        label = (f"b = {level.modes.damping:g} N·m·s/rad "
-                 f"(ζ = {level.modes.damping_ratio:.3g})")
+        label = f"b = {level.modes.damping:g} N·m·s/rad (ζ = {level.modes.damping_ratio:.3g})"
         axes[0, 0].semilogx(w, 20 * np.log10(c["error_gain"]), lw=1.2, label=label)
         axes[1, 0].semilogx(w, c["error_phase_deg"], lw=1.2)
         # rad per N·m -> deg per N·m
@@ -45,6 +44,8 @@ def plot_bode(analysis: Analysis, path: str | Path) -> Path:
         ax.axvline(wn, color="k", lw=0.6, ls=":")
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"{analysis.scenario.kind}: Jl = {analysis.scenario.Jl:g}, "
-                 f"k = {analysis.scenario.k:g}, ωn = {wn:.3g} rad/s (dotted)")
+    fig.suptitle(
+        f"{analysis.scenario.kind}: Jl = {analysis.scenario.Jl:g}, "
+        f"k = {analysis.scenario.k:g}, ωn = {wn:.3g} rad/s (dotted)"
+    )
     return save_figure(fig, path, dpi=110)

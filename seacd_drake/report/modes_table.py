@@ -17,18 +17,28 @@ def modes_markdown(analysis) -> str:
     rows = []
     for level in analysis.bode:
         m = level.modes
-        rows.append({
-            "b": m.damping,
-            "eig": ", ".join(_fmt_eigen(z) for z in m.eigenvalues),
-            "wn": m.natural_frequency,
-            "zeta": m.damping_ratio,
-            "ew": level.error_peak.frequency,
-            "eg": level.error_peak.gain,
-            "aw": level.arm_peak.frequency,
-            "ag": level.arm_peak.gain,
-        })
-    return markdown(rows, [
-        ("b", "b (N·m·s/rad)"), ("eig", "eigenvalues (1/s)"), ("wn", "ωn (rad/s)"),
-        ("zeta", "ζ"), ("ew", "error peak ω (rad/s)"), ("eg", "error peak gain"),
-        ("aw", "arm peak ω (rad/s)"), ("ag", "arm peak (rad/N·m)"),
-    ])
+        rows.append(
+            {
+                "b": m.damping,
+                "eig": ", ".join(_fmt_eigen(z) for z in m.eigenvalues),
+                "wn": m.natural_frequency,
+                "zeta": m.damping_ratio,
+                "ew": level.error_peak.frequency,
+                "eg": level.error_peak.gain,
+                "aw": level.arm_peak.frequency,
+                "ag": level.arm_peak.gain,
+            }
+        )
+    return markdown(
+        rows,
+        [
+            ("b", "b (N·m·s/rad)"),
+            ("eig", "eigenvalues (1/s)"),
+            ("wn", "ωn (rad/s)"),
+            ("zeta", "ζ"),
+            ("ew", "error peak ω (rad/s)"),
+            ("eg", "error peak gain"),
+            ("aw", "arm peak ω (rad/s)"),
+            ("ag", "arm peak (rad/N·m)"),
+        ],
+    )

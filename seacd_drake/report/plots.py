@@ -43,8 +43,9 @@ def _shade_stick(ax, trace, t_max: float | None = None) -> None:
             if a >= t_max:
                 break
             b = min(b, t_max)
-        ax.axvspan(a, b, color="tab:green", alpha=0.15, lw=0,
-                   label="damper stuck" if i == 0 else None)
+        ax.axvspan(
+            a, b, color="tab:green", alpha=0.15, lw=0, label="damper stuck" if i == 0 else None
+        )
 
 
 def run_label(run) -> str:
@@ -56,20 +57,28 @@ def _strategy(run) -> str:
     return str(getattr(run, "strategy", None) or run_label(run))
 
 
-def same_as(curves: Sequence[np.ndarray], names: Sequence[str],
-            atol: float = 1e-6) -> list[str | None]:
+def same_as(
+    curves: Sequence[np.ndarray], names: Sequence[str], atol: float = 1e-6
+) -> list[str | None]:
     """For each curve, the name of an earlier curve it equals (within
     ``atol``), else None: what a legend says when one line hides another."""
     out: list[str | None] = []
     for i, c in enumerate(curves):
-        match = next((names[j] for j in range(i) if curves[j].shape == c.shape
-                      and np.allclose(curves[j], c, rtol=0.0, atol=atol)), None)
+        match = next(
+            (
+                names[j]
+                for j in range(i)
+                if curves[j].shape == c.shape and np.allclose(curves[j], c, rtol=0.0, atol=atol)
+            ),
+            None,
+        )
         out.append(match)
     return out
 
 
-def plot_response(runs: Sequence, path: str | Path, title: str = "",
-                  t_max: float | None = None) -> Path:
+def plot_response(
+    runs: Sequence, path: str | Path, title: str = "", t_max: float | None = None
+) -> Path:
     """The thesis' two figures: arm and motor position, and arm-motor error.
     Each strategy in its style (report.styles); a curve identical to an
     earlier one says so in the legend ("= passive")."""
@@ -80,12 +89,15 @@ def plot_response(runs: Sequence, path: str | Path, title: str = "",
         c = _curves(run)
         keep = c["t"] <= (t_max if t_max is not None else c["t"][-1])
         times.append(c["t"][keep])
-        curves.append((np.degrees(c["thm"][keep]), np.degrees(c["thl"][keep]),
-                       np.degrees(c["e"][keep])))
+        curves.append(
+            (np.degrees(c["thm"][keep]), np.degrees(c["thl"][keep]), np.degrees(c["e"][keep]))
+        )
         names.append(run_label(run))
-    twins = same_as([np.concatenate([t, e]) for t, (_, _, e) in zip(times, curves,
-                                                                      strict=True)],
-                    names, atol=1e-4)
+    twins = same_as(
+        [np.concatenate([t, e]) for t, (_, _, e) in zip(times, curves, strict=True)],
+        names,
+        atol=1e-4,
+    )
     for i, (run, style) in enumerate(zip(runs, styles, strict=True)):
         t, (thm, thl, e) = times[i], curves[i]
         if i == 0:
@@ -108,8 +120,9 @@ def plot_response(runs: Sequence, path: str | Path, title: str = "",
     return save_figure(fig, path)
 
 
-def plot_pairs(pairs: Sequence[tuple[str, Sequence]], path: str | Path,
-               t_max: float | None = None) -> Path:
+def plot_pairs(
+    pairs: Sequence[tuple[str, Sequence]], path: str | Path, t_max: float | None = None
+) -> Path:
     """One error panel per case, overlaying its runs (e.g. control 1 vs 2)."""
     n = len(pairs)
     cols = 2 if n > 1 else 1
@@ -119,8 +132,7 @@ def plot_pairs(pairs: Sequence[tuple[str, Sequence]], path: str | Path,
         for run, style in zip(runs, styles_for([_strategy(r) for r in runs]), strict=True):
             c = _curves(run)
             keep = c["t"] <= (t_max if t_max is not None else c["t"][-1])
-            ax.plot(c["t"][keep], np.degrees(c["e"][keep]), **style.line(),
-                    label=run_label(run))
+            ax.plot(c["t"][keep], np.degrees(c["e"][keep]), **style.line(), label=run_label(run))
         ax.axhline(0, color="k", lw=0.6)
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("time (s)")

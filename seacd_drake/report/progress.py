@@ -18,8 +18,15 @@ from typing import TextIO
 
 from tqdm import tqdm
 
-__all__ = ["TYPICAL_RUN_S", "TYPICAL_STUDY_S", "UNLISTED_RUN_S", "ProgressBar", "estimate_s",
-           "format_duration", "typical_run_s"]
+__all__ = [
+    "TYPICAL_RUN_S",
+    "TYPICAL_STUDY_S",
+    "UNLISTED_RUN_S",
+    "ProgressBar",
+    "estimate_s",
+    "format_duration",
+    "typical_run_s",
+]
 
 #: wall time in seconds of one run at the scenario's defaults, one process:
 #: ``seacd bench --workers 1`` on the project's 2-core machine, shared with
@@ -27,20 +34,44 @@ __all__ = ["TYPICAL_RUN_S", "TYPICAL_STUDY_S", "UNLISTED_RUN_S", "ProgressBar", 
 #: for all 24 pairs); ``optimal`` is ``seacd optimal --scenario ideal`` at its
 #: defaults (four starts of the transcription: 169 s wall, 261 MB peak)
 TYPICAL_RUN_S: dict[str, dict[str, float]] = {
-    "ideal": {"passive": 0.26, "locked": 0.10, "bang-bang": 0.13, "trajectory-aware": 0.13,
-              "clipped-lqr": 4.2, "mpc": 13.0, "optimal": 170.0},
-    "impact": {"passive": 1.5, "locked": 1.1, "bang-bang": 1.8, "trajectory-aware": 1.8,
-               "clipped-lqr": 3.2, "mpc": 10.0},
-    "mr": {"passive": 0.27, "locked": 0.32, "bang-bang": 0.32, "trajectory-aware": 0.40,
-           "clipped-lqr": 6.4, "mpc": 4.4},
-    "testbed": {"passive": 5.7, "locked": 4.8, "bang-bang": 7.6, "trajectory-aware": 6.8,
-                "clipped-lqr": 0.01, "mpc": 26.0},
+    "ideal": {
+        "passive": 0.26,
+        "locked": 0.10,
+        "bang-bang": 0.13,
+        "trajectory-aware": 0.13,
+        "clipped-lqr": 4.2,
+        "mpc": 13.0,
+        "optimal": 170.0,
+    },
+    "impact": {
+        "passive": 1.5,
+        "locked": 1.1,
+        "bang-bang": 1.8,
+        "trajectory-aware": 1.8,
+        "clipped-lqr": 3.2,
+        "mpc": 10.0,
+    },
+    "mr": {
+        "passive": 0.27,
+        "locked": 0.32,
+        "bang-bang": 0.32,
+        "trajectory-aware": 0.40,
+        "clipped-lqr": 6.4,
+        "mpc": 4.4,
+    },
+    "testbed": {
+        "passive": 5.7,
+        "locked": 4.8,
+        "bang-bang": 7.6,
+        "trajectory-aware": 6.8,
+        "clipped-lqr": 0.01,
+        "mpc": 26.0,
+    },
 }
 #: wall time in seconds of a whole ``seacd reproduce STUDY`` at its defaults
 #: (runs, figures, tables), measured like :data:`TYPICAL_RUN_S` with
 #: /usr/bin/time: the figures take most of ideal's and mr's
-TYPICAL_STUDY_S: dict[str, float] = {"ideal": 21.0, "mr": 20.0, "testbed": 144.0,
-                                     "impact": 148.0}
+TYPICAL_STUDY_S: dict[str, float] = {"ideal": 21.0, "mr": 20.0, "testbed": 144.0, "impact": 148.0}
 #: a strategy missing from the table (registered later) counts as this
 UNLISTED_RUN_S = 10.0
 
@@ -88,9 +119,16 @@ class ProgressBar:
     about 40 s on 2 workers``); ``workers`` is only said there.
     """
 
-    def __init__(self, total: int, title: str = "", stream: TextIO | None = None,
-                 width: int = 24, *, expected_s: float | None = None,
-                 workers: int | None = None) -> None:
+    def __init__(
+        self,
+        total: int,
+        title: str = "",
+        stream: TextIO | None = None,
+        width: int = 24,
+        *,
+        expected_s: float | None = None,
+        workers: int | None = None,
+    ) -> None:
         self.total = max(int(total), 0)
         self.done = 0
         self.title = title
@@ -102,10 +140,16 @@ class ProgressBar:
         self.stream.flush()
         self._bar = None
         if self._tty:
-            self._bar = tqdm(total=self.total, desc=title, file=self.stream, ncols=100,
-                             bar_format="{desc} {bar:" + str(width) + "} {n_fmt}/{total_fmt} "
-                                        "[{elapsed}<{remaining}]{postfix}",
-                             dynamic_ncols=False, leave=True)
+            self._bar = tqdm(
+                total=self.total,
+                desc=title,
+                file=self.stream,
+                ncols=100,
+                bar_format="{desc} {bar:" + str(width) + "} {n_fmt}/{total_fmt} "
+                "[{elapsed}<{remaining}]{postfix}",
+                dynamic_ncols=False,
+                leave=True,
+            )
 
     def plan_line(self, expected_s: float | None, workers: int | None) -> str:
         """What is about to run: the number of runs and, if known, how long."""
@@ -128,8 +172,9 @@ class ProgressBar:
         left = self.remaining_s()
         rest = f"<{tqdm.format_interval(left)}" if left is not None else ""
         head = f"{self.title} " if self.title else ""
-        return (f"{head}{self.done:>{len(str(self.total))}}/{self.total} "
-                f"[{elapsed}{rest}]  {text}").rstrip()
+        return (
+            f"{head}{self.done:>{len(str(self.total))}}/{self.total} [{elapsed}{rest}]  {text}"
+        ).rstrip()
 
     def now(self, text: str) -> None:
         """Name the run now going (on a terminal; logs get the finished ones)."""

@@ -33,8 +33,12 @@ class StrategyStyle:
 
     def line(self) -> dict:
         """Keyword arguments of ``ax.plot`` for a line of this strategy."""
-        return {"color": self.color, "linestyle": self.linestyle,
-                "linewidth": self.linewidth, "zorder": self.zorder}
+        return {
+            "color": self.color,
+            "linestyle": self.linestyle,
+            "linewidth": self.linewidth,
+            "zorder": self.zorder,
+        }
 
 
 #: the built-in strategies' styles
@@ -48,8 +52,16 @@ STRATEGY_STYLES: dict[str, StrategyStyle] = {
 }
 
 #: what names outside the table draw from (by a hash of the name)
-_FALLBACK_COLORS = ("#56B4E9", "#F0E442", "#8C564B", "#7F7F7F", "#17BECF", "#BCBD22",
-                    "#AA3377", "#332288")
+_FALLBACK_COLORS = (
+    "#56B4E9",
+    "#F0E442",
+    "#8C564B",
+    "#7F7F7F",
+    "#17BECF",
+    "#BCBD22",
+    "#AA3377",
+    "#332288",
+)
 _FALLBACK_LINES: tuple[str | tuple, ...] = ("-", "--", ":", "-.", (0, (3, 1, 1, 1)))
 _FALLBACK_MARKERS = ("P", "X", "h", "<", ">", "p", "8", "d")
 
@@ -67,10 +79,13 @@ def strategy_style(name: str) -> StrategyStyle:
     if base in STRATEGY_STYLES:
         return STRATEGY_STYLES[base]
     h = zlib.crc32(base.encode())
-    return StrategyStyle(_FALLBACK_COLORS[h % len(_FALLBACK_COLORS)],
-                         _FALLBACK_LINES[(h // 8) % len(_FALLBACK_LINES)],
-                         _FALLBACK_MARKERS[(h // 64) % len(_FALLBACK_MARKERS)],
-                         1.5, 3.0)
+    return StrategyStyle(
+        _FALLBACK_COLORS[h % len(_FALLBACK_COLORS)],
+        _FALLBACK_LINES[(h // 8) % len(_FALLBACK_LINES)],
+        _FALLBACK_MARKERS[(h // 64) % len(_FALLBACK_MARKERS)],
+        1.5,
+        3.0,
+    )
 
 
 def _shade(color: str, fraction: float) -> str:

@@ -14,11 +14,20 @@ from typing import Any
 from seacd_drake.report.labels import columns
 
 #: default columns of a comparison table, with their labels (report.labels)
-METRIC_COLUMNS: list[tuple[str, str]] = columns([
-    "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
-    "ise_deg2s", "damping_effort_s", "damper_energy_j", "peak_spring_torque_nm",
-    "peak_damper_torque_nm", "damper_switches",
-])
+METRIC_COLUMNS: list[tuple[str, str]] = columns(
+    [
+        "crossing_time_s",
+        "max_overshoot_deg",
+        "ringing_time_s",
+        "settling_time_s",
+        "ise_deg2s",
+        "damping_effort_s",
+        "damper_energy_j",
+        "peak_spring_torque_nm",
+        "peak_damper_torque_nm",
+        "damper_switches",
+    ]
+)
 
 
 def _fmt(value: Any) -> str:
@@ -54,18 +63,27 @@ def to_csv(rows: Sequence[dict], keys: Sequence[str]) -> str:
 
 
 #: metrics for which lower is better (what :func:`mark_best` marks)
-LOWER_IS_BETTER = frozenset({
-    "crossing_time_s", "max_overshoot_deg", "ringing_time_s", "settling_time_s",
-    "ise_deg2s", "damping_effort_s", "peak_spring_torque_nm", "peak_damper_torque_nm",
-    "damper_switches", "largest_error_deg", "late_peak_to_peak_deg",
-    "late_tracking_peak_to_peak_deg",
-    "peak_contact_torque_nm",
-    "contact_energy_j",
-})
+LOWER_IS_BETTER = frozenset(
+    {
+        "crossing_time_s",
+        "max_overshoot_deg",
+        "ringing_time_s",
+        "settling_time_s",
+        "ise_deg2s",
+        "damping_effort_s",
+        "peak_spring_torque_nm",
+        "peak_damper_torque_nm",
+        "damper_switches",
+        "largest_error_deg",
+        "late_peak_to_peak_deg",
+        "late_tracking_peak_to_peak_deg",
+        "peak_contact_torque_nm",
+        "contact_energy_j",
+    }
+)
 
 
-def mark_best(rows: Sequence[dict], keys: Sequence[str], group: str | None = None
-              ) -> list[dict]:
+def mark_best(rows: Sequence[dict], keys: Sequence[str], group: str | None = None) -> list[dict]:
     """Copies of ``rows`` with the lowest value of each key in
     :data:`LOWER_IS_BETTER` in bold (Markdown), within each ``group`` value
     (e.g. per scenario); ties are all marked, missing values never."""
@@ -77,8 +95,11 @@ def mark_best(rows: Sequence[dict], keys: Sequence[str], group: str | None = Non
         for key in keys:
             if key not in LOWER_IS_BETTER:
                 continue
-            values = [r[key] for r in members if isinstance(r.get(key), int | float)
-                      and not isinstance(r.get(key), bool)]
+            values = [
+                r[key]
+                for r in members
+                if isinstance(r.get(key), int | float) and not isinstance(r.get(key), bool)
+            ]
             if not values:
                 continue
             best = min(values)

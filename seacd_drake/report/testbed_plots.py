@@ -22,8 +22,9 @@ from seacd_drake.report.plots import run_label, save_figure  # noqa: E402
 from seacd_drake.report.styles import styles_for  # noqa: E402
 
 
-def plot_encoder_runs(runs: Sequence, path: str | Path, title: str = "",
-                      t_max: float | None = None) -> Path:
+def plot_encoder_runs(
+    runs: Sequence, path: str | Path, title: str = "", t_max: float | None = None
+) -> Path:
     """Arm and motor encoder positions (top) and measured error (bottom)."""
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     styles = styles_for([str(getattr(r, "strategy", None) or run_label(r)) for r in runs])
@@ -33,15 +34,22 @@ def plot_encoder_runs(runs: Sequence, path: str | Path, title: str = "",
         t = s["t"][keep]
         if i == 0:
             ax1.plot(t, np.degrees(s["reference"][keep]), "k:", lw=1.0, label="command")
-        ax1.plot(t, np.degrees(s["arm_reading"][keep]), **style.line(),
-                 label=f"arm, {run_label(run)}")
+        ax1.plot(
+            t, np.degrees(s["arm_reading"][keep]), **style.line(), label=f"arm, {run_label(run)}"
+        )
         # the motor in the arm's colour, thin and faint: the arm's line style
         # stays the strategy's
-        ax1.plot(t, np.degrees(s["motor_reading"][keep]), color=style.color, lw=0.8,
-                 ls=(0, (1, 1)), alpha=0.7, zorder=1.5,
-                 label=f"motor, {run_label(run)}" if len(runs) <= 3 else None)
-        ax2.plot(t, np.degrees(s["measured_error"][keep]), **style.line(),
-                 label=run_label(run))
+        ax1.plot(
+            t,
+            np.degrees(s["motor_reading"][keep]),
+            color=style.color,
+            lw=0.8,
+            ls=(0, (1, 1)),
+            alpha=0.7,
+            zorder=1.5,
+            label=f"motor, {run_label(run)}" if len(runs) <= 3 else None,
+        )
+        ax2.plot(t, np.degrees(s["measured_error"][keep]), **style.line(), label=run_label(run))
     ax1.set_ylabel("encoder position (deg)")
     ax1.legend(fontsize=7, loc="lower right", ncol=2)
     ax1.grid(alpha=0.3)

@@ -13,7 +13,6 @@ value raises :class:`ConfigError` (a ``ValueError``) whose one-line message
 names the field, the value and the range.
 """
 
-
 import dataclasses as dc
 import math
 import reprlib
@@ -64,8 +63,7 @@ def param(
     choices: tuple[str, ...] | None = None,
 ) -> Any:
     """A dataclass field with its unit, range and one-line meaning."""
-    meta = {"unit": unit, "doc": doc, "gt": gt, "ge": ge, "lt": lt, "le": le,
-            "choices": choices}
+    meta = {"unit": unit, "doc": doc, "gt": gt, "ge": ge, "lt": lt, "le": le, "choices": choices}
     return dc.field(default=default, metadata=meta)
 
 
@@ -89,9 +87,7 @@ def describe_range(meta: dict) -> str:
 def _check_field(name: str, value: Any, meta: dict) -> None:
     if meta.get("choices"):
         if value not in meta["choices"]:
-            raise ConfigError(
-                f"{name} = {shown(value)} is not accepted: {describe_range(meta)}"
-            )
+            raise ConfigError(f"{name} = {shown(value)} is not accepted: {describe_range(meta)}")
         return
     if isinstance(value, bool):
         return
@@ -131,9 +127,7 @@ class ViscousDamperConfig:
     """Switchable viscous damper of thesis chapter 2."""
 
     b0: float = param(2.0, "N·m·s/rad", "baseline (released) damping", ge=0.0, le=1e9)
-    b_high: float = param(
-        50.0, "N·m·s/rad", "damping added to b0 when high", ge=0.0, le=1e9
-    )
+    b_high: float = param(50.0, "N·m·s/rad", "damping added to b0 when high", ge=0.0, le=1e9)
 
     def law(self) -> ViscousDamper:
         return ViscousDamper(self.b0, self.b_high)
@@ -167,12 +161,17 @@ class ControlConfig:
         0.01, "s", "trajectory-aware: damping on this long before the move", ge=0.0
     )
     post_step_window: float = param(
-        0.2, "s", "trajectory-aware: damping held this long after the move starts",
+        0.2,
+        "s",
+        "trajectory-aware: damping held this long after the move starts",
         ge=0.0,
     )
     crossing_hysteresis_deg: float = param(
-        0.01, "deg", "|e| must exceed this between two counted zero crossings",
-        gt=0.0, le=10.0,
+        0.01,
+        "deg",
+        "|e| must exceed this between two counted zero crossings",
+        gt=0.0,
+        le=10.0,
     )
 
 
@@ -183,7 +182,9 @@ class SimulationConfig:
 
     duration: float = param(20.0, "s", "simulated time from t = 0", gt=0.0, le=1e5)
     integrator: str = param(
-        "auto", "", "Drake integration scheme (auto: by the plant's stiffness)",
+        "auto",
+        "",
+        "Drake integration scheme (auto: by the plant's stiffness)",
         choices=INTEGRATORS,
     )
     accuracy: float = param(
@@ -191,27 +192,41 @@ class SimulationConfig:
     )
     max_step: float = param(0.05, "s", "largest integration step", gt=0.0, le=10.0)
     error_control: bool = param(
-        True, "", "error-controlled steps; false: fixed steps of max_step (witnesses "
+        True,
+        "",
+        "error-controlled steps; false: fixed steps of max_step (witnesses "
         "are still isolated to accuracy)",
     )
     sample_period: float = param(
         1e-3, "s", "period of the resampled traces (plots, metrics)", gt=0.0, le=1.0
     )
     metrics_window: float = param(
-        4.0, "s", "ISE and damping effort span this long after the move starts",
+        4.0,
+        "s",
+        "ISE and damping effort span this long after the move starts",
         gt=0.0,
     )
     wall_time_limit: float = param(
-        300.0, "s", "stop the run with status error after this much wall time (0: none)",
-        ge=0.0, le=1e6,
+        300.0,
+        "s",
+        "stop the run with status error after this much wall time (0: none)",
+        ge=0.0,
+        le=1e6,
     )
     max_steps: int = param(
-        2_000_000, "", "stop the run with status error past this many integration steps "
-        "(the trace holds two samples per step, ~0.3 kB each)", gt=0, le=10**9,
+        2_000_000,
+        "",
+        "stop the run with status error past this many integration steps "
+        "(the trace holds two samples per step, ~0.3 kB each)",
+        gt=0,
+        le=10**9,
     )
     max_samples: int = param(
-        10_000_000, "", "largest duration / sample_period accepted (resampled traces, "
-        "8 bytes a sample per signal)", gt=0, le=10**10,
+        10_000_000,
+        "",
+        "largest duration / sample_period accepted (resampled traces, 8 bytes a sample per signal)",
+        gt=0,
+        le=10**10,
     )
 
     def check_resources(self) -> None:
@@ -221,13 +236,15 @@ class SimulationConfig:
             raise ConfigError(
                 f"duration / sample_period = {self.duration:g} / {self.sample_period:g} = "
                 f"{samples:.3g} samples is over max_samples = {self.max_samples:g}: "
-                "raise sample_period, shorten duration, or raise max_samples")
+                "raise sample_period, shorten duration, or raise max_samples"
+            )
         fewest_steps = self.duration / self.max_step
         if fewest_steps > self.max_steps:
             raise ConfigError(
                 f"duration / max_step = {self.duration:g} / {self.max_step:g} = "
                 f"{fewest_steps:.3g} steps at the least is over max_steps = "
-                f"{self.max_steps:g}: raise max_step, shorten duration, or raise max_steps")
+                f"{self.max_steps:g}: raise max_step, shorten duration, or raise max_steps"
+            )
 
 
 # ---------------------------------------------------------------- access
@@ -237,9 +254,9 @@ def _is_dataclass_type(tp: Any) -> bool:
     return isinstance(tp, type) and dc.is_dataclass(tp)
 
 
-def leaf_fields(obj_or_cls: Any, prefix: tuple[str, ...] = ()) -> Iterator[
-    tuple[str, tuple[str, ...], dc.Field, Any]
-]:
+def leaf_fields(
+    obj_or_cls: Any, prefix: tuple[str, ...] = ()
+) -> Iterator[tuple[str, tuple[str, ...], dc.Field, Any]]:
     """(leaf name, path, field, type) of every scalar field, depth first."""
     cls = obj_or_cls if isinstance(obj_or_cls, type) else type(obj_or_cls)
     hints = typing.get_type_hints(cls)
@@ -418,22 +435,24 @@ def _mapping_assignments(
                 continue
             if not isinstance(value, dict):
                 parts = ", ".join(f.name for f in dc.fields(tp))
-                raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: "
-                                  f"a mapping of {parts}")
+                raise ConfigError(
+                    f"{source}: {key} = {shown(value)} is not accepted: a mapping of {parts}"
+                )
             yield from _mapping_assignments(tp, value, prefix + (key,), index, source)
         elif not prefix and key in SELECTION_KEYS:
             continue  # chooses the scenario or strategy: config_selection
         elif not prefix and key == "kind":
             if value != cls.kind:
-                raise ConfigError(f"{source}: kind = {shown(value)} is not accepted: "
-                                  f"this file is read as scenario {cls.kind!r}")
+                raise ConfigError(
+                    f"{source}: kind = {shown(value)} is not accepted: "
+                    f"this file is read as scenario {cls.kind!r}"
+                )
         elif not prefix and isinstance(key, str) and key in index:
             yield index[key][0], value
         else:
             where = ".".join(prefix) or f"scenario {cls.kind!r}"
             accepted = ", ".join(names if prefix else sorted(index))
-            raise ConfigError(f"{source}: {shown(key)} is unknown for {where}: "
-                              f"accepted {accepted}")
+            raise ConfigError(f"{source}: {shown(key)} is unknown for {where}: accepted {accepted}")
 
 
 def _load(text: str, source: str) -> Any:
@@ -520,8 +539,7 @@ def config_selection(path: str | Path) -> dict[str, str]:
         if key in parsed:
             value = parsed[key]
             if not isinstance(value, str) or not value.strip():
-                raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: "
-                                  f"a {key} name")
+                raise ConfigError(f"{source}: {key} = {shown(value)} is not accepted: a {key} name")
             chosen[key] = value.strip()
     return chosen
 

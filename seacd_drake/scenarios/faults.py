@@ -17,7 +17,6 @@ so a scenario without a selected fault wires exactly the healthy diagram.
   exhausted iteration budget needs no injection: ``--set max_iter=1``.
 """
 
-
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
@@ -39,18 +38,12 @@ class CommandFaultsConfig:
     command_fault: str = param(
         "none", "", "strategy fault from command_fault_time", choices=COMMAND_FAULTS
     )
-    command_fault_time: float = param(
-        1.5, "s", "when the strategy fault starts", ge=0.0, le=1e5
-    )
+    command_fault_time: float = param(1.5, "s", "when the strategy fault starts", ge=0.0, le=1e5)
     damper_fault: str = param(
         "none", "", "damper fault from damper_fault_time", choices=DAMPER_FAULTS
     )
-    damper_fault_time: float = param(
-        1.5, "s", "when the damper fault starts", ge=0.0, le=1e5
-    )
-    qp_fault: str = param(
-        "none", "", "MPC: QP solves fail at qp_failure_rate", choices=QP_FAULTS
-    )
+    damper_fault_time: float = param(1.5, "s", "when the damper fault starts", ge=0.0, le=1e5)
+    qp_fault: str = param("none", "", "MPC: QP solves fail at qp_failure_rate", choices=QP_FAULTS)
     qp_failure_rate: float = param(
         0.5, "", "MPC: probability that one QP solve fails (qp_fault)", ge=0.0, le=1.0
     )
@@ -58,8 +51,6 @@ class CommandFaultsConfig:
     @property
     def any_command_fault(self) -> bool:
         return self.command_fault != "none" or self.damper_fault != "none"
-
-
 
 
 @dc.dataclass
@@ -84,24 +75,16 @@ class TestbedFaultsConfig(CommandFaultsConfig):
     sensor_fault_encoder: str = param(
         "arm", "", "which encoder the sensor fault hits", choices=ENCODERS
     )
-    sensor_fault_time: float = param(
-        1.2, "s", "when the sensor fault starts", ge=0.0, le=1e5
-    )
+    sensor_fault_time: float = param(1.2, "s", "when the sensor fault starts", ge=0.0, le=1e5)
     sensor_noise_deg: float = param(
         1.0, "deg", "std of the noise fault per sample", ge=0.0, le=90.0
     )
     sensor_dropout_rate: float = param(
         0.5, "", "probability that a sample is lost (dropout fault)", ge=0.0, le=1.0
     )
-    sensor_fault_seed: int = param(
-        0, "", "seed of the noise and dropout draws", ge=0, le=2**31 - 1
-    )
-    servo_fault: str = param(
-        "none", "", "servo fault from servo_fault_time", choices=SERVO_FAULTS
-    )
-    servo_fault_time: float = param(
-        1.2, "s", "when the servo sticks", ge=0.0, le=1e5
-    )
+    sensor_fault_seed: int = param(0, "", "seed of the noise and dropout draws", ge=0, le=2**31 - 1)
+    servo_fault: str = param("none", "", "servo fault from servo_fault_time", choices=SERVO_FAULTS)
+    servo_fault_time: float = param(1.2, "s", "when the servo sticks", ge=0.0, le=1e5)
     driver_fault: str = param(
         "none", "", "motor driver fault from driver_fault_time", choices=DRIVER_FAULTS
     )

@@ -1,6 +1,5 @@
 """The ideal scenario (thesis chapter 2): prescribed motor, switchable viscous damper."""
 
-
 import dataclasses as dc
 from typing import ClassVar
 

@@ -30,7 +30,6 @@ Defaults and why:
   few samples of filtering).
 """
 
-
 import dataclasses as dc
 import math
 from typing import ClassVar
@@ -56,13 +55,17 @@ class ObstacleConfig:
 
     obstacle: bool = param(True, "", "an obstacle is in the arm's way")
     obstacle_deg: float = param(
-        60.0, "deg", "arm angle of the obstacle's surface (on the move's side)",
-        ge=-3600, le=3600)
+        60.0, "deg", "arm angle of the obstacle's surface (on the move's side)", ge=-3600, le=3600
+    )
     contact_stiffness: float = param(2e4, "N·m/rad", "contact spring rate", gt=0.0, le=1e9)
     contact_damping: float = param(63.0, "N·m·s/rad", "contact damping", ge=0.0, le=1e7)
     pulse_torque: float = param(
-        0.0, "N·m", "external torque pulse on the arm (0: none; negative opposes a "
-        "positive move)", ge=-1e6, le=1e6)
+        0.0,
+        "N·m",
+        "external torque pulse on the arm (0: none; negative opposes a positive move)",
+        ge=-1e6,
+        le=1e6,
+    )
     pulse_start: float = param(1.5, "s", "start of the torque pulse", ge=0.0)
     pulse_duration: float = param(0.01, "s", "length of the torque pulse", gt=0.0, le=100.0)
 
@@ -73,7 +76,8 @@ class ReflexConfig:
 
     collision_reflex: bool = param(False, "", "release the damper once contact is detected")
     reflex_delay: float = param(
-        0.005, "s", "detection latency from contact to release", ge=0.0, le=10.0)
+        0.005, "s", "detection latency from contact to release", ge=0.0, le=10.0
+    )
 
 
 def _impact_simulation() -> SimulationConfig:
@@ -120,8 +124,10 @@ class ImpactScenario(Scenario):
         if self.simulation.duration <= end:
             raise ConfigError(
                 f"duration = {self.simulation.duration:g} is out of range: "
-                f"accepted > move_start + move_time = {end:g} s")
+                f"accepted > move_start + move_time = {end:g} s"
+            )
         if self.impact.obstacle and not self.side() * self.impact.obstacle_deg > 0:
             raise ConfigError(
                 f"obstacle_deg = {self.impact.obstacle_deg:g} is out of range: accepted "
-                "on the move's side of the start (same sign as move_deg, not 0)")
+                "on the move's side of the start (same sign as move_deg, not 0)"
+            )

@@ -5,7 +5,6 @@ field ``lqr``; a scenario without one gets these defaults. The leaf names
 are ``--set`` keys, unique within every scenario that includes this part.
 """
 
-
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
@@ -23,5 +22,6 @@ class LqrConfig:
     lqr_error_weight: float = param(1.0, "1/rad²", "q_e, weight of e²", ge=0.0)
     lqr_rate_weight: float = param(1.0, "s²/rad²", "q_edot, weight of edot²", ge=0.0)
     lqr_torque_weight: float = param(1e-3, "1/(N·m)²", "r, weight of u²", gt=0.0)
-    lqr_period: float = param(2e-3, "s", "control period (sampled controller, 500 Hz)",
-                              gt=0.0, le=1.0)
+    lqr_period: float = param(
+        2e-3, "s", "control period (sampled controller, 500 Hz)", gt=0.0, le=1.0
+    )

@@ -5,7 +5,6 @@ as its field ``mpc``; the leaf names below are its ``--set`` keys, so they
 must stay unique within every scenario that includes this part.
 """
 
-
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
@@ -16,8 +15,20 @@ from seacd_drake.scenarios.config import param
 #: package used directly (set up once, updated and warm-started every step,
 #: with its own active-set shortcut); the others go through ``qpsolvers`` (a
 #: new problem every step: for cross-checks, not for speed).
-QP_SOLVERS = ("osqp", "daqp-direct", "clarabel", "daqp", "proxqp", "piqp", "highs", "quadprog",
-              "cvxopt", "ecos", "scs", "qpsolvers-osqp")
+QP_SOLVERS = (
+    "osqp",
+    "daqp-direct",
+    "clarabel",
+    "daqp",
+    "proxqp",
+    "piqp",
+    "highs",
+    "quadprog",
+    "cvxopt",
+    "ecos",
+    "scs",
+    "qpsolvers-osqp",
+)
 
 
 TERMINAL_COSTS = ("best-constant", "locked", "passive", "none")
@@ -28,12 +39,8 @@ class MpcConfig:
     """Receding-horizon QP over the damper torque (see ``controllers/mpc/controller.py``)."""
 
     horizon: int = param(40, "steps", "prediction horizon N", ge=1, le=2000)
-    mpc_period: float = param(
-        1e-3, "s", "control period (one QP per period)", gt=0.0, le=1.0
-    )
-    error_weight: float = param(
-        1.0, "1", "weight of the arm-motor error, cost in deg²·s", ge=0.0
-    )
+    mpc_period: float = param(1e-3, "s", "control period (one QP per period)", gt=0.0, le=1.0)
+    error_weight: float = param(1.0, "1", "weight of the arm-motor error, cost in deg²·s", ge=0.0)
     tracking_weight: float = param(
         0.0, "1", "weight of the arm-to-command error, cost in deg²·s", ge=0.0
     )
@@ -41,20 +48,26 @@ class MpcConfig:
         0.0, "deg²·s per s", "cost of one second of full damping (effort)", ge=0.0
     )
     effort_budget: float = param(
-        0.0, "s", "hard budget of full-damping seconds over the metrics window "
-        "after the move starts (0: no budget)", ge=0.0,
+        0.0,
+        "s",
+        "hard budget of full-damping seconds over the metrics window "
+        "after the move starts (0: no budget)",
+        ge=0.0,
     )
     terminal_cost: str = param(
-        "best-constant", "", "cost-to-go after the horizon (Lyapunov equation) "
+        "best-constant",
+        "",
+        "cost-to-go after the horizon (Lyapunov equation) "
         "with the damper held at the constant level that best does the planned "
         "move (best-constant), at its highest (locked) or lowest (passive) "
-        "setting, or none", choices=TERMINAL_COSTS,
+        "setting, or none",
+        choices=TERMINAL_COSTS,
     )
-    preview: bool = param(
-        True, "", "predict with the planned motor motion (false: motor held)"
-    )
+    preview: bool = param(True, "", "predict with the planned motor motion (false: motor held)")
     qp_solver: str = param(
-        "osqp", "", "QP backend (daqp-direct: warm-started DAQP, the default of the "
+        "osqp",
+        "",
+        "QP backend (daqp-direct: warm-started DAQP, the default of the "
         "ideal, impact and mr scenarios; osqp direct; others through qpsolvers)",
         choices=QP_SOLVERS,
     )
@@ -62,31 +75,46 @@ class MpcConfig:
         400, "iterations", "OSQP (and DAQP) iteration limit per solve (deterministic)", ge=1
     )
     qp_tolerance: float = param(
-        1e-4, "", "OSQP absolute and relative tolerance (scaled problem)",
-        gt=0.0, le=1.0,
+        1e-4,
+        "",
+        "OSQP absolute and relative tolerance (scaled problem)",
+        gt=0.0,
+        le=1.0,
     )
     solve_time_limit: float = param(
-        0.0, "s", "OSQP (and DAQP) wall-clock limit per solve (0: off; makes runs "
-        "non-deterministic)", ge=0.0,
+        0.0,
+        "s",
+        "OSQP (and DAQP) wall-clock limit per solve (0: off; makes runs non-deterministic)",
+        ge=0.0,
     )
     qp_active_set: bool = param(
-        True, "", "osqp: first try the active sets of no extra torque, of full "
+        True,
+        "",
+        "osqp: first try the active sets of no extra torque, of full "
         "level and of the previous period's solution (shifted), each kept only "
-        "if the KKT conditions hold to 1e-7; OSQP solves the rest"
+        "if the KKT conditions hold to 1e-7; OSQP solves the rest",
     )
     sign_iterations: int = param(
-        3, "", "QPs per step at most: re-solve while the predicted sign "
-        "pattern of the relative velocity changes", ge=1, le=50,
+        3,
+        "",
+        "QPs per step at most: re-solve while the predicted sign "
+        "pattern of the relative velocity changes",
+        ge=1,
+        le=50,
     )
     # The prediction model's own constants: a controller designed for the
     # nominal joint meets a plant that differs from it (robustness studies
     # sample the plant's Jl and k and fix these at the nominal values).
     model_Jl: float = param(  # noqa: N815 (the thesis symbol, as Jl)
-        0.0, "kg·m²", "arm inertia of the MPC's prediction model (0: the plant's own Jl)",
+        0.0,
+        "kg·m²",
+        "arm inertia of the MPC's prediction model (0: the plant's own Jl)",
         ge=0.0,
     )
     model_k: float = param(
-        0.0, "N·m/rad", "spring rate of the MPC's prediction model (0: the plant's own k)",
+        0.0,
+        "N·m/rad",
+        "spring rate of the MPC's prediction model (0: the plant's own k)",
         ge=0.0,
     )
 

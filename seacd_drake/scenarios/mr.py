@@ -1,6 +1,5 @@
 """The mr scenario (thesis chapter 5): prescribed motor, rotary MR damper."""
 
-
 import dataclasses as dc
 import math
 from typing import ClassVar
@@ -28,8 +27,11 @@ class MrDamperConfig:
     """Rotary Bingham MR damper: geometry and fluid of thesis table 5."""
 
     yield_stress_on: float = param(
-        10e3, "Pa", "yield stress with the field on (the damping command)",
-        ge=0.0, le=MRF_140CG_MAX_YIELD_STRESS,
+        10e3,
+        "Pa",
+        "yield stress with the field on (the damping command)",
+        ge=0.0,
+        le=MRF_140CG_MAX_YIELD_STRESS,
     )
     R1: float = param(0.020, "m", "inner radius of the shear faces", ge=0.0, le=10.0)
     R2: float = param(0.080, "m", "outer radius of the shear faces", gt=0.0, le=10.0)
@@ -37,21 +39,35 @@ class MrDamperConfig:
     faces: int = param(2, "", "number of shear faces n", gt=0, le=1000)
     eta: float = param(0.280, "Pa·s", "post-yield (plastic) viscosity", ge=0.0, le=1e3)
     mr_model: str = param(
-        "bingham", "", "bingham: stick/slip mode; bouc-wen: hysteretic state (Spencer 1997)",
+        "bingham",
+        "",
+        "bingham: stick/slip mode; bouc-wen: hysteretic state (Spencer 1997)",
         choices=("bingham", "bouc-wen"),
     )
     bouc_wen_yield_deg: float = param(
-        0.05, "deg", "bouc-wen: deflection at which the hysteresis saturates (yield)",
-        gt=0.0, le=10.0,
+        0.05,
+        "deg",
+        "bouc-wen: deflection at which the hysteresis saturates (yield)",
+        gt=0.0,
+        le=10.0,
     )
     field_lag: float = param(
-        0.0, "s", "first-order lag of the yield stress behind the command (0: off)",
-        ge=0.0, le=1.0,
+        0.0,
+        "s",
+        "first-order lag of the yield stress behind the command (0: off)",
+        ge=0.0,
+        le=1.0,
     )
 
     def law(self) -> DamperLaw:
-        bingham = MrDamper(R1=self.R1, R2=self.R2, h=self.gap, n=self.faces, eta=self.eta,
-                           yield_stress_max=MRF_140CG_MAX_YIELD_STRESS)
+        bingham = MrDamper(
+            R1=self.R1,
+            R2=self.R2,
+            h=self.gap,
+            n=self.faces,
+            eta=self.eta,
+            yield_stress_max=MRF_140CG_MAX_YIELD_STRESS,
+        )
         if self.mr_model == "bouc-wen":
             return BoucWenMrDamper(bingham, yield_angle=math.radians(self.bouc_wen_yield_deg))
         return bingham

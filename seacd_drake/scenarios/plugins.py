@@ -25,12 +25,12 @@ def load_scenario_plugins() -> list[str]:
         try:
             cls = ep.load()
         except Exception as err:  # noqa: BLE001 (any failure of third-party code)
-            FAILED_PLUGINS[ep.name] = (f"{where} cannot be loaded: "
-                                       f"{type(err).__name__}: {first_line(err)}")
+            FAILED_PLUGINS[ep.name] = (
+                f"{where} cannot be loaded: {type(err).__name__}: {first_line(err)}"
+            )
             continue
         if not isinstance(cls, type) or getattr(cls, "kind", None) != ep.name:
-            FAILED_PLUGINS[ep.name] = (f"{where} is not a scenario class whose kind is "
-                                       f"{ep.name!r}")
+            FAILED_PLUGINS[ep.name] = f"{where} is not a scenario class whose kind is {ep.name!r}"
             continue
         register(cls)
         added.append(ep.name)

@@ -17,7 +17,6 @@ effort stayed below 0.12 s. On the present defaults it gives 9.6-10.2° and
 solver); it was not re-chosen.
 """
 
-
 import dataclasses as dc
 
 from seacd_drake.scenarios.config import param
@@ -29,15 +28,23 @@ class TestbedMpcConfig(MpcConfig):
     """The MPC on the test bed (see ``controllers/mpc/testbed.py``)."""
 
     mpc_period: float = param(
-        0.005, "s", "control period (one plan per period; the test bed's "
-        "control_period)", gt=0.0, le=1.0,
+        0.005,
+        "s",
+        "control period (one plan per period; the test bed's control_period)",
+        gt=0.0,
+        le=1.0,
     )
     damping_weight: float = param(
-        500.0, "deg²·s per s", "cost of one second of full lever (effort): "
-        "what keeps the joint compliant when precision is not at stake", ge=0.0,
+        500.0,
+        "deg²·s per s",
+        "cost of one second of full lever (effort): "
+        "what keeps the joint compliant when precision is not at stake",
+        ge=0.0,
     )
     qp_solver: str = param(
-        "daqp-direct", "", "QP backend: daqp-direct (DAQP, warm-started, exact), osqp "
+        "daqp-direct",
+        "",
+        "QP backend: daqp-direct (DAQP, warm-started, exact), osqp "
         "(direct, refactors every QP) or a qpsolvers backend (cross-checks)",
         choices=QP_SOLVERS,
     )
@@ -45,20 +52,30 @@ class TestbedMpcConfig(MpcConfig):
         400, "iterations", "iteration limit per QP of DAQP or OSQP (deterministic)", ge=1
     )
     qp_tolerance: float = param(
-        1e-3, "", "OSQP absolute and relative tolerance (lever levels in [0, 1]: "
-        "1e-3 is 0.06° of servo travel)", gt=0.0, le=1.0,
+        1e-3,
+        "",
+        "OSQP absolute and relative tolerance (lever levels in [0, 1]: "
+        "1e-3 is 0.06° of servo travel)",
+        gt=0.0,
+        le=1.0,
     )
     kick_margin: bool = param(
-        True, "", "a predicted stuck joint must also hold the PID's duty kick of "
+        True,
+        "",
+        "a predicted stuck joint must also hold the PID's duty kick of "
         "one arm-encoder line (false: only the continuous PID's torques)",
     )
     servo_model: str = param(
-        "actual", "", "the servo the prediction assumes: the scenario's own travel "
+        "actual",
+        "",
+        "the servo the prediction assumes: the scenario's own travel "
         "and dead time (actual) or the data sheet's, 60° in 0.2 s and no dead time "
         "(datasheet: a robustness study that varies the servo)",
         choices=("actual", "datasheet"),
     )
     servo_aware: bool = param(
-        True, "", "predict the caliper servo's rate limit and delay (false: "
+        True,
+        "",
+        "predict the caliper servo's rate limit and delay (false: "
         "plan as if the lever followed its command at once)",
     )

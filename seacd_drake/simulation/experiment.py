@@ -65,8 +65,9 @@ class RunResult:
         return out
 
 
-def make_simulator(built: BuiltDiagram, scenario: Scenario,
-                   monitors: Sequence[Monitor] = ()) -> Simulator:
+def make_simulator(
+    built: BuiltDiagram, scenario: Scenario, monitors: Sequence[Monitor] = ()
+) -> Simulator:
     """A simulator with the scenario's integrator; accuracy set on both the
     integrator (error control) and the root context (witness isolation).
     ``integrator: auto`` is resolved from the plant's stiffness. Its monitor
@@ -105,10 +106,13 @@ def simulate(scenario: Scenario, strategy: str) -> RunResult:
     built = build(scenario, strategy)
     watchdog = None
     if scenario.simulation.wall_time_limit > 0:
-        watchdog = WallClockWatchdog(built.diagram, scenario.simulation.wall_time_limit,
-                                     scenario.simulation.duration)
-    monitors = [StepBudget(built.diagram, scenario.simulation.max_steps),
-                *([watchdog] if watchdog else [])]
+        watchdog = WallClockWatchdog(
+            built.diagram, scenario.simulation.wall_time_limit, scenario.simulation.duration
+        )
+    monitors = [
+        StepBudget(built.diagram, scenario.simulation.max_steps),
+        *([watchdog] if watchdog else []),
+    ]
     simulator = make_simulator(built, scenario, monitors)
     status, error = "ok", None
     wall = 0.0

@@ -74,8 +74,11 @@ class WitnessStepLimiter:
             taken = 1
         # A step no longer than the isolation window that re-integrated ended
         # on a located witness (Drake bisects no further): nothing to bracket.
-        cap = (max(CAP_MARGIN * elapsed, self._min_cap)
-               if taken > 1 and elapsed > self._min_cap else math.inf)
+        cap = (
+            max(CAP_MARGIN * elapsed, self._min_cap)
+            if taken > 1 and elapsed > self._min_cap
+            else math.inf
+        )
         if root_context is not self._root:  # subcontexts, looked up once
             self._root = root_context
             self._contexts = [s.GetMyContextFromRoot(root_context) for s in self._sources]

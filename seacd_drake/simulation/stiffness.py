@@ -33,12 +33,14 @@ def linear_part(plant, viscous: float) -> np.ndarray:
     if plant.prescribed:
         return np.array([[0.0, 1.0], [-k / Jl, -c / Jl]])
     Jm, bm = plant.Jm, plant.bm
-    return np.array([
-        [0.0, 1.0, 0.0, -1.0],
-        [-k / Jl, -c / Jl, 0.0, c / Jl],
-        [0.0, 0.0, 0.0, 1.0],
-        [k / Jm, c / Jm, 0.0, -(c + bm) / Jm],
-    ])
+    return np.array(
+        [
+            [0.0, 1.0, 0.0, -1.0],
+            [-k / Jl, -c / Jl, 0.0, c / Jl],
+            [0.0, 0.0, 0.0, 1.0],
+            [k / Jm, c / Jm, 0.0, -(c + bm) / Jm],
+        ]
+    )
 
 
 def fastest_rate(plant) -> float:

@@ -57,10 +57,16 @@ ID_COLUMNS = ["scenario", "strategy", "variant", "status"]
 #: columns of results.csv that only say how long things took
 TIMING_COLUMNS = ["wall_s", "sim_wall_s"]
 #: metrics shown in results.md beyond the standard ones, when any row has them
-EXTRA_TABLE_COLUMNS: list[tuple[str, str]] = columns([
-    "stick_time_s", "largest_error_deg", "late_peak_to_peak_deg",
-    "late_tracking_peak_to_peak_deg", "peak_contact_torque_nm", "contact_energy_j",
-])
+EXTRA_TABLE_COLUMNS: list[tuple[str, str]] = columns(
+    [
+        "stick_time_s",
+        "largest_error_deg",
+        "late_peak_to_peak_deg",
+        "late_tracking_peak_to_peak_deg",
+        "peak_contact_torque_nm",
+        "contact_energy_j",
+    ]
+)
 #: effort budgets (s of full damping) of the offline optimum's curve
 OPTIMUM_BUDGETS = (0.25, 0.5, 1.0, 2.0, 3.0, 4.0)
 
@@ -144,8 +150,12 @@ def overrides_for(kind: str, overrides: Sequence[str]) -> tuple[str, ...]:
     return tuple(text for text in overrides if parse_assignment(text)[0] in index)
 
 
-def plan(scenarios: Sequence[str] | None = None, strategies: Sequence[str] | None = None,
-         overrides: Sequence[str] = (), full: bool = False) -> list[BenchCase]:
+def plan(
+    scenarios: Sequence[str] | None = None,
+    strategies: Sequence[str] | None = None,
+    overrides: Sequence[str] = (),
+    full: bool = False,
+) -> list[BenchCase]:
     """Every strategy on every scenario (or the named ones).
 
     Each ``--set`` override applies to the scenarios that have the field; one
@@ -166,8 +176,9 @@ def plan(scenarios: Sequence[str] | None = None, strategies: Sequence[str] | Non
     for text in overrides:
         key = parse_assignment(text)[0]
         if not any(key in field_index(scenario_class(kind)) for kind in kinds):
-            raise ConfigError(f"--set {key} is not a field of any benchmarked scenario "
-                              f"({', '.join(kinds)})")
+            raise ConfigError(
+                f"--set {key} is not a field of any benchmarked scenario ({', '.join(kinds)})"
+            )
     cases: list[BenchCase] = []
     for kind in kinds:
         mine = overrides_for(kind, overrides)
@@ -196,8 +207,11 @@ def run_case(case: BenchCase) -> CaseOutcome:
     from seacd_drake.simulation.experiment import simulate
 
     start = time.perf_counter()
-    row: dict[str, Any] = {"scenario": case.scenario, "strategy": case.strategy,
-                           "variant": case.variant}
+    row: dict[str, Any] = {
+        "scenario": case.scenario,
+        "strategy": case.strategy,
+        "variant": case.variant,
+    }
     try:
         scenario = make_scenario(case.scenario, overrides=case.overrides)
         run = simulate(scenario, case.strategy)
@@ -228,9 +242,13 @@ def _one_line(err: BaseException) -> str:
     return text.splitlines()[0] if text else type(err).__name__
 
 
-def parallel_map(func: Callable, items: Sequence, workers: int,
-                 on_done: Callable[[Any], None] = lambda r: None,
-                 order: Sequence[int] | None = None) -> list:
+def parallel_map(
+    func: Callable,
+    items: Sequence,
+    workers: int,
+    on_done: Callable[[Any], None] = lambda r: None,
+    order: Sequence[int] | None = None,
+) -> list:
     """``[func(item) for item in items]`` on ``workers`` processes (1: in
     this process), submitted in ``order``; results in the items' order,
     ``on_done`` called as each finishes."""
@@ -251,14 +269,26 @@ def parallel_map(func: Callable, items: Sequence, workers: int,
 
 def _crashed(item) -> Any:
     """The result of a run that killed its worker process."""
-    text = ("the worker process died during this run (a crash inside the simulation: "
-            "run it alone with seacd run to see its message)")
+    text = (
+        "the worker process died during this run (a crash inside the simulation: "
+        "run it alone with seacd run to see its message)"
+    )
     if isinstance(item, BenchCase):
-        row = {"scenario": item.scenario, "strategy": item.strategy, "variant": item.variant,
-               "status": "error", "error": text}
+        row = {
+            "scenario": item.scenario,
+            "strategy": item.strategy,
+            "variant": item.variant,
+            "status": "error",
+            "error": text,
+        }
         return CaseOutcome(item, row)
-    return {"scenario": "ideal", "strategy": "optimal", "budget_s": item[1],
-            "status": "error", "error": text}
+    return {
+        "scenario": "ideal",
+        "strategy": "optimal",
+        "budget_s": item[1],
+        "status": "error",
+        "error": text,
+    }
 
 
 def _run_item(item):
@@ -266,9 +296,12 @@ def _run_item(item):
     return run_case(item) if isinstance(item, BenchCase) else optimum_point(item)
 
 
-def execute(cases: Sequence[BenchCase], workers: int,
-            on_done: Callable[[CaseOutcome], None] = lambda o: None,
-            expected_s: dict[BenchCase, float] | None = None) -> list[CaseOutcome]:
+def execute(
+    cases: Sequence[BenchCase],
+    workers: int,
+    on_done: Callable[[CaseOutcome], None] = lambda o: None,
+    expected_s: dict[BenchCase, float] | None = None,
+) -> list[CaseOutcome]:
     """Run ``cases`` on ``workers`` processes (1: in this process); outcomes
     come back in plan order whatever order they finish in.
 
@@ -315,9 +348,13 @@ def optimum_point(task: tuple[tuple[str, ...], float]) -> dict[str, Any]:
 
 def optimum_curve(rows: Sequence[dict]) -> list[tuple[float, float]]:
     """(effort, ISE) points of the finished optimum rows."""
-    return sorted((float(r["damping_effort_s"]), float(r["ise_deg2s"])) for r in rows
-                  if r.get("status") == "ok" and r.get("damping_effort_s") is not None
-                  and r.get("ise_deg2s") is not None)
+    return sorted(
+        (float(r["damping_effort_s"]), float(r["ise_deg2s"]))
+        for r in rows
+        if r.get("status") == "ok"
+        and r.get("damping_effort_s") is not None
+        and r.get("ise_deg2s") is not None
+    )
 
 
 # ---------------------------------------------------------------- outputs
@@ -339,8 +376,10 @@ def results_markdown(outcomes: Sequence[CaseOutcome]) -> str:
     columns = _table_columns(ok)
     parts = [markdown(mark_best(ok, [k for k, _ in columns[2:]], group="scenario"), columns)]
     parts.append("\nBold: the best (lowest) value of each metric within a scenario.\n")
-    for status, title in (("skipped", "Skipped (the builder rejects the pair)"),
-                          ("error", "Failed")):
+    for status, title in (
+        ("skipped", "Skipped (the builder rejects the pair)"),
+        ("error", "Failed"),
+    ):
         bad = [o for o in outcomes if o.status == status]
         if bad:
             parts.append(f"\n{title}:\n\n")
@@ -374,8 +413,9 @@ def _write_diagrams(out: Path, outcomes: Sequence[CaseOutcome]) -> list[Path]:
     return written
 
 
-def _write_figures(out: Path, outcomes: Sequence[CaseOutcome],
-                   optimum: dict[str, list[tuple[float, float]]]) -> list[Path]:
+def _write_figures(
+    out: Path, outcomes: Sequence[CaseOutcome], optimum: dict[str, list[tuple[float, float]]]
+) -> list[Path]:
     from seacd_drake.report.bench_plots import plot_metric_bars, plot_tradeoff
     from seacd_drake.report.plots import plot_response
     from seacd_drake.scenarios import make_scenario
@@ -392,15 +432,27 @@ def _write_figures(out: Path, outcomes: Sequence[CaseOutcome],
         t_max = min(scenario.move.move_start + 5.0, scenario.simulation.duration)
         plain = [o for o in runs if o.case.variant in ("", "seed=0")]
         try:
-            written.append(plot_response(plain, out / f"{kind}_response.png",
-                                         f"{kind}: every strategy", t_max))
+            written.append(
+                plot_response(plain, out / f"{kind}_response.png", f"{kind}: every strategy", t_max)
+            )
         except (KeyError, ValueError) as err:
             _log.warning("bench: no response plot for %s: %s", kind, err)
-        written.append(plot_metric_bars([o.row | {"strategy": o.label} for o in runs],
-                                        out / f"{kind}_bars.png", kind, order=order))
-    written.append(plot_tradeoff(
-        {k: [o.row | {"strategy": o.label} for o in v] for k, v in by_kind.items()},
-        out / "tradeoff.png", optimum, order=order))
+        written.append(
+            plot_metric_bars(
+                [o.row | {"strategy": o.label} for o in runs],
+                out / f"{kind}_bars.png",
+                kind,
+                order=order,
+            )
+        )
+    written.append(
+        plot_tradeoff(
+            {k: [o.row | {"strategy": o.label} for o in v] for k, v in by_kind.items()},
+            out / "tradeoff.png",
+            optimum,
+            order=order,
+        )
+    )
     return written
 
 
@@ -419,17 +471,24 @@ def previous_wall_times(path: Path) -> dict[tuple[str, str, str], float]:
     times: dict[tuple[str, str, str], float] = {}
     for row in rows:
         try:
-            times[(row["scenario"], row["strategy"], row.get("variant") or "")] = \
-                float(row["wall_s"])
+            times[(row["scenario"], row["strategy"], row.get("variant") or "")] = float(
+                row["wall_s"]
+            )
         except (KeyError, ValueError):
             continue
     return times
 
 
-def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
-              strategies: Sequence[str] | None = None, overrides: Sequence[str] = (),
-              full: bool = False, workers: int | None = None,
-              progress: bool = True) -> BenchReport:
+def run_bench(
+    out: str | Path,
+    *,
+    scenarios: Sequence[str] | None = None,
+    strategies: Sequence[str] | None = None,
+    overrides: Sequence[str] = (),
+    full: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+) -> BenchReport:
     """Plan, run, and write every output into ``out`` (see module doc)."""
     start = time.perf_counter()
     out = Path(out)
@@ -441,27 +500,40 @@ def run_bench(out: str | Path, *, scenarios: Sequence[str] | None = None,
         bar.advance(f"{outcome.case.name}{tail}")
 
     before = previous_wall_times(out / "results.csv")
-    expected = {c: before[(c.scenario, c.strategy, c.variant)] for c in cases
-                if (c.scenario, c.strategy, c.variant) in before}
+    expected = {
+        c: before[(c.scenario, c.strategy, c.variant)]
+        for c in cases
+        if (c.scenario, c.strategy, c.variant) in before
+    }
     optimum_tasks: list[tuple[tuple[str, ...], float]] = []
     if full and "ideal" in {c.scenario for c in cases} and optimum_available():
         ideal = next(c for c in cases if c.scenario == "ideal")
         optimum_tasks = [(ideal.overrides, b) for b in OPTIMUM_BUDGETS]
     items: list = [*optimum_tasks, *cases]
     guess = [typical_run_s("ideal", "optimal")] * len(optimum_tasks) + [
-        expected.get(c, typical_run_s(c.scenario, c.strategy)) for c in cases]
-    bar = ProgressBar(len(items), "bench", stream=sys.stderr if progress else _Null(),
-                      expected_s=estimate_s(guess, workers), workers=workers)
+        expected.get(c, typical_run_s(c.scenario, c.strategy)) for c in cases
+    ]
+    bar = ProgressBar(
+        len(items),
+        "bench",
+        stream=sys.stderr if progress else _Null(),
+        expected_s=estimate_s(guess, workers),
+        workers=workers,
+    )
     n_opt = len(optimum_tasks)
-    order = list(range(n_opt)) + [n_opt + i for i in sorted(
-        range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))]
+    order = list(range(n_opt)) + [
+        n_opt + i
+        for i in sorted(range(len(cases)), key=lambda i: -expected.get(cases[i], math.inf))
+    ]
 
     def on_item(result) -> None:
         if isinstance(result, CaseOutcome):
             on_done(result)
         else:
-            bar.advance(f"ideal / offline optimum, budget {result['budget_s']:g} s"
-                        + ("" if result["status"] == "ok" else " (error)"))
+            bar.advance(
+                f"ideal / offline optimum, budget {result['budget_s']:g} s"
+                + ("" if result["status"] == "ok" else " (error)")
+            )
 
     try:
         results = parallel_map(_run_item, items, workers, on_item, order)

@@ -31,8 +31,13 @@ def planned_runs(scenario, strategies=COMPARED, with_optimal: bool = True) -> li
     return names + (["optimal"] if with_optimal and scenario.kind in SUPPORTED else [])
 
 
-def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
-            optimal_step: float = 2e-3, progress: ProgressBar | None = None) -> list:
+def compare(
+    scenario,
+    strategies=COMPARED,
+    with_optimal: bool = True,
+    optimal_step: float = 2e-3,
+    progress: ProgressBar | None = None,
+) -> list:
     """The runs of every strategy (then the optimum, if any) on ``scenario``;
     ``progress`` is told each run as it starts and ends."""
     from seacd_drake.controllers import StrategySpecError
@@ -44,8 +49,9 @@ def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
         if progress:
             progress.now(name)
         if name == "optimal":
-            result = optimal_schedule(scenario, optimal_step,
-                                      progress=progress.note if progress else None)
+            result = optimal_schedule(
+                scenario, optimal_step, progress=progress.note if progress else None
+            )
             result.run.label = "optimal"
             result.run.strategy = "optimal"
             runs.append(result.run)
@@ -66,28 +72,41 @@ def compare(scenario, strategies=COMPARED, with_optimal: bool = True,
     return runs
 
 
-def write_compare(scenario, out: Path, with_optimal: bool = True,
-                  optimal_step: float = 2e-3, progress: ProgressBar | None = None,
-                  strategies=COMPARED) -> str:
+def write_compare(
+    scenario,
+    out: Path,
+    with_optimal: bool = True,
+    optimal_step: float = 2e-3,
+    progress: ProgressBar | None = None,
+    strategies=COMPARED,
+) -> str:
     """Run :func:`compare` and write ``compare.md``, ``compare.csv`` and
     ``compare.png`` into ``out``; returns the Markdown table."""
     from seacd_drake.report.plots import plot_response
     from seacd_drake.report.tables import METRIC_COLUMNS, markdown, to_csv
 
-    runs = compare(scenario, strategies, with_optimal=with_optimal, optimal_step=optimal_step,
-                   progress=progress)
+    runs = compare(
+        scenario,
+        strategies,
+        with_optimal=with_optimal,
+        optimal_step=optimal_step,
+        progress=progress,
+    )
     rows = []
     for run in runs:
         row = run.summary()
         row["strategy"] = run.label
         rows.append(row)
-    columns = [("strategy", "strategy"), ("status", "status"), *METRIC_COLUMNS,
-               *EXTRA_COLUMNS]
+    columns = [("strategy", "strategy"), ("status", "status"), *METRIC_COLUMNS, *EXTRA_COLUMNS]
     out.mkdir(parents=True, exist_ok=True)
     table = markdown(rows, columns)
     (out / "compare.md").write_text(table)
     (out / "compare.csv").write_text(to_csv(rows, [k for k, _ in columns]))
     t_max = scenario.move.move_start + scenario.simulation.metrics_window + 1.0
-    plot_response(runs, out / "compare.png", f"{scenario.kind}: strategies compared",
-                  min(t_max, scenario.simulation.duration))
+    plot_response(
+        runs,
+        out / "compare.png",
+        f"{scenario.kind}: strategies compared",
+        min(t_max, scenario.simulation.duration),
+    )
     return table

@@ -149,8 +149,9 @@ def _snap(value: float, step: float) -> float:
     return float(round(round(value / step) * step, digits))
 
 
-def make_design(R1: float, R2: float, gap: float, faces: int, yield_stress_on: float,
-                bounds: Bounds = BOUNDS) -> Design:
+def make_design(
+    R1: float, R2: float, gap: float, faces: int, yield_stress_on: float, bounds: Bounds = BOUNDS
+) -> Design:
     """A design rounded to :data:`RESOLUTION` and clipped into ``bounds``
     (R1 lowered to keep the least annulus)."""
     R2 = _snap(min(max(R2, bounds.R2[0]), bounds.R2[1]), RESOLUTION["R2"])
@@ -161,8 +162,10 @@ def make_design(R1: float, R2: float, gap: float, faces: int, yield_stress_on: f
         R1 = _snap(R1 - RESOLUTION["R1"], RESOLUTION["R1"])
     gap = _snap(min(max(gap, bounds.gap[0]), bounds.gap[1]), RESOLUTION["gap"])
     faces = int(min(max(int(faces), bounds.faces[0]), bounds.faces[1]))
-    field = _snap(min(max(yield_stress_on, bounds.yield_stress_on[0]),
-                      bounds.yield_stress_on[1]), RESOLUTION["yield_stress_on"])
+    field = _snap(
+        min(max(yield_stress_on, bounds.yield_stress_on[0]), bounds.yield_stress_on[1]),
+        RESOLUTION["yield_stress_on"],
+    )
     return Design(R1, R2, gap, faces, field)
 
 
@@ -210,16 +213,21 @@ def parse_targets(texts: Sequence[str]) -> dict[str, float]:
         key, sep, value = text.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ConfigError(f"--target {text!r} is not accepted: KEY=VALUE, e.g. "
-                              f"max_overshoot_deg=1")
+            raise ConfigError(
+                f"--target {text!r} is not accepted: KEY=VALUE, e.g. max_overshoot_deg=1"
+            )
         try:
             bound = float(value)
         except ValueError:
-            raise ConfigError(f"--target {key} = {value.strip()!r} is not accepted: "
-                              f"a finite number (the metric's upper bound)") from None
+            raise ConfigError(
+                f"--target {key} = {value.strip()!r} is not accepted: "
+                f"a finite number (the metric's upper bound)"
+            ) from None
         if not math.isfinite(bound):
-            raise ConfigError(f"--target {key} = {value.strip()} is not accepted: "
-                              f"a finite number (the metric's upper bound)")
+            raise ConfigError(
+                f"--target {key} = {value.strip()} is not accepted: "
+                f"a finite number (the metric's upper bound)"
+            )
         if key in targets:
             raise ConfigError(f"--target {key} is given twice: accepted once per key")
         targets[key] = bound
@@ -241,8 +249,11 @@ def metrics_of(row: Mapping[str, Any]) -> dict[str, Any]:
 
 def target_keys(metrics: Mapping[str, Any]) -> list[str]:
     """The keys a target may name: the run's numeric, reproducible keys."""
-    return sorted(k for k, v in metrics.items()
-                  if (v is None or isinstance(v, int | float)) and not isinstance(v, bool))
+    return sorted(
+        k
+        for k, v in metrics.items()
+        if (v is None or isinstance(v, int | float)) and not isinstance(v, bool)
+    )
 
 
 def check_target_keys(targets: Mapping[str, float], metrics: Mapping[str, Any]) -> None:
@@ -314,33 +325,55 @@ class Evaluated:
 
     def entry(self, targets: Mapping[str, float]) -> dict[str, Any]:
         """The JSON of a design: fields, sizes, ``set``, status and metrics."""
-        missed = misses(self.metrics, targets) if self.status == "ok" else \
-            [{"key": k, "target": v, "value": None} for k, v in targets.items()]
-        return {**self.design.fields(), "max_torque_nm": self.design.max_torque_nm,
-                "volume_m3": self.design.volume_m3, "stage": self.stage,
-                "status": self.status, "error": self.error, "meets_targets": not missed,
-                "misses": missed, "set": self.design.overrides(), "metrics": self.metrics}
+        missed = (
+            misses(self.metrics, targets)
+            if self.status == "ok"
+            else [{"key": k, "target": v, "value": None} for k, v in targets.items()]
+        )
+        return {
+            **self.design.fields(),
+            "max_torque_nm": self.design.max_torque_nm,
+            "volume_m3": self.design.volume_m3,
+            "stage": self.stage,
+            "status": self.status,
+            "error": self.error,
+            "meets_targets": not missed,
+            "misses": missed,
+            "set": self.design.overrides(),
+            "metrics": self.metrics,
+        }
 
 
 def _evaluated(design: Design, row: Mapping[str, Any], stage: str) -> Evaluated:
-    return Evaluated(design, stage, str(row.get("status", "error")), row.get("error"),
-                     metrics_of(row))
+    return Evaluated(
+        design, stage, str(row.get("status", "error")), row.get("error"), metrics_of(row)
+    )
 
 
 def _design_of_row(row: Mapping[str, Any]) -> Design:
-    return Design(float(row["R1"]), float(row["R2"]), float(row["gap"]), int(row["faces"]),
-                  float(row["yield_stress_on"]))
+    return Design(
+        float(row["R1"]),
+        float(row["R2"]),
+        float(row["gap"]),
+        int(row["faces"]),
+        float(row["yield_stress_on"]),
+    )
 
 
-def _coarse_sweep(designs: Sequence[Design], run: SweepRun,
-                  workers: int, scheduler: str | None, progress: bool) -> list[Evaluated]:
+def _coarse_sweep(
+    designs: Sequence[Design], run: SweepRun, workers: int, scheduler: str | None, progress: bool
+) -> list[Evaluated]:
     """The coarse grid as one sweep (processes or Dask): its rows, in grid order."""
-    grid = [(name, tuple(sorted({getattr(d, name) for d in designs})))
-            for name in DESIGN_FIELDS]
+    grid = [(name, tuple(sorted({getattr(d, name) for d in designs}))) for name in DESIGN_FIELDS]
     wanted = set(designs)
     with tempfile.TemporaryDirectory(prefix="seacd-design-") as tmp:
-        report = run_sweep(run.spec(grid), Path(tmp) / "coarse.csv", workers=workers,
-                           scheduler=scheduler, progress=progress)
+        report = run_sweep(
+            run.spec(grid),
+            Path(tmp) / "coarse.csv",
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+        )
     by_design = {}
     for row in report.rows:
         design = _design_of_row(row)
@@ -371,15 +404,21 @@ class Refinement:
         u = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
         R2 = _log_map(u[0], b.R2)
         R1 = b.R1[0] + u[1] * max(0.0, min(b.R1[1], R2 - b.annulus) - b.R1[0])
-        return Design(R1, R2, _log_map(u[2], b.gap), self.start.faces,
-                      _log_map(u[3], b.yield_stress_on))
+        return Design(
+            R1, R2, _log_map(u[2], b.gap), self.start.faces, _log_map(u[3], b.yield_stress_on)
+        )
 
     def _to_x(self, d: Design) -> np.ndarray:
         b = self.bounds
         room = max(0.0, min(b.R1[1], d.R2 - b.annulus) - b.R1[0])
-        return np.array([_log_unmap(d.R2, b.R2), (d.R1 - b.R1[0]) / room if room > 0 else 0.0,
-                         _log_unmap(d.gap, b.gap),
-                         _log_unmap(d.yield_stress_on, b.yield_stress_on)])
+        return np.array(
+            [
+                _log_unmap(d.R2, b.R2),
+                (d.R1 - b.R1[0]) / room if room > 0 else 0.0,
+                _log_unmap(d.gap, b.gap),
+                _log_unmap(d.yield_stress_on, b.yield_stress_on),
+            ]
+        )
 
     def run(self) -> list[Evaluated]:
         """The designs this refinement evaluated (the start too, unless its
@@ -387,14 +426,12 @@ class Refinement:
         targets = dict(self.targets)
         cache: dict[Design, Evaluated] = {}
         if self.start_metrics:
-            cache[self.start] = Evaluated(self.start, "known", "ok", None,
-                                          dict(self.start_metrics))
+            cache[self.start] = Evaluated(self.start, "known", "ok", None, dict(self.start_metrics))
         scale = self.start.size(self.size)
 
         def evaluated(x: np.ndarray) -> Evaluated:
             raw = self._to_design(x)
-            d = make_design(raw.R1, raw.R2, raw.gap, raw.faces, raw.yield_stress_on,
-                            self.bounds)
+            d = make_design(raw.R1, raw.R2, raw.gap, raw.faces, raw.yield_stress_on, self.bounds)
             if d not in cache:
                 cache[d] = _evaluated(d, self.evaluate(d), "refine")
             return cache[d]
@@ -406,14 +443,17 @@ class Refinement:
                 if not (isinstance(value, int | float) and math.isfinite(value)):
                     return -1.0
                 return (bound - value) / max(abs(bound), 1e-9)
+
             return margin
 
-        minimize(lambda x: self._to_design(x).size(self.size) / scale, self._to_x(self.start),
-                 method="COBYLA",
-                 constraints=[{"type": "ineq", "fun": constraint(k, v)}
-                              for k, v in targets.items()],
-                 bounds=[(0.0, 1.0)] * 4,
-                 options={"rhobeg": 0.1, "tol": 2e-3, "maxiter": self.max_evaluations})
+        minimize(
+            lambda x: self._to_design(x).size(self.size) / scale,
+            self._to_x(self.start),
+            method="COBYLA",
+            constraints=[{"type": "ineq", "fun": constraint(k, v)} for k, v in targets.items()],
+            bounds=[(0.0, 1.0)] * 4,
+            options={"rhobeg": 0.1, "tol": 2e-3, "maxiter": self.max_evaluations},
+        )
         return [e for e in cache.values() if e.stage != "known"]
 
 
@@ -421,8 +461,9 @@ def equal_capacity(design: Design, faces: int, bounds: Bounds = BOUNDS) -> Desig
     """``design`` with ``faces`` faces and R2 changed to keep its capacity
     (R1, gap and field kept; R2 clipped into the bounds)."""
     cube = design.faces / faces * (design.R2**3 - design.R1**3) + design.R1**3
-    return make_design(design.R1, cube ** (1.0 / 3.0), design.gap, faces,
-                       design.yield_stress_on, bounds)
+    return make_design(
+        design.R1, cube ** (1.0 / 3.0), design.gap, faces, design.yield_stress_on, bounds
+    )
 
 
 def _log_map(u: float, span: tuple[float, float]) -> float:
@@ -442,9 +483,16 @@ def _run_job(job: Refinement) -> list[Evaluated]:
 
 def _crashed(job: Refinement) -> list[Evaluated]:
     """A refinement whose worker died: an error row for its start."""
-    return [Evaluated(job.start, "refine", "error",
-                      "the worker process died during this refinement (run its designs "
-                      "alone with seacd run to see the message)", {})]
+    return [
+        Evaluated(
+            job.start,
+            "refine",
+            "error",
+            "the worker process died during this refinement (run its designs "
+            "alone with seacd run to see the message)",
+            {},
+        )
+    ]
 
 
 # ---------------------------------------------------------------- search
@@ -495,8 +543,11 @@ class DesignResult:
         smaller-is-better, by increasing size."""
         out: dict[str, list[Evaluated]] = {}
         for key in self.targets:
-            points = [e for e in self._ok() if isinstance(e.metrics.get(key), int | float)
-                      and math.isfinite(e.metrics[key])]
+            points = [
+                e
+                for e in self._ok()
+                if isinstance(e.metrics.get(key), int | float) and math.isfinite(e.metrics[key])
+            ]
             points.sort(key=lambda e: (*self._key(e), e.metrics[key]))
             front: list[Evaluated] = []
             best = math.inf
@@ -511,14 +562,15 @@ class DesignResult:
         """The JSON of ``seacd design --json``."""
         smallest, closest = self.smallest, self.closest
         return {
-            "scenario": "mr", "strategy": self.strategy,
+            "scenario": "mr",
+            "strategy": self.strategy,
             "status": "ok" if smallest is not None else "infeasible",
-            "targets": dict(self.targets), "size": self.size,
+            "targets": dict(self.targets),
+            "size": self.size,
             "smallest": smallest.entry(self.targets) if smallest else None,
             "closest": closest.entry(self.targets) if closest else None,
             "thesis": self.thesis.entry(self.targets),
-            "pareto": {k: [e.entry(self.targets) for e in v]
-                       for k, v in self.pareto().items()},
+            "pareto": {k: [e.entry(self.targets) for e in v] for k, v in self.pareto().items()},
             "designs": [e.entry(self.targets) for e in self.designs],
             "evaluations": len(self.designs),
             "wall_s": self.wall_s,
@@ -537,13 +589,16 @@ def check_base(base: Sequence[str]) -> None:
         if key in DESIGN_FIELDS:
             raise ConfigError(f"--set {key} {DESIGN_SET_REFUSED}")
         if key not in index:
-            raise ConfigError(f"--set {key} is unknown for scenario 'mr': accepted "
-                              f"{', '.join(sorted(set(index) - set(DESIGN_FIELDS)))}")
+            raise ConfigError(
+                f"--set {key} is unknown for scenario 'mr': accepted "
+                f"{', '.join(sorted(set(index) - set(DESIGN_FIELDS)))}"
+            )
     make_scenario("mr", overrides=base)
 
 
-def _starts(evaluated: Sequence[Evaluated], targets: Mapping[str, float], size: str,
-            count: int) -> list[Evaluated]:
+def _starts(
+    evaluated: Sequence[Evaluated], targets: Mapping[str, float], size: str, count: int
+) -> list[Evaluated]:
     """Up to ``count`` starts, one per number of faces: the smallest design of
     those faces that meets the targets, or, where none does anywhere, the
     closest ones."""
@@ -574,22 +629,31 @@ def _run_jobs(jobs: Sequence[Refinement], workers: int) -> list[Evaluated]:
     return [e for i in range(len(jobs)) for e in done[i]]
 
 
-def _best(evaluated: Sequence[Evaluated], targets: Mapping[str, float],
-          size: str) -> Evaluated | None:
+def _best(
+    evaluated: Sequence[Evaluated], targets: Mapping[str, float], size: str
+) -> Evaluated | None:
     """The smallest design that meets the targets, else the closest."""
     ok = [e for e in evaluated if e.status == "ok"]
     feasible = [e for e in ok if not misses(e.metrics, targets)]
     if feasible:
         return min(feasible, key=lambda e: e.design.size(size))
-    return min(ok, key=lambda e: (shortfall(e.metrics, targets), e.design.size(size)),
-               default=None)
+    return min(ok, key=lambda e: (shortfall(e.metrics, targets), e.design.size(size)), default=None)
 
 
-def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] = (),
-           space: DesignSpace | None = None, evaluate: Evaluate | None = None,
-           workers: int = 1, scheduler: str | None = None, starts: int = 3,
-           max_evaluations: int = 30, size: str = "max_torque_nm",
-           progress: bool = False) -> DesignResult:
+def search(
+    strategy: str,
+    targets: Mapping[str, float],
+    *,
+    base: Sequence[str] = (),
+    space: DesignSpace | None = None,
+    evaluate: Evaluate | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    starts: int = 3,
+    max_evaluations: int = 30,
+    size: str = "max_torque_nm",
+    progress: bool = False,
+) -> DesignResult:
     """The smallest damper for ``targets`` with ``strategy``; see the module doc.
 
     ``base``: ``--set`` texts of the other scenario fields, fixed during the
@@ -604,8 +668,10 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
     if starts < 0:
         raise ConfigError(f"starts = {starts} is out of range: accepted >= 0")
     if max_evaluations < MIN_EVALUATIONS:
-        raise ConfigError(f"max_evaluations = {max_evaluations} is out of range: accepted "
-                          f">= {MIN_EVALUATIONS} (COBYLA's first model)")
+        raise ConfigError(
+            f"max_evaluations = {max_evaluations} is out of range: accepted "
+            f">= {MIN_EVALUATIONS} (COBYLA's first model)"
+        )
     space = space or DesignSpace()
     targets = dict(targets)
     run = SweepRun(strategy, tuple(base))
@@ -631,8 +697,15 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
             check_target_keys(targets, ok.metrics)
 
     def refinement(start: Design, metrics: Mapping[str, Any]) -> Refinement:
-        return Refinement(evaluator, start, tuple(targets.items()), size, space.bounds,
-                          max_evaluations, tuple(metrics.items()))
+        return Refinement(
+            evaluator,
+            start,
+            tuple(targets.items()),
+            size,
+            space.bounds,
+            max_evaluations,
+            tuple(metrics.items()),
+        )
 
     walls["coarse"] = time.perf_counter() - clock
     clock = time.perf_counter()
@@ -644,9 +717,11 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
     if jobs and best is not None:
         tried = {j.start.faces for j in jobs}
         low, high = space.bounds.faces
-        jobs = [refinement(equal_capacity(best.design, f, space.bounds), {})
-                for f in (best.design.faces - 1, best.design.faces + 1)
-                if low <= f <= high and f not in tried]
+        jobs = [
+            refinement(equal_capacity(best.design, f, space.bounds), {})
+            for f in (best.design.faces - 1, best.design.faces + 1)
+            if low <= f <= high and f not in tried
+        ]
         refined += _run_jobs(jobs, workers)
     walls["refine"] = time.perf_counter() - clock
 
@@ -656,5 +731,6 @@ def search(strategy: str, targets: Mapping[str, float], *, base: Sequence[str] =
         if e.design not in seen:
             seen.add(e.design)
             designs.append(e)
-    return DesignResult(strategy, targets, size, designs, thesis,
-                        time.perf_counter() - start_time, walls)
+    return DesignResult(
+        strategy, targets, size, designs, thesis, time.perf_counter() - start_time, walls
+    )

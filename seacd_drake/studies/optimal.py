@@ -69,14 +69,16 @@ class OptimalResult:
     def summary(self) -> dict:
         out = self.run.summary()
         out["strategy"] = "optimal"
-        out.update({
-            "optimal_ise_transcribed_deg2s": self.best.ise,
-            "optimal_best_start": self.best.start,
-            "optimal_starts": len(self.starts),
-            "optimal_step_s": self.step,
-            "optimal_solve_s": sum(s.solve_s for s in self.starts),
-            "optimal_solver_status": self.best.solver_status,
-        })
+        out.update(
+            {
+                "optimal_ise_transcribed_deg2s": self.best.ise,
+                "optimal_best_start": self.best.start,
+                "optimal_starts": len(self.starts),
+                "optimal_step_s": self.step,
+                "optimal_solve_s": sum(s.solve_s for s in self.starts),
+                "optimal_solver_status": self.best.solver_status,
+            }
+        )
         return out
 
 
@@ -108,8 +110,9 @@ def _problem(scenario, step: float) -> _Problem:
     grid = t0 + step * np.arange(n + 1)
     wm = np.diff(np.interp(grid, np.array(motion.times), np.array(motion.angles))) / step
     budget = scenario.mpc.effort_budget
-    return _Problem(scenario.Jl, scenario.k, low, high - low, step, wm,
-                    budget if budget > 0 else math.inf)
+    return _Problem(
+        scenario.Jl, scenario.k, low, high - low, step, wm, budget if budget > 0 else math.inf
+    )
 
 
 def _trapezoid_step(p: _Problem, x: np.ndarray, level: float, i: int) -> np.ndarray:
@@ -177,8 +180,9 @@ class Transcription(NamedTuple):
     wall_s: float
 
 
-def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipopt",
-               max_iter: int = 3000) -> Transcription:
+def transcribe(
+    p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipopt", max_iter: int = 3000
+) -> Transcription:
     """Solve the transcription from one start."""
     n, h = p.n, p.step
     prog = MathematicalProgram()
@@ -191,7 +195,8 @@ def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipop
     for i in range(n):
         # e defect (linear): e1 - e0 - g*(wl0 + wl1 - 2 wm) = 0
         prog.AddLinearEqualityConstraint(
-            np.array([[-1.0, 1.0, -g, -g]]), np.array([-2.0 * g * p.wm[i]]),
+            np.array([[-1.0, 1.0, -g, -g]]),
+            np.array([-2.0 * g * p.wm[i]]),
             np.array([e[i], e[i + 1], wl[i], wl[i + 1]]),
         )
         # wl defect: wl1 - wl0 + g/Jl*(k(e0 + e1) + b(lam)(wl0 + wl1 - 2 wm)) = 0
@@ -200,18 +205,19 @@ def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipop
         Q = np.zeros((5, 5))
         Q[0, 4] = Q[4, 0] = c * p.b_span
         Q[1, 4] = Q[4, 1] = c * p.b_span
-        b = np.array([-1.0 + c * p.b_low, 1.0 + c * p.b_low, c * p.k, c * p.k,
-                      -2.0 * c * p.b_span * p.wm[i]])
+        b = np.array(
+            [-1.0 + c * p.b_low, 1.0 + c * p.b_low, c * p.k, c * p.k, -2.0 * c * p.b_span * p.wm[i]]
+        )
         rhs = 2.0 * c * p.b_low * p.wm[i]
-        prog.AddQuadraticConstraint(Q, b, rhs, rhs, vars_,
-                                    QuadraticConstraint.HessianType.kIndefinite)
+        prog.AddQuadraticConstraint(
+            Q, b, rhs, rhs, vars_, QuadraticConstraint.HessianType.kIndefinite
+        )
     weights = np.full(n + 1, h)
     weights[[0, -1]] = 0.5 * h
     scale = math.degrees(1.0) ** 2
     prog.AddQuadraticCost(np.diag(2.0 * scale * weights), np.zeros(n + 1), e, is_convex=True)
     if math.isfinite(p.budget):
-        prog.AddLinearConstraint(np.full((1, n), h), np.array([-np.inf]),
-                                 np.array([p.budget]), lam)
+        prog.AddLinearConstraint(np.full((1, n), h), np.array([-np.inf]), np.array([p.budget]), lam)
     x0 = _simulate_levels(p, initial_levels)
     prog.SetInitialGuess(e, x0[:, 0])
     prog.SetInitialGuess(wl, x0[:, 1])
@@ -235,8 +241,9 @@ def transcribe(p: _Problem, initial_levels: np.ndarray, solver_name: str = "ipop
     return Transcription(levels, ise, bool(result.is_success()), status, elapsed)
 
 
-def optimal_schedule(scenario, step: float = 2e-3, solver_name: str = "ipopt",
-                     progress=None) -> OptimalResult:
+def optimal_schedule(
+    scenario, step: float = 2e-3, solver_name: str = "ipopt", progress=None
+) -> OptimalResult:
     """Transcribe from every start, measure every schedule, keep the best."""
     p = _problem(scenario, step)
     low = scenario.command_range()[0]
@@ -249,8 +256,9 @@ def optimal_schedule(scenario, step: float = 2e-3, solver_name: str = "ipopt",
         if progress:
             progress(f"optimal: start {name!r}")
         levels, ise, ok, status, elapsed = transcribe(p, initial, solver_name)
-        trial = TranscriptionResult(name, levels, ise, step * float(np.sum(levels)), ok,
-                                    status, elapsed)
+        trial = TranscriptionResult(
+            name, levels, ise, step * float(np.sum(levels)), ok, status, elapsed
+        )
         results.append(trial)
         commands = low + p.b_span * levels
         with registered_strategy("optimal", schedule_factory(t0, step, commands)):
@@ -258,8 +266,12 @@ def optimal_schedule(scenario, step: float = 2e-3, solver_name: str = "ipopt",
         measured = run.metrics.get("ise_deg2s")
         effort = run.metrics.get("damping_effort_s")
         within = effort is not None and effort <= budget * (1 + 1e-9) + 1e-12
-        if run.status == "ok" and measured is not None and within and (
-                best_run is None or measured < best_run.metrics["ise_deg2s"]):
+        if (
+            run.status == "ok"
+            and measured is not None
+            and within
+            and (best_run is None or measured < best_run.metrics["ise_deg2s"])
+        ):
             best_run, best = run, trial
     if best_run is None:
         raise RuntimeError("no start of the optimal transcription gave a valid run")

@@ -102,5 +102,6 @@ def split_rows(A: np.ndarray, l: np.ndarray, u: np.ndarray, infinity: float = 1e
     eq = l == u
     upper = (u < infinity) & ~eq
     lower = (l > -infinity) & ~eq
-    return SplitRows(A[eq], u[eq], np.vstack([A[upper], -A[lower]]),
-                     np.concatenate([u[upper], -l[lower]]))
+    return SplitRows(
+        A[eq], u[eq], np.vstack([A[upper], -A[lower]]), np.concatenate([u[upper], -l[lower]])
+    )

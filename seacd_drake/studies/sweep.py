@@ -53,8 +53,16 @@ from seacd_drake.studies.workers import resilient_map
 #: two executions of the same spec, every other column is reproducible
 TIMING_COLUMNS = ("run_wall_s", "sim_wall_s", "worker")
 #: leading columns of every row
-ID_COLUMNS = ("run_id", "params_hash", "grid_point", "sample", "scenario", "strategy",
-              "status", "error")
+ID_COLUMNS = (
+    "run_id",
+    "params_hash",
+    "grid_point",
+    "sample",
+    "scenario",
+    "strategy",
+    "status",
+    "error",
+)
 #: the distributions of a random field
 DISTRIBUTIONS = ("range", "scale", "log_range", "integers", "choices")
 MISSING_EXTRA = "pip install 'seacd-drake[sweep]'"
@@ -141,8 +149,9 @@ SCALARS = (bool, int, float, str)
 
 def _scalar(source: str, where: str, value: Any) -> Any:
     if value is None or not isinstance(value, SCALARS):
-        raise _fail(source, f"{where} = {shown(value)} is not accepted: a number, "
-                            f"true/false or a name")
+        raise _fail(
+            source, f"{where} = {shown(value)} is not accepted: a number, true/false or a name"
+        )
     return value
 
 
@@ -157,32 +166,39 @@ def _finite(value: Any) -> bool:
 
 
 def _number_pair(source: str, name: str, kind: str, value: Any) -> tuple[float, float]:
-    ok = (isinstance(value, list | tuple) and len(value) == 2
-          and all(_finite(v) for v in value))
+    ok = isinstance(value, list | tuple) and len(value) == 2 and all(_finite(v) for v in value)
     if not ok or value[0] > value[1]:
-        raise _fail(source, f"random field {name}: {kind} = {shown(value)} is not "
-                            f"accepted: [low, high] with low <= high")
+        raise _fail(
+            source,
+            f"random field {name}: {kind} = {shown(value)} is not "
+            f"accepted: [low, high] with low <= high",
+        )
     if kind == "log_range" and value[0] <= 0:
-        raise _fail(source, f"random field {name}: log_range = {shown(value)} is not "
-                            f"accepted: 0 < low <= high")
+        raise _fail(
+            source,
+            f"random field {name}: log_range = {shown(value)} is not accepted: 0 < low <= high",
+        )
     return float(value[0]), float(value[1])
 
 
 def _distribution(source: str, name: str, entry: Any) -> Distribution:
     if not isinstance(entry, dict) or len(entry) != 1 or next(iter(entry)) not in DISTRIBUTIONS:
-        raise _fail(source, f"random field {name} = {shown(entry)} is not accepted: a mapping "
-                            f"with one of {', '.join(DISTRIBUTIONS)}")
+        raise _fail(
+            source,
+            f"random field {name} = {shown(entry)} is not accepted: a mapping "
+            f"with one of {', '.join(DISTRIBUTIONS)}",
+        )
     kind, value = next(iter(entry.items()))
     if kind == "choices":
         if not isinstance(value, list) or not value:
             raise _fail(source, f"random field {name}: choices must be a non-empty list")
-        return Distribution(kind, tuple(_scalar(source, f"random field {name}: choice", v)
-                                        for v in value))
+        return Distribution(
+            kind, tuple(_scalar(source, f"random field {name}: choice", v) for v in value)
+        )
     lo, hi = _number_pair(source, name, kind, value)
     if kind == "integers":
         if lo != int(lo) or hi != int(hi):
-            raise _fail(source, f"random field {name}: integers = {shown(value)} must be "
-                                f"integers")
+            raise _fail(source, f"random field {name}: integers = {shown(value)} must be integers")
         return Distribution(kind, (int(lo), int(hi)))
     return Distribution(kind, (lo, hi))
 
@@ -198,8 +214,11 @@ def _strategies(source: str, value: Any) -> tuple[str, ...]:
         raise _fail(source, "strategies must be a non-empty list of names, or all")
     for name in value:
         if not isinstance(name, str):
-            raise _fail(source, f"strategy = {shown(name)} is not accepted: a name, "
-                                f"one of {', '.join(STRATEGIES)}, or FILE.py:FACTORY")
+            raise _fail(
+                source,
+                f"strategy = {shown(name)} is not accepted: a name, "
+                f"one of {', '.join(STRATEGIES)}, or FILE.py:FACTORY",
+            )
     try:  # a FILE.py:FACTORY spec becomes the factory's name
         value = [resolve_strategy(name) for name in value]
     except ValueError as err:
@@ -213,11 +232,17 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
     """Check a loaded spec mapping; ``ConfigError`` names what is wrong."""
     if not isinstance(data, dict):
         raise _fail(source, "must be a mapping (scenario, strategies, set, grid, random)")
-    unknown = [k for k in data
-               if k not in ("scenario", "strategies", "set", "grid", "random", "description")]
+    unknown = [
+        k
+        for k in data
+        if k not in ("scenario", "strategies", "set", "grid", "random", "description")
+    ]
     if unknown:
-        raise _fail(source, f"unknown keys {shown(sorted(map(str, unknown)))}: accepted "
-                            f"scenario, strategies, set, grid, random, description")
+        raise _fail(
+            source,
+            f"unknown keys {shown(sorted(map(str, unknown)))}: accepted "
+            f"scenario, strategies, set, grid, random, description",
+        )
     if "scenario" not in data:
         raise _fail(source, "needs a scenario")
     if not isinstance(data["scenario"], str):
@@ -231,15 +256,19 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
 
     def check_field(name: Any, where: str) -> str:
         if not isinstance(name, str) or name not in index:
-            raise _fail(source, f"{where} field {shown(name)} is unknown for scenario "
-                                f"{kind!r}: accepted {', '.join(sorted(index))}")
+            raise _fail(
+                source,
+                f"{where} field {shown(name)} is unknown for scenario "
+                f"{kind!r}: accepted {', '.join(sorted(index))}",
+            )
         return name
 
     fixed = data.get("set") or {}
     if not isinstance(fixed, dict):
         raise _fail(source, "set must be a mapping of field: value")
-    fixed_items = tuple((check_field(k, "set"), _scalar(source, f"set field {k}", v))
-                        for k, v in fixed.items())
+    fixed_items = tuple(
+        (check_field(k, "set"), _scalar(source, f"set field {k}", v)) for k, v in fixed.items()
+    )
     grid = data.get("grid") or {}
     if not isinstance(grid, dict):
         raise _fail(source, "grid must be a mapping of field: list of values")
@@ -248,8 +277,9 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
         check_field(name, "grid")
         if not isinstance(values, list) or not values:
             raise _fail(source, f"grid field {name} must be a non-empty list of values")
-        grid_items.append((name, tuple(_scalar(source, f"grid field {name}: value", v)
-                                       for v in values)))
+        grid_items.append(
+            (name, tuple(_scalar(source, f"grid field {name}: value", v) for v in values))
+        )
     random_fields: list[tuple[str, Distribution]] = []
     count, seed = 0, 0
     if "random" in data:
@@ -258,11 +288,13 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
             raise _fail(source, "random must be a mapping with count, seed and fields")
         count, seed = rnd.get("count"), rnd.get("seed", 0)
         if not isinstance(count, int) or isinstance(count, bool) or not 1 <= count <= 10**6:
-            raise _fail(source, f"random count = {shown(count)} is out of range: accepted "
-                                f"an integer from 1 to 1000000")
+            raise _fail(
+                source,
+                f"random count = {shown(count)} is out of range: accepted "
+                f"an integer from 1 to 1000000",
+            )
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-            raise _fail(source, f"random seed = {shown(seed)} is not accepted: an integer "
-                                f">= 0")
+            raise _fail(source, f"random seed = {shown(seed)} is not accepted: an integer >= 0")
         fields = rnd.get("fields")
         if not isinstance(fields, dict) or not fields:
             raise _fail(source, "random needs fields: a mapping of field: distribution")
@@ -273,8 +305,9 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
             random_fields.append((name, _distribution(source, name, entry)))
     if not grid_items and not random_fields:
         raise _fail(source, "needs a grid or a random sample (or both)")
-    spec = SweepSpec(kind, strategies, fixed_items, tuple(grid_items), tuple(random_fields),
-                     count, seed)
+    spec = SweepSpec(
+        kind, strategies, fixed_items, tuple(grid_items), tuple(random_fields), count, seed
+    )
     try:
         make_scenario(kind, overrides=[f"{k}={_as_text(v)}" for k, v in fixed_items])
     except ConfigError as err:
@@ -295,13 +328,16 @@ class _SpecLoader(yaml.SafeLoader):
         seen: dict[Any, int] = {}
         for key_node, _ in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(
-                    key_node, yaml.ScalarNode):
+                key_node, yaml.ScalarNode
+            ):
                 continue
             key = self.construct_object(key_node)
             line = key_node.start_mark.line + 1
             if key in seen:
-                raise _RepeatedKeyError(f"{shown(key)} is given twice in one mapping (lines "
-                                   f"{seen[key]} and {line}): keep one")
+                raise _RepeatedKeyError(
+                    f"{shown(key)} is given twice in one mapping (lines "
+                    f"{seen[key]} and {line}): keep one"
+                )
             seen[key] = line
         return super().construct_mapping(node, deep)
 
@@ -313,8 +349,10 @@ def load_spec(path: str | Path) -> SweepSpec:
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
-        raise ConfigError(f"sweep spec {where} is not UTF-8 text (byte {err.start} is "
-                          f"{err.object[err.start]:#04x})") from None
+        raise ConfigError(
+            f"sweep spec {where} is not UTF-8 text (byte {err.start} is "
+            f"{err.object[err.start]:#04x})"
+        ) from None
     except OSError as err:
         raise ConfigError(f"sweep spec {where} cannot be read: {err.strerror or err}") from None
     try:
@@ -325,8 +363,9 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise ConfigError(f"sweep spec {where} is not valid YAML: nested too deeply") from None
     except Exception as err:  # YAMLError, and ValueError from bad timestamps
         lines = str(err).strip().splitlines() or [type(err).__name__]
-        raise ConfigError(f"sweep spec {where} is not valid YAML: "
-                          f"{shown(lines[0])[1:-1]}") from None
+        raise ConfigError(
+            f"sweep spec {where} is not valid YAML: {shown(lines[0])[1:-1]}"
+        ) from None
     return parse_spec(data, where)
 
 
@@ -365,8 +404,10 @@ def check_size(spec: SweepSpec, max_runs: int | None = None) -> int:
             parts.append(f"random count {spec.count}")
         parts.append(f"{len(spec.strategies)} strategies")
         figure = f"{runs:,}" if runs < 10**15 else f"{runs:.3e}"
-        raise ConfigError(f"sweep spec: {' x '.join(parts)} = {figure} runs, over the cap of "
-                          f"{cap:,}: narrow the spec, or raise the cap with --max-runs")
+        raise ConfigError(
+            f"sweep spec: {' x '.join(parts)} = {figure} runs, over the cap of "
+            f"{cap:,}: narrow the spec, or raise the cap with --max-runs"
+        )
     return runs
 
 
@@ -409,12 +450,22 @@ def expand(spec: SweepSpec, max_runs: int | None = None) -> list[SweepTask]:
             params = tuple(zip(grid_names, values, strict=True)) + tuple(drawn)
             overrides = tuple(fixed + point + [f"{k}={_as_text(v)}" for k, v in drawn])
             for strategy in spec.strategies:
-                parts = ([f"g{g:0{gw}d}"] if spec.grid else []) + \
-                    ([f"s{s:0{sw}d}"] if s is not None else [])
+                parts = ([f"g{g:0{gw}d}"] if spec.grid else []) + (
+                    [f"s{s:0{sw}d}"] if s is not None else []
+                )
                 run_id = "-".join([*parts, strategy])
-                tasks.append(SweepTask(run_id, _hash(spec.scenario, strategy, overrides),
-                                       g if spec.grid else None, s, spec.scenario, strategy,
-                                       params, overrides))
+                tasks.append(
+                    SweepTask(
+                        run_id,
+                        _hash(spec.scenario, strategy, overrides),
+                        g if spec.grid else None,
+                        s,
+                        spec.scenario,
+                        strategy,
+                        params,
+                        overrides,
+                    )
+                )
     return sorted(tasks, key=lambda t: t.run_id)
 
 
@@ -437,10 +488,15 @@ def run_task(task: SweepTask) -> dict[str, Any]:
 
     start = time.perf_counter()
     row: dict[str, Any] = {
-        "run_id": task.run_id, "params_hash": task.params_hash,
-        "grid_point": task.grid_point, "sample": task.sample,
-        "scenario": task.scenario, "strategy": task.strategy,
-        "status": "ok", "error": None, **dict(task.params),
+        "run_id": task.run_id,
+        "params_hash": task.params_hash,
+        "grid_point": task.grid_point,
+        "sample": task.sample,
+        "scenario": task.scenario,
+        "strategy": task.strategy,
+        "status": "ok",
+        "error": None,
+        **dict(task.params),
     }
     try:
         scenario = make_scenario(task.scenario, overrides=task.overrides)
@@ -496,8 +552,10 @@ def _columns(rows: Iterable[dict]) -> list[str]:
 
 
 def _not_ours(path: Path, why: str) -> ConfigError:
-    return ConfigError(f"--out {repr(str(path))} is not a sweep file of this project ({why}): "
-                       f"it is left as it is; use another --out")
+    return ConfigError(
+        f"--out {repr(str(path))} is not a sweep file of this project ({why}): "
+        f"it is left as it is; use another --out"
+    )
 
 
 def _check_row(path: Path, where: str, row: Any) -> str:
@@ -508,8 +566,9 @@ def _check_row(path: Path, where: str, row: Any) -> str:
         if not isinstance(row.get(key), str) or not row[key]:
             raise _not_ours(path, f"{where} has no {key}")
     if row.get("status") not in STATUSES:
-        raise _not_ours(path, f"{where} has status {shown(row.get('status'))}, "
-                              f"not one of {', '.join(STATUSES)}")
+        raise _not_ours(
+            path, f"{where} has status {shown(row.get('status'))}, not one of {', '.join(STATUSES)}"
+        )
     return row["run_id"]
 
 
@@ -582,8 +641,11 @@ def _parse_csv(path: Path) -> tuple[dict[str, dict], list[str], int]:
     except csv.Error as err:
         raise _not_ours(path, f"line 1 is not a CSV header: {err}") from None
     n_id, n_time = len(ID_COLUMNS), len(TIMING_COLUMNS)
-    if (tuple(header[:n_id]) != ID_COLUMNS or tuple(header[-n_time:]) != TIMING_COLUMNS
-            or len(set(header)) != len(header)):
+    if (
+        tuple(header[:n_id]) != ID_COLUMNS
+        or tuple(header[-n_time:]) != TIMING_COLUMNS
+        or len(set(header)) != len(header)
+    ):
         raise _not_ours(path, "its header is not run_id, params_hash, ... worker")
     if len(lines) == 1 and end == len(data):  # (a torn first row after it is ours)
         raise _not_ours(path, "a header with no rows")
@@ -628,7 +690,8 @@ class CsvRows:
             return
         with open(self.path, "a", newline="", encoding="utf-8") as f:
             csv.DictWriter(f, fieldnames=self.keys, lineterminator="\n").writerow(
-                {k: _csv_text(row.get(k)) for k in self.keys})
+                {k: _csv_text(row.get(k)) for k in self.keys}
+            )
 
     def finish(self, rows: Sequence[dict]) -> None:
         _write_csv_atomic(self.path, rows, _columns(rows))
@@ -640,8 +703,9 @@ def _read_journal(path: Path, journal: Path) -> tuple[dict[str, dict], int]:
     try:
         data = journal.read_bytes()
     except OSError as err:
-        raise ConfigError(f"--out {repr(str(path))}: its journal cannot be read: "
-                          f"{err.strerror}") from None
+        raise ConfigError(
+            f"--out {repr(str(path))}: its journal cannot be read: {err.strerror}"
+        ) from None
     lines, end = _split_lines(data)
     rows: dict[str, dict] = {}
     for number, line in enumerate(lines, start=1):
@@ -658,8 +722,9 @@ def _read_journal(path: Path, journal: Path) -> tuple[dict[str, dict], int]:
                 break
             if isinstance(err, ConfigError):
                 raise
-            raise _not_ours(path, f"{where} is not JSON: "
-                                  f"{shown(str(err).splitlines()[0])[1:-1]}") from None
+            raise _not_ours(
+                path, f"{where} is not JSON: {shown(str(err).splitlines()[0])[1:-1]}"
+            ) from None
         rows.pop(run_id, None)
         rows[run_id] = row
     return rows, end
@@ -672,9 +737,10 @@ def _read_parquet(path: Path) -> dict[str, dict]:
     try:
         table = pq.read_table(path)
     except Exception as err:  # ArrowInvalid, OSError: not Parquet, or unreadable
-        raise _not_ours(path, f"not readable as Parquet: "
-                              f"{shown(str(err).splitlines()[0] if str(err) else '')[1:-1]}"
-                        ) from None
+        raise _not_ours(
+            path,
+            f"not readable as Parquet: {shown(str(err).splitlines()[0] if str(err) else '')[1:-1]}",
+        ) from None
     names = table.column_names
     n_id, n_time = len(ID_COLUMNS), len(TIMING_COLUMNS)
     if tuple(names[:n_id]) != ID_COLUMNS or tuple(names[-n_time:]) != TIMING_COLUMNS:
@@ -697,8 +763,9 @@ class ParquetRows:
         try:
             import pyarrow  # noqa: F401
         except ImportError:
-            raise ConfigError(f"writing Parquet needs pyarrow: {MISSING_EXTRA} "
-                              f"(or use a .csv output)") from None
+            raise ConfigError(
+                f"writing Parquet needs pyarrow: {MISSING_EXTRA} (or use a .csv output)"
+            ) from None
         self.path = path
         self.journal = journal_path(path)
         self.rows: dict[str, dict] = {}
@@ -755,9 +822,11 @@ def _check_out(path: Path) -> None:
     beside = journal_path(path) if path.suffix != ".csv" else path.with_name(path.name + ".lock")
     longest = len(os.fsencode(beside.name))
     if longest > _name_max(path.parent):
-        raise ConfigError(f"--out {repr(str(path))}: the name is too long ({beside.name[-20:]!r} "
-                          f"beside it, {longest} bytes, is over the {_name_max(path.parent)} "
-                          f"the file system takes)")
+        raise ConfigError(
+            f"--out {repr(str(path))}: the name is too long ({beside.name[-20:]!r} "
+            f"beside it, {longest} bytes, is over the {_name_max(path.parent)} "
+            f"the file system takes)"
+        )
 
 
 def _name_max(folder: Path) -> int:
@@ -822,9 +891,11 @@ class OutputLock:
         key = os.path.abspath(self.path)
         with _HELD_GUARD:
             if key in _HELD:
-                raise ConfigError(f"--out {where} is in use by another sweep (pid "
-                                  f"{os.getpid()} on host {socket.gethostname()}, this "
-                                  f"process): wait for it or use another --out")
+                raise ConfigError(
+                    f"--out {where} is in use by another sweep (pid "
+                    f"{os.getpid()} on host {socket.gethostname()}, this "
+                    f"process): wait for it or use another --out"
+                )
             _HELD.add(key)
         try:
             self._lock(where)
@@ -839,11 +910,11 @@ class OutputLock:
         try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
         except FileExistsError:
-            raise ConfigError(f"--out {where} cannot be written: a part of its folder is "
-                              f"a file, not a directory") from None
+            raise ConfigError(
+                f"--out {where} cannot be written: a part of its folder is a file, not a directory"
+            ) from None
         except OSError as err:
-            raise ConfigError(f"--out {where} cannot be written: "
-                              f"{err.strerror or err}") from None
+            raise ConfigError(f"--out {where} cannot be written: {err.strerror or err}") from None
         try:
             while True:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -865,8 +936,7 @@ class OutputLock:
             os.ftruncate(fd, 0)
             os.write(fd, f"pid {os.getpid()} on host {socket.gethostname()}\n".encode())
         except OSError as err:
-            raise ConfigError(f"--out {where} cannot be written: "
-                              f"{err.strerror or err}") from None
+            raise ConfigError(f"--out {where} cannot be written: {err.strerror or err}") from None
         self.fd = fd
 
     def release(self) -> None:
@@ -926,18 +996,27 @@ def summarize(rows: Sequence[dict], spec: SweepSpec) -> str:
             groups.setdefault((row.get("grid_point"), row["strategy"]), []).append(row)
     rank = {name: i for i, name in enumerate(spec.strategies)}
     table = []
-    for (_, strategy), members in sorted(groups.items(), key=lambda kv: (
-            -1 if kv[0][0] is None else kv[0][0], rank.get(kv[0][1], len(rank)))):
+    for (_, strategy), members in sorted(
+        groups.items(),
+        key=lambda kv: (-1 if kv[0][0] is None else kv[0][0], rank.get(kv[0][1], len(rank))),
+    ):
         ok = [m for m in members if m.get("status") == "ok"]
-        line: dict[str, Any] = {"strategy": strategy, "runs": len(members),
-                                "failed": len(members) - len(ok)}
+        line: dict[str, Any] = {
+            "strategy": strategy,
+            "runs": len(members),
+            "failed": len(members) - len(ok),
+        }
         line.update({f: members[0].get(f) for f in grid_fields})
         for key, _ in SUMMARY_METRICS:
             values = [float(m[key]) for m in ok if m.get(key) is not None]
             line[key] = _spread(values, len(ok) - len(values))
         table.append(line)
-    columns = [(f, f) for f in grid_fields] + [("strategy", "strategy"), ("runs", "runs"),
-                                                ("failed", "failed"), *SUMMARY_METRICS]
+    columns = [(f, f) for f in grid_fields] + [
+        ("strategy", "strategy"),
+        ("runs", "runs"),
+        ("failed", "failed"),
+        *SUMMARY_METRICS,
+    ]
     return markdown(table, columns)
 
 
@@ -950,16 +1029,23 @@ def _run_local(tasks: Sequence[SweepTask], on_row: Callable[[dict], None]) -> No
 
 
 def _crash_row(task: SweepTask) -> dict[str, Any]:
-    return {"run_id": task.run_id, "params_hash": task.params_hash,
-            "grid_point": task.grid_point, "sample": task.sample,
-            "scenario": task.scenario, "strategy": task.strategy, "status": "error",
-            "error": "the worker process died during this run (a crash inside the "
-                     "simulation: run it alone with seacd run to see its message)",
-            **dict(task.params)}
+    return {
+        "run_id": task.run_id,
+        "params_hash": task.params_hash,
+        "grid_point": task.grid_point,
+        "sample": task.sample,
+        "scenario": task.scenario,
+        "strategy": task.strategy,
+        "status": "error",
+        "error": "the worker process died during this run (a crash inside the "
+        "simulation: run it alone with seacd run to see its message)",
+        **dict(task.params),
+    }
 
 
-def _run_processes(tasks: Sequence[SweepTask], workers: int,
-                   on_row: Callable[[dict], None]) -> None:
+def _run_processes(
+    tasks: Sequence[SweepTask], workers: int, on_row: Callable[[dict], None]
+) -> None:
     import seacd_drake.simulation.experiment  # noqa: F401  (forked workers start with it loaded)
 
     for _, row in resilient_map(run_task, tasks, workers, _crash_row):
@@ -985,13 +1071,17 @@ def check_scheduler(scheduler: str) -> None:
     ``local`` or ``tcp://HOST:PORT`` (``tls://`` needs certificates and keys
     that ``seacd sweep`` does not take: tunnel the scheduler's port instead)."""
     if scheduler.startswith("tls://"):
-        raise ConfigError(f"--scheduler = {shown(scheduler)} is not accepted: tls:// needs "
-                          f"TLS certificates this command does not take; use local or "
-                          f"tcp://HOST:PORT (e.g. through an SSH tunnel)")
+        raise ConfigError(
+            f"--scheduler = {shown(scheduler)} is not accepted: tls:// needs "
+            f"TLS certificates this command does not take; use local or "
+            f"tcp://HOST:PORT (e.g. through an SSH tunnel)"
+        )
     match = _ADDRESS.fullmatch(scheduler)
     if scheduler != "local" and (match is None or not 1 <= int(match[2]) <= 65535):
-        raise ConfigError(f"--scheduler = {shown(scheduler)} is not accepted: local or "
-                          f"tcp://HOST:PORT with a port from 1 to 65535")
+        raise ConfigError(
+            f"--scheduler = {shown(scheduler)} is not accepted: local or "
+            f"tcp://HOST:PORT with a port from 1 to 65535"
+        )
     _dask()
 
 
@@ -1029,29 +1119,42 @@ def probe_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> Non
             raise outcome["error"]
         reply = outcome["reply"]
     except (TimeoutError, asyncio.TimeoutError):
-        raise ConfigError(f"--scheduler {address}: no Dask reply within {timeout_s:g} s "
-                          f"(is a Dask scheduler listening there?)") from None
+        raise ConfigError(
+            f"--scheduler {address}: no Dask reply within {timeout_s:g} s "
+            f"(is a Dask scheduler listening there?)"
+        ) from None
     except Exception as err:  # OSError, a comm or protocol error: one line
         text = str(err).strip().splitlines()
-        raise ConfigError(f"--scheduler {address}: cannot connect "
-                          f"({text[0] if text else type(err).__name__})") from None
+        raise ConfigError(
+            f"--scheduler {address}: cannot connect ({text[0] if text else type(err).__name__})"
+        ) from None
     kind = reply.get("type") if isinstance(reply, dict) else None
     if kind != "Scheduler":
-        raise ConfigError(f"--scheduler {address}: the reply is not a Dask scheduler's "
-                          f"(type {shown(kind)})")
+        raise ConfigError(
+            f"--scheduler {address}: the reply is not a Dask scheduler's (type {shown(kind)})"
+        )
 
 
-def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
-              on_row: Callable[[dict], None],
-              timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
+def _run_dask(
+    tasks: Sequence[SweepTask],
+    scheduler: str,
+    workers: int,
+    on_row: Callable[[dict], None],
+    timeout_s: float = SCHEDULER_TIMEOUT_S,
+) -> None:
     distributed = _dask()
     cluster = None
     if scheduler == "local":
         import logging
 
         cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, silence_logs=logging.ERROR)
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
         client = distributed.Client(cluster)
     else:
         probe_scheduler(scheduler, timeout_s)
@@ -1063,9 +1166,11 @@ def _run_dask(tasks: Sequence[SweepTask], scheduler: str, workers: int,
             client.wait_for_workers(1, timeout=timeout_s)
         except Exception:  # TimeoutError, or the scheduler went away
             client.close()
-            raise ConfigError(f"--scheduler {scheduler}: no Dask worker joined within "
-                              f"{timeout_s:g} s (start one with: dask worker "
-                              f"{scheduler})") from None
+            raise ConfigError(
+                f"--scheduler {scheduler}: no Dask worker joined within "
+                f"{timeout_s:g} s (start one with: dask worker "
+                f"{scheduler})"
+            ) from None
     try:
         futures = client.map(run_task, list(tasks), pure=False)
         try:
@@ -1117,21 +1222,28 @@ class SweepReport:
         return self.ran / self.wall_s if self.wall_s > 0 else math.nan
 
 
-def _check_resumable(existing: Iterable[dict], planned: dict[str, SweepTask],
-                     path: Path) -> None:
+def _check_resumable(existing: Iterable[dict], planned: dict[str, SweepTask], path: Path) -> None:
     for row in existing:
         task = planned.get(str(row.get("run_id")))
         if task is None or str(row.get("params_hash")) != task.params_hash:
             raise ConfigError(
                 f"--out {repr(str(path))} holds rows of another spec (run "
                 f"{shown(row.get('run_id'))} differs from this spec's): use another --out "
-                f"or remove the file")
+                f"or remove the file"
+            )
 
 
-def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
-              scheduler: str | None = None, retry_errors: bool = False,
-              progress: bool = True, max_runs: int | None = None,
-              scheduler_timeout_s: float = SCHEDULER_TIMEOUT_S) -> SweepReport:
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retry_errors: bool = False,
+    progress: bool = True,
+    max_runs: int | None = None,
+    scheduler_timeout_s: float = SCHEDULER_TIMEOUT_S,
+) -> SweepReport:
     """Run every task of ``spec`` not yet in ``out``; see the module doc.
 
     The output is locked (:class:`OutputLock`) from before it is read until
@@ -1151,9 +1263,13 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
         done = set(store.rows) - retry
         todo = [t for t in tasks if t.run_id not in done]
         workers = workers or os.cpu_count() or 1
-        bar = ProgressBar(len(todo), "sweep", stream=sys.stderr if progress else _Null(),
-                          expected_s=estimate_s([typical_run_s(t.scenario, t.strategy)
-                                                 for t in todo], workers), workers=workers)
+        bar = ProgressBar(
+            len(todo),
+            "sweep",
+            stream=sys.stderr if progress else _Null(),
+            expected_s=estimate_s([typical_run_s(t.scenario, t.strategy) for t in todo], workers),
+            workers=workers,
+        )
         ran = failed = 0
 
         def on_row(row: dict) -> None:
@@ -1161,8 +1277,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
             store.add(row)
             ran += 1
             failed += row["status"] == "error"
-            bar.advance(f"{row['run_id']}" + ("" if row["status"] == "ok"
-                                              else f" ({row['status']})"))
+            bar.advance(
+                f"{row['run_id']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
+            )
 
         try:
             if not todo:
@@ -1177,8 +1294,16 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
             bar.close()
         order = {run_id: i for i, run_id in enumerate(planned)}
         rows = sorted(store.rows.values(), key=lambda r: order[r["run_id"]])
-        report = SweepReport(store.path, len(tasks), len(done), ran, failed,
-                             time.perf_counter() - start, rows, len(retry))
+        report = SweepReport(
+            store.path,
+            len(tasks),
+            len(done),
+            ran,
+            failed,
+            time.perf_counter() - start,
+            rows,
+            len(retry),
+        )
         store.finish(rows)
     return report
 

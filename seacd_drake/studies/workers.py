@@ -34,9 +34,12 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     """A pool of ``workers`` processes (see the module doc for the start method)."""
     single_threaded = threading.active_count() == 1
     method = "fork" if sys.platform.startswith("linux") and single_threaded else "spawn"
-    return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context(method),
-                               initializer=_worker_init, initargs=(os.getpid(),))
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context(method),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )
 
 
 #: how often a worker's watchdog looks at its parent pid
@@ -104,9 +107,13 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def resilient_map(func: Callable[[Any], Any], items: Sequence[Any], workers: int,
-                  on_crash: Callable[[Any], Any], order: Sequence[int] | None = None
-                  ) -> Iterator[tuple[int, Any]]:
+def resilient_map(
+    func: Callable[[Any], Any],
+    items: Sequence[Any],
+    workers: int,
+    on_crash: Callable[[Any], Any],
+    order: Sequence[int] | None = None,
+) -> Iterator[tuple[int, Any]]:
     """``(index, func(item))`` pairs as they finish, on ``workers`` processes,
     submitted in ``order``, surviving workers that die.
 

@@ -33,8 +33,9 @@ class CoilDriver(LeafSystem):
     def __init__(self, time_constant: float, period: float) -> None:
         super().__init__()
         if not (math.isfinite(time_constant) and time_constant >= 0):
-            raise ValueError(f"coil_time_constant = {time_constant} is out of range: "
-                             "accepted >= 0 s")
+            raise ValueError(
+                f"coil_time_constant = {time_constant} is out of range: accepted >= 0 s"
+            )
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f"period = {period} is out of range: accepted > 0 s")
         self.time_constant, self.period = float(time_constant), float(period)
@@ -42,10 +43,14 @@ class CoilDriver(LeafSystem):
         #: [yield stress at the last tick, command of the last tick, its time]
         self._memory_index = self.DeclareDiscreteState([0.0, 0.0, 0.0])
         self._output_port = self.DeclareVectorOutputPort(
-            "yield_stress", BasicVector(1), self._calc_yield_stress,
-            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()})
+            "yield_stress",
+            BasicVector(1),
+            self._calc_yield_stress,
+            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()},
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self.period, offset_sec=0.0, update=self._on_tick)
+            period_sec=self.period, offset_sec=0.0, update=self._on_tick
+        )
 
     def get_command_input_port(self):
         return self._command_port

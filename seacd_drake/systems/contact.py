@@ -48,8 +48,15 @@ _NEVER = 1e12
 _FAR = -1e9
 
 #: outputs of the ``contact`` port, recorded as these trace columns
-CONTACT_COLUMNS = ["penetration", "penetration_rate", "contact_torque",
-                   "in_contact", "compression_work", "contact_net_work", "pulse_torque"]
+CONTACT_COLUMNS = [
+    "penetration",
+    "penetration_rate",
+    "contact_torque",
+    "in_contact",
+    "compression_work",
+    "contact_net_work",
+    "pulse_torque",
+]
 
 
 class ObstacleContact(LeafSystem):
@@ -60,9 +67,15 @@ class ObstacleContact(LeafSystem):
     ``contact`` (:data:`CONTACT_COLUMNS`).
     """
 
-    def __init__(self, obstacle_angle: float | None, side: float, stiffness: float,
-                 damping: float, plant_state_size: int,
-                 pulse: tuple[float, float, float] | None = None) -> None:
+    def __init__(
+        self,
+        obstacle_angle: float | None,
+        side: float,
+        stiffness: float,
+        damping: float,
+        plant_state_size: int,
+        pulse: tuple[float, float, float] | None = None,
+    ) -> None:
         super().__init__()
         if not stiffness > 0:
             raise ValueError(f"contact_stiffness = {stiffness} is out of range: accepted > 0")
@@ -73,41 +86,57 @@ class ObstacleContact(LeafSystem):
         self._angle = float(obstacle_angle) if self._present else 0.0
         self._side = 1.0 if side >= 0 else -1.0
         self._kc, self._bc = float(stiffness), float(damping)
-        self._state_port = self.DeclareVectorInputPort("plant_state",
-                                                       BasicVector(plant_state_size))
-        self._motion_port = self.DeclareVectorInputPort("motor_motion",
-                                                        BasicVector(MotorMotion.size))
+        self._state_port = self.DeclareVectorInputPort("plant_state", BasicVector(plant_state_size))
+        self._motion_port = self.DeclareVectorInputPort(
+            "motor_motion", BasicVector(MotorMotion.size)
+        )
         self._mode_index = self.DeclareDiscreteState([FREE])
         self._pulse_index = self.DeclareDiscreteState([0.0])
         self.DeclareContinuousState(2)  # compression work, net work
         self.DeclareInitializationUnrestrictedUpdateEvent(self._on_initialize)
         self._meet = self.MakeWitnessFunction(
-            "arm meets the obstacle", WitnessFunctionDirection.kNegativeThenNonNegative,
-            self._calc_penetration, UnrestrictedUpdateEvent(self._on_meet))
+            "arm meets the obstacle",
+            WitnessFunctionDirection.kNegativeThenNonNegative,
+            self._calc_penetration,
+            UnrestrictedUpdateEvent(self._on_meet),
+        )
         self._leave = self.MakeWitnessFunction(
-            "arm leaves the obstacle", WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._calc_penetration, UnrestrictedUpdateEvent(self._on_leave))
+            "arm leaves the obstacle",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._calc_penetration,
+            UnrestrictedUpdateEvent(self._on_leave),
+        )
         # Kinks inside the contact, where the integrator should stop so that
         # no step straddles them: deepest penetration (the compression work's
         # integrand max(F*dp, 0) kinks) and the push falling to zero (the max
         # in F). Publish events: nothing changes, the step just ends there.
         self._deepest = self.MakeWitnessFunction(
-            "deepest penetration", WitnessFunctionDirection.kPositiveThenNonPositive,
-            lambda c: self._penetration(c)[1], PublishEvent(self._on_kink))
+            "deepest penetration",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            lambda c: self._penetration(c)[1],
+            PublishEvent(self._on_kink),
+        )
         self._push_ends = self.MakeWitnessFunction(
-            "contact force reaches zero", WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._calc_push, PublishEvent(self._on_kink))
+            "contact force reaches zero",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._calc_push,
+            PublishEvent(self._on_kink),
+        )
         if pulse is not None:
             start, duration, torque = pulse
             self._pulse_torque = float(torque)
             self.DeclarePeriodicUnrestrictedUpdateEvent(
-                _NEVER, start, lambda c, s: self._set_pulse(s, self._pulse_torque))
+                _NEVER, start, lambda c, s: self._set_pulse(s, self._pulse_torque)
+            )
             self.DeclarePeriodicUnrestrictedUpdateEvent(
-                _NEVER, start + duration, lambda c, s: self._set_pulse(s, 0.0))
+                _NEVER, start + duration, lambda c, s: self._set_pulse(s, 0.0)
+            )
         self._torque_port = self.DeclareVectorOutputPort(
-            "external_torque", BasicVector(1), self._calc_external_torque)
+            "external_torque", BasicVector(1), self._calc_external_torque
+        )
         self._contact_port = self.DeclareVectorOutputPort(
-            "contact", BasicVector(len(CONTACT_COLUMNS)), self._calc_contact)
+            "contact", BasicVector(len(CONTACT_COLUMNS)), self._calc_contact
+        )
 
     # ---- ports ----
     def get_plant_state_input_port(self):
@@ -164,8 +193,17 @@ class ObstacleContact(LeafSystem):
     def _calc_contact(self, context: Context, output) -> None:
         p, dp, force = self._force(context)
         work = context.get_continuous_state_vector().CopyToVector()
-        output.SetFromVector([p, dp, force, 1.0 if self.in_contact(context) else 0.0,
-                              work[0], work[1], self._pulse(context)])
+        output.SetFromVector(
+            [
+                p,
+                dp,
+                force,
+                1.0 if self.in_contact(context) else 0.0,
+                work[0],
+                work[1],
+                self._pulse(context),
+            ]
+        )
 
     # ---- modes ----
     def DoGetWitnessFunctions(self, context: Context):
@@ -212,18 +250,25 @@ class CollisionReflex(LeafSystem):
         self._low, self._delay = float(command_low), float(delay)
         self._command_port = self.DeclareVectorInputPort("damper_command", BasicVector(1))
         self._contact_port = self.DeclareVectorInputPort(
-            "contact", BasicVector(len(CONTACT_COLUMNS)))
+            "contact", BasicVector(len(CONTACT_COLUMNS))
+        )
         # [release time (inf: no impact yet), released flag]
         self._release_index = self.DeclareDiscreteState([math.inf, 0.0])
         self._impact = self.MakeWitnessFunction(
-            "impact detected", WitnessFunctionDirection.kNegativeThenNonNegative,
-            lambda c: self._contact_port.Eval(c)[0], UnrestrictedUpdateEvent(self._on_impact))
+            "impact detected",
+            WitnessFunctionDirection.kNegativeThenNonNegative,
+            lambda c: self._contact_port.Eval(c)[0],
+            UnrestrictedUpdateEvent(self._on_impact),
+        )
         self._release = self.MakeWitnessFunction(
-            "reflex releases the damper", WitnessFunctionDirection.kPositiveThenNonPositive,
+            "reflex releases the damper",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
             lambda c: self._release_time(c) - c.get_time(),
-            UnrestrictedUpdateEvent(self._on_release))
+            UnrestrictedUpdateEvent(self._on_release),
+        )
         self._output_port = self.DeclareVectorOutputPort(
-            "damper_command", BasicVector(1), self._calc_command)
+            "damper_command", BasicVector(1), self._calc_command
+        )
 
     def get_damper_command_input_port(self):
         return self._command_port
@@ -251,7 +296,8 @@ class CollisionReflex(LeafSystem):
         t = context.get_time()
         released = 1.0 if self._delay == 0.0 else 0.0
         state.get_mutable_discrete_state(self._release_index).SetFromVector(
-            [t + self._delay, released])
+            [t + self._delay, released]
+        )
 
     def _on_release(self, context: Context, event, state: State) -> None:
         state.get_mutable_discrete_state(self._release_index).SetAtIndex(1, 1.0)

@@ -118,16 +118,16 @@ class ErrorCrossingDetector:
         return self._error_port.Eval(context)[0]
 
     def _set_armed(self, state: State, armed: bool) -> None:
-        state.get_mutable_discrete_state(self._armed_index).SetAtIndex(
-            0, 1.0 if armed else 0.0
-        )
+        state.get_mutable_discrete_state(self._armed_index).SetAtIndex(0, 1.0 if armed else 0.0)
 
     def _on_initialize(self, context: Context, state: State) -> None:
         self._set_armed(state, abs(self._calc_error(context)) >= self._threshold)
 
     def _on_step_rearm(self, context: Context, state: State) -> EventStatus:
-        if (context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5
-                and abs(self._calc_error(context)) >= self._threshold):
+        if (
+            context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5
+            and abs(self._calc_error(context)) >= self._threshold
+        ):
             self._set_armed(state, True)
             return EventStatus.Succeeded()
         return EventStatus.DidNothing()

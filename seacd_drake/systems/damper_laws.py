@@ -45,17 +45,22 @@ def damper_law_class(name: str) -> Callable[..., DamperLaw]:
     try:
         law = DAMPER_LAWS[name]
     except (KeyError, TypeError):
-        raise ValueError(f"damper law = {name!r} is unknown: accepted "
-                         f"{', '.join(DAMPER_LAWS)}") from None
+        raise ValueError(
+            f"damper law = {name!r} is unknown: accepted {', '.join(DAMPER_LAWS)}"
+        ) from None
     if isinstance(law, EntryPoint):
         try:
             loaded = law.load()
         except Exception as err:  # noqa: BLE001 (any failure of third-party code)
-            raise ValueError(f"damper law = {name!r} (entry point {law.value}) cannot be "
-                             f"loaded: {type(err).__name__}: {first_line(err)}") from None
+            raise ValueError(
+                f"damper law = {name!r} (entry point {law.value}) cannot be "
+                f"loaded: {type(err).__name__}: {first_line(err)}"
+            ) from None
         if not callable(loaded):
-            raise ValueError(f"damper law = {name!r} (entry point {law.value}) is not a "
-                             f"DamperLaw class or factory")
+            raise ValueError(
+                f"damper law = {name!r} (entry point {law.value}) is not a "
+                f"DamperLaw class or factory"
+            )
         DAMPER_LAWS[name] = law = loaded
     return law
 
@@ -65,6 +70,5 @@ def make_damper_law(name: str, **params: float) -> DamperLaw:
     not a :class:`DamperLaw`."""
     law = damper_law_class(name)(**params)
     if not isinstance(law, DamperLaw):
-        raise ValueError(f"damper law = {name!r} made a {type(law).__name__}, "
-                         f"not a DamperLaw")
+        raise ValueError(f"damper law = {name!r} made a {type(law).__name__}, not a DamperLaw")
     return law

@@ -77,9 +77,7 @@ class DamperLaw(ABC):
 
     def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
         """Torque against ``edot`` while slipping in ``direction`` (+1 / -1)."""
-        return direction * self.yield_torque(command) + (
-            self.viscous_coefficient(command) * edot
-        )
+        return direction * self.yield_torque(command) + (self.viscous_coefficient(command) * edot)
 
     # A law with its own continuous state (hysteresis) overrides the four
     # members below; the plant integrates ``num_states`` more states, starting
@@ -212,7 +210,8 @@ class MrDamper(DamperLaw):
             self, "c_yield", self.n * (2.0 / 3.0) * math.pi * (self.R2**3 - self.R1**3)
         )
         object.__setattr__(
-            self, "c_visc",
+            self,
+            "c_visc",
             self.n * math.pi * self.eta * (self.R2**4 - self.R1**4) / (2.0 * self.h),
         )
 

@@ -35,8 +35,14 @@ def quantize(angle: float, resolution: float, phase: float = 0.0) -> float:
 class QuantizedEncoder(LeafSystem):
     """Input ``angle`` (rad), output ``reading`` (rad, quantized; module doc)."""
 
-    def __init__(self, resolution: float, sample_period: float, phase: float = 0.5,
-                 noise_std: float = 0.0, seed: int = 0) -> None:
+    def __init__(
+        self,
+        resolution: float,
+        sample_period: float,
+        phase: float = 0.5,
+        noise_std: float = 0.0,
+        seed: int = 0,
+    ) -> None:
         super().__init__()
         if not (math.isfinite(resolution) and resolution > 0):
             raise ValueError(f"resolution = {resolution} is out of range: accepted > 0 rad")

@@ -71,20 +71,25 @@ class CommandFault(LeafSystem):
         self._fault_index = self.DeclareDiscreteState([0.0, math.nan, 0.0])
         if command_fault != "none":
             self.DeclarePeriodicUnrestrictedUpdateEvent(
-                period_sec=_NEVER, offset_sec=command_fault_time,
+                period_sec=_NEVER,
+                offset_sec=command_fault_time,
                 update=self._on_strategy_fault,
             )
         if damper_fault != "none":
             self.DeclarePeriodicUnrestrictedUpdateEvent(
-                period_sec=_NEVER, offset_sec=damper_fault_time,
+                period_sec=_NEVER,
+                offset_sec=damper_fault_time,
                 update=self._on_damper_fault,
             )
         # Recomputed only when the command or the fault state changes, not at
         # every derivative evaluation (the healthy command is piecewise constant).
         self._output_port = self.DeclareVectorOutputPort(
-            "damper_command", BasicVector(1), self._calc_command,
+            "damper_command",
+            BasicVector(1),
+            self._calc_command,
             prerequisites_of_calc={
-                self._input_port.ticket(), self.discrete_state_ticket(self._fault_index)
+                self._input_port.ticket(),
+                self.discrete_state_ticket(self._fault_index),
             },
         )
 
@@ -103,9 +108,7 @@ class CommandFault(LeafSystem):
         state.get_mutable_discrete_state(self._fault_index).SetAtIndex(2, 1.0)
 
     def _calc_command(self, context: Context, output) -> None:
-        strategy_broken, held, damper_broken = context.get_discrete_state(
-            self._fault_index
-        ).value()
+        strategy_broken, held, damper_broken = context.get_discrete_state(self._fault_index).value()
         if damper_broken > 0.5:
             command = self._released
         elif strategy_broken > 0.5:
@@ -134,8 +137,11 @@ def insert_command_faults(
     fault = builder.AddNamedSystem(
         "command_fault",
         CommandFault(
-            faults.command_fault, faults.command_fault_time,
-            damper_fault, faults.damper_fault_time, released_command,
+            faults.command_fault,
+            faults.command_fault_time,
+            damper_fault,
+            faults.damper_fault_time,
+            released_command,
         ),
     )
     builder.Connect(command_port, fault.get_damper_command_input_port())
@@ -153,8 +159,11 @@ def insert_actuator_faults(
     fault = builder.AddNamedSystem(
         "actuator_fault",
         CommandFault(
-            "frozen" if faults.servo_fault == "stuck" else "none", faults.servo_fault_time,
-            faults.damper_fault, faults.damper_fault_time, 0.0,
+            "frozen" if faults.servo_fault == "stuck" else "none",
+            faults.servo_fault_time,
+            faults.damper_fault,
+            faults.damper_fault_time,
+            0.0,
         ),
     )
     builder.Connect(force_port, fault.get_damper_command_input_port())
@@ -172,11 +181,15 @@ class DutySaturation(LeafSystem):
         self._duty_port = self.DeclareVectorInputPort("duty", BasicVector(1))
         self._active_index = self.DeclareDiscreteState([0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=_NEVER, offset_sec=start, update=self._on_start)
+            period_sec=_NEVER, offset_sec=start, update=self._on_start
+        )
         self._output_port = self.DeclareVectorOutputPort(
-            "duty", BasicVector(1), self._calc_duty,
+            "duty",
+            BasicVector(1),
+            self._calc_duty,
             prerequisites_of_calc={
-                self._duty_port.ticket(), self.discrete_state_ticket(self._active_index)
+                self._duty_port.ticket(),
+                self.discrete_state_ticket(self._active_index),
             },
         )
 
@@ -196,15 +209,15 @@ class DutySaturation(LeafSystem):
         output.SetAtIndex(0, duty)
 
 
-def insert_driver_fault(builder: DiagramBuilder, duty_port: OutputPort, faults: Any
-                        ) -> OutputPort:
+def insert_driver_fault(builder: DiagramBuilder, duty_port: OutputPort, faults: Any) -> OutputPort:
     """Test bed: the duty the motor receives (saturated after the fault time)."""
     if faults is None or faults.driver_fault == "none":
         return duty_port
     if faults.driver_fault not in DRIVER_FAULTS:
         raise ValueError(f"driver_fault = {faults.driver_fault!r} is not one of {DRIVER_FAULTS}")
     fault = builder.AddNamedSystem(
-        "driver_fault", DutySaturation(faults.driver_duty_limit, faults.driver_fault_time))
+        "driver_fault", DutySaturation(faults.driver_duty_limit, faults.driver_fault_time)
+    )
     builder.Connect(duty_port, fault.get_duty_input_port())
     return fault.get_duty_output_port()
 
@@ -221,8 +234,15 @@ class EncoderFault(LeafSystem):
     are seeded per tick index, so a run is reproducible.
     """
 
-    def __init__(self, kind: str, start: float, period: float, noise_std: float = 0.0,
-                 dropout_rate: float = 0.0, seed: int = 0) -> None:
+    def __init__(
+        self,
+        kind: str,
+        start: float,
+        period: float,
+        noise_std: float = 0.0,
+        dropout_rate: float = 0.0,
+        seed: int = 0,
+    ) -> None:
         super().__init__()
         if kind not in SENSOR_FAULTS or kind == "none":
             raise ValueError(f"sensor_fault = {kind!r} is not one of {SENSOR_FAULTS[1:]}")
@@ -234,12 +254,15 @@ class EncoderFault(LeafSystem):
         self._memory_index = self.DeclareDiscreteState([0.0, 0.0])
         self.DeclareInitializationUnrestrictedUpdateEvent(self._on_tick)
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=self._period, offset_sec=0.0, update=self._on_tick)
+            period_sec=self._period, offset_sec=0.0, update=self._on_tick
+        )
         if kind == "stuck":
             self.DeclarePeriodicUnrestrictedUpdateEvent(
-                period_sec=_NEVER, offset_sec=self._start, update=self._on_stuck)
+                period_sec=_NEVER, offset_sec=self._start, update=self._on_stuck
+            )
         self._output_port = self.DeclareVectorOutputPort(
-            "reading", BasicVector(1), self._calc_reading)
+            "reading", BasicVector(1), self._calc_reading
+        )
 
     def get_reading_input_port(self):
         return self._reading_port
@@ -272,8 +295,7 @@ class EncoderFault(LeafSystem):
         output.SetAtIndex(0, self._delivered(context))
 
     def _on_tick(self, context: Context, state: State) -> None:
-        state.get_mutable_discrete_state(self._memory_index).SetAtIndex(
-            0, self._delivered(context))
+        state.get_mutable_discrete_state(self._memory_index).SetAtIndex(0, self._delivered(context))
 
     def _on_stuck(self, context: Context, state: State) -> None:
         memory = state.get_mutable_discrete_state(self._memory_index)
@@ -281,17 +303,24 @@ class EncoderFault(LeafSystem):
         memory.SetAtIndex(1, 1.0)
 
 
-def insert_sensor_fault(builder: DiagramBuilder, reading_port: OutputPort, faults: Any,
-                        encoder: str, period: float) -> OutputPort:
+def insert_sensor_fault(
+    builder: DiagramBuilder, reading_port: OutputPort, faults: Any, encoder: str, period: float
+) -> OutputPort:
     """Test bed: the reading of ``encoder`` (``arm`` or ``motor``) as the
     controllers and the logger get it."""
     if faults is None or faults.sensor_fault == "none" or faults.sensor_fault_encoder != encoder:
         return reading_port
-    fault = builder.AddNamedSystem(f"{encoder}_encoder_fault", EncoderFault(
-        faults.sensor_fault, faults.sensor_fault_time, period,
-        noise_std=math.radians(faults.sensor_noise_deg),
-        dropout_rate=faults.sensor_dropout_rate, seed=faults.sensor_fault_seed,
-    ))
+    fault = builder.AddNamedSystem(
+        f"{encoder}_encoder_fault",
+        EncoderFault(
+            faults.sensor_fault,
+            faults.sensor_fault_time,
+            period,
+            noise_std=math.radians(faults.sensor_noise_deg),
+            dropout_rate=faults.sensor_dropout_rate,
+            seed=faults.sensor_fault_seed,
+        ),
+    )
     builder.Connect(reading_port, fault.get_reading_input_port())
     return fault.get_reading_output_port()
 

@@ -72,8 +72,13 @@ class GearmotorParameters:
     coulomb_speed: float
 
     def __post_init__(self) -> None:
-        for name in ("supply_voltage", "resistance", "torque_constant", "gear_ratio",
-                     "coulomb_speed"):
+        for name in (
+            "supply_voltage",
+            "resistance",
+            "torque_constant",
+            "gear_ratio",
+            "coulomb_speed",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value} is out of range: accepted > 0")
@@ -82,8 +87,9 @@ class GearmotorParameters:
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value} is out of range: accepted >= 0")
         if self.inertia <= 0:
-            raise ValueError("rotor_inertia and output_inertia are both 0: "
-                             "accepted a positive reflected inertia")
+            raise ValueError(
+                "rotor_inertia and output_inertia are both 0: accepted a positive reflected inertia"
+            )
 
     @property
     def inertia(self) -> float:
@@ -138,9 +144,7 @@ class DcGearmotor(LeafSystem):
         self._state_index = self.DeclareContinuousState(1, 1, 0)
         self._duty_port = self.DeclareVectorInputPort("duty", BasicVector(1))
         self._load_torque_port = self.DeclareVectorInputPort("load_torque", BasicVector(1))
-        self._output_state_port = self.DeclareStateOutputPort(
-            "output_state", self._state_index
-        )
+        self._output_state_port = self.DeclareStateOutputPort("output_state", self._state_index)
         self._current_port = self.DeclareVectorOutputPort(
             "current", BasicVector(1), self._calc_current
         )
@@ -158,8 +162,9 @@ class DcGearmotor(LeafSystem):
     def get_current_output_port(self):
         return self._current_port
 
-    def set_initial_state(self, context: Context, angle: float = 0.0,
-                          velocity: float = 0.0) -> None:
+    def set_initial_state(
+        self, context: Context, angle: float = 0.0, velocity: float = 0.0
+    ) -> None:
         context.SetContinuousState([angle, velocity])
 
     # ---- dynamics ----
@@ -207,11 +212,14 @@ class WormGearParameters:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.efficiency) and 0.0 < self.efficiency < 0.5):
-            raise ValueError(f"efficiency = {self.efficiency} is out of range: accepted "
-                             "> 0 and < 0.5 (a self-locking mesh)")
+            raise ValueError(
+                f"efficiency = {self.efficiency} is out of range: accepted "
+                "> 0 and < 0.5 (a self-locking mesh)"
+            )
         if not (math.isfinite(self.holding_torque) and self.holding_torque > 0):
-            raise ValueError(f"holding_torque = {self.holding_torque} is out of range: "
-                             "accepted > 0 N·m")
+            raise ValueError(
+                f"holding_torque = {self.holding_torque} is out of range: accepted > 0 N·m"
+            )
 
     @property
     def friction_ratio(self) -> float:
@@ -270,23 +278,30 @@ class SelfLockingGearmotor(LeafSystem):
         self._mode_index = self.DeclareDiscreteState([LOCKED, 0.0])
         self._duty_port = self.DeclareVectorInputPort("duty", BasicVector(1))
         self._load_torque_port = self.DeclareVectorInputPort("load_torque", BasicVector(1))
-        self._output_state_port = self.DeclareStateOutputPort(
-            "output_state", self._state_index)
+        self._output_state_port = self.DeclareStateOutputPort("output_state", self._state_index)
         self._current_port = self.DeclareVectorOutputPort(
-            "current", BasicVector(1), self._calc_current)
+            "current", BasicVector(1), self._calc_current
+        )
         self._mode_port = self.DeclareStateOutputPort("mode", self._mode_index)
         self.DeclarePerStepDiscreteUpdateEvent(self._on_step_reconcile)
         self._stop_witness = self.MakeWitnessFunction(
-            "gear output stops", WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._calc_moving_speed, UnrestrictedUpdateEvent(self._on_stop))
+            "gear output stops",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._calc_moving_speed,
+            UnrestrictedUpdateEvent(self._on_stop),
+        )
         self._break_positive = self.MakeWitnessFunction(
-            "gear breaks away, positive", WitnessFunctionDirection.kPositiveThenNonPositive,
+            "gear breaks away, positive",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
             lambda c: self._capacity(c) - self._holding(c),
-            UnrestrictedUpdateEvent(self._on_breakaway))
+            UnrestrictedUpdateEvent(self._on_breakaway),
+        )
         self._break_negative = self.MakeWitnessFunction(
-            "gear breaks away, negative", WitnessFunctionDirection.kPositiveThenNonPositive,
+            "gear breaks away, negative",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
             lambda c: self._capacity(c) + self._holding(c),
-            UnrestrictedUpdateEvent(self._on_breakaway))
+            UnrestrictedUpdateEvent(self._on_breakaway),
+        )
 
     # ---- ports ----
     def get_duty_input_port(self):
@@ -304,8 +319,9 @@ class SelfLockingGearmotor(LeafSystem):
     def get_mode_output_port(self):
         return self._mode_port
 
-    def set_initial_state(self, context: Context, angle: float = 0.0,
-                          velocity: float = 0.0) -> None:
+    def set_initial_state(
+        self, context: Context, angle: float = 0.0, velocity: float = 0.0
+    ) -> None:
         """Locked at rest (the first step's check frees it if it cannot hold)."""
         context.SetContinuousState([angle, velocity])
         if velocity == 0.0:
@@ -374,12 +390,14 @@ class SelfLockingGearmotor(LeafSystem):
         state.get_mutable_continuous_state().SetFromVector([angle, 0.0])
         holds, sign = self._can_hold(context)
         state.get_mutable_discrete_state(self._mode_index).SetFromVector(
-            [LOCKED, 0.0] if holds else [MOVING, sign])
+            [LOCKED, 0.0] if holds else [MOVING, sign]
+        )
 
     def _on_breakaway(self, context: Context, event, state) -> None:
         hold = self._holding(context)
         state.get_mutable_discrete_state(self._mode_index).SetFromVector(
-            [MOVING, 1.0 if hold > 0 else -1.0])
+            [MOVING, 1.0 if hold > 0 else -1.0]
+        )
 
     def _on_step_reconcile(self, context: Context, discrete_state) -> EventStatus:
         """Make the mode agree with a duty that jumped at this instant."""

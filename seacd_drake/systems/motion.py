@@ -98,9 +98,7 @@ def ramp_move(amplitude: float, start: float, ramp_time: float) -> PiecewiseLine
 
     ``ramp_time = 0`` gives a step.
     """
-    return PiecewiseLinearMotion(
-        times=(start, start + ramp_time), angles=(0.0, amplitude)
-    )
+    return PiecewiseLinearMotion(times=(start, start + ramp_time), angles=(0.0, amplitude))
 
 
 _restore_template_scope = fast_template_scope()
@@ -127,7 +125,8 @@ def MotorVelocitySchedule_(T):  # noqa: N802 (Drake template naming)
                 if t >= 0.0:
                     _, w, a = motion.evaluate(t)
                     self.DeclarePeriodicUnrestrictedUpdateEvent(
-                        period_sec=_NEVER, offset_sec=t,
+                        period_sec=_NEVER,
+                        offset_sec=t,
                         update=functools.partial(self._on_knot, rates=[T(w), T(a)]),
                     )
             self._rates_port = self.DeclareStateOutputPort("rates", self._rates_index)
@@ -160,11 +159,13 @@ class PrescribedMotorMotion(Diagram):
 
     def __init__(self, motion: PiecewiseLinearMotion) -> None:
         super().__init__()
-        for a, b, qa, qb in zip(motion.times, motion.times[1:], motion.angles,
-                                motion.angles[1:], strict=False):
+        for a, b, qa, qb in zip(
+            motion.times, motion.times[1:], motion.angles, motion.angles[1:], strict=False
+        ):
             if a == b and qa != qb:
-                raise ValueError("PrescribedMotorMotion cannot follow a step: "
-                                 "give the move a ramp time > 0")
+                raise ValueError(
+                    "PrescribedMotorMotion cannot follow a step: give the move a ramp time > 0"
+                )
         builder = DiagramBuilder()
         schedule = builder.AddNamedSystem("velocity_schedule", MotorVelocitySchedule(motion))
         angle = builder.AddNamedSystem("angle", Integrator(1))
@@ -176,9 +177,7 @@ class PrescribedMotorMotion(Diagram):
         builder.Connect(rates.get_output_port(0), angle.get_input_port())
         builder.Connect(angle.get_output_port(), mux.get_input_port(0))
         builder.Connect(schedule.get_rates_output_port(), mux.get_input_port(1))
-        self._motor_motion_port_index = builder.ExportOutput(
-            mux.get_output_port(), "motor_motion"
-        )
+        self._motor_motion_port_index = builder.ExportOutput(mux.get_output_port(), "motor_motion")
         builder.BuildInto(self)
         self._motion = motion
 
@@ -209,7 +208,9 @@ class MotionReference(LeafSystem):
         super().__init__()
         self._motion = motion
         self._reference_port = self.DeclareVectorOutputPort(
-            "reference", 1, self._calc_reference,
+            "reference",
+            1,
+            self._calc_reference,
             prerequisites_of_calc={self.time_ticket()},
         )
 

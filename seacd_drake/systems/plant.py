@@ -140,9 +140,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             #: J per unit of the energy counter states (see _power_flows)
             self.energy_unit = float(energy_unit)
             self.num_physical_states = 2 if self.prescribed else 4
-            num_states = self.num_physical_states + (
-                PowerFlows.size if energy_accounting else 0
-            )
+            num_states = self.num_physical_states + (PowerFlows.size if energy_accounting else 0)
             # A law with its own state (hysteresis) adds it last.
             self.num_damper_states = int(damper.num_states)
             if self.num_damper_states and damper.can_stick:
@@ -215,11 +213,15 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 self.all_input_ports_ticket(),
             }
             self._damper_torque_port = self.DeclareVectorOutputPort(
-                "damper_torque", BasicVector_[T](1), self._calc_damper_torque,
+                "damper_torque",
+                BasicVector_[T](1),
+                self._calc_damper_torque,
                 prerequisites_of_calc=reads_all,
             )
             self._power_port = self.DeclareVectorOutputPort(
-                "power", BasicVector_[T](PowerFlows.size), self._calc_power,
+                "power",
+                BasicVector_[T](PowerFlows.size),
+                self._calc_power,
                 prerequisites_of_calc=reads_all,
             )
             self._stored_energy_port = self.DeclareVectorOutputPort(
@@ -234,9 +236,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 )
             self._mode_port = None
             if self._mode_index is not None:
-                self._mode_port = self.DeclareStateOutputPort(
-                    "damper_mode", self._mode_index
-                )
+                self._mode_port = self.DeclareStateOutputPort("damper_mode", self._mode_index)
 
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(
@@ -403,9 +403,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 direction = _sign(hold)
             edot = wl - wm
             if self.num_damper_states:
-                tau_d = self.damper.hysteretic_torque(
-                    edot, command, x[self._damper_state_offset:]
-                )
+                tau_d = self.damper.hysteretic_torque(edot, command, x[self._damper_state_offset :])
             else:
                 tau_d = self.damper.slip_torque(edot, command, direction)
             dwl = (tau_ext - spring - tau_d) / self.Jl
@@ -451,13 +449,16 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 # kJ within microseconds (a stiff damper meeting a jump of the
                 # motor velocity) would force micro-steps for a 1e-6 J target.
                 motor, damper, external, friction = self._power_flows(
-                    x, wm, tau_m, tau_ext, edot, tau_d)
+                    x, wm, tau_m, tau_ext, edot, tau_d
+                )
                 unit = self.energy_unit
                 xdot += (motor / unit, damper / unit, external / unit, friction / unit)
             if self.num_damper_states:
-                xdot.extend(self.damper.state_derivatives(
-                    edot, self._command(context), x[self._damper_state_offset:]
-                ))
+                xdot.extend(
+                    self.damper.state_derivatives(
+                        edot, self._command(context), x[self._damper_state_offset :]
+                    )
+                )
             derivatives.SetFromVector(xdot)
 
         def _power_flows(self, x, wm, tau_m, tau_ext, edot, tau_d):
@@ -479,8 +480,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
         def _calc_arm_motor_error(self, context, output) -> None:
             # Read by every crossing witness at every step: Python scalars.
             x = context.get_continuous_state_vector().CopyToVector().tolist()
-            wm = (self._motor_motion_port.Eval(context).item(1) if self.prescribed
-                  else x[3])
+            wm = self._motor_motion_port.Eval(context).item(1) if self.prescribed else x[3]
             output.SetFromVector([x[0], x[1] - wm])
 
         def _calc_damper_torque(self, context, output) -> None:
@@ -523,8 +523,10 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             meanwhile, and a command that rises again from exactly zero does
             so at an event or from a step's start, where that check has run."""
             command = self._command(context)
-            if (to_float(self.damper.yield_torque(command)) == 0.0
-                    and to_float(self.damper.static_limit(command)) == 0.0):
+            if (
+                to_float(self.damper.yield_torque(command)) == 0.0
+                and to_float(self.damper.static_limit(command)) == 0.0
+            ):
                 return 1.0
             x = self._x(context)
             _, wm, _, _ = self._motor(context)
@@ -552,9 +554,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 to_float(v) for v in context.get_discrete_state(self._zeno_index).CopyToVector()
             )
             burst = burst + 1.0 if t - last < ZENO_INTERVAL else 0.0
-            state.get_mutable_discrete_state(self._mode_index).SetFromVector(
-                [mode, direction]
-            )
+            state.get_mutable_discrete_state(self._mode_index).SetFromVector([mode, direction])
             state.get_mutable_discrete_state(self._zeno_index).SetFromVector([t, burst])
             if burst >= ZENO_MAX_BURST:
                 return EventStatus.ReachedTermination(

@@ -67,9 +67,15 @@ class LeverForceMap:
 class CaliperServo(LeafSystem):
     """Input ``lever_command`` (rad); outputs ``lever_angle`` and ``normal_force``."""
 
-    def __init__(self, rate: float, force_map: LeverForceMap, frame_period: float = 0.02,
-                 dead_time: float = 0.0, clock_period: float | None = None,
-                 frame_phase: int = 0) -> None:
+    def __init__(
+        self,
+        rate: float,
+        force_map: LeverForceMap,
+        frame_period: float = 0.02,
+        dead_time: float = 0.0,
+        clock_period: float | None = None,
+        frame_phase: int = 0,
+    ) -> None:
         super().__init__()
         if not (math.isfinite(rate) and rate > 0):
             raise ValueError(f"rate = {rate} is out of range: accepted > 0 rad/s")
@@ -80,8 +86,10 @@ class CaliperServo(LeafSystem):
         clock = float(frame_period if clock_period is None else clock_period)
         ticks = round(frame_period / clock)
         if not (clock > 0 and ticks >= 1 and abs(ticks * clock - frame_period) < 1e-9):
-            raise ValueError(f"frame_period = {frame_period} is out of range: accepted a "
-                             f"whole multiple of the clock period {clock}")
+            raise ValueError(
+                f"frame_period = {frame_period} is out of range: accepted a "
+                f"whole multiple of the clock period {clock}"
+            )
         self.rate = float(rate)
         self.force_map = force_map
         self.frame_period = float(frame_period)
@@ -100,7 +108,9 @@ class CaliperServo(LeafSystem):
             self._register_index = self.DeclareDiscreteState(self.delay_frames)
         self._angle_port = self.DeclareStateOutputPort("lever_angle", self._angle_index)
         self._force_port = self.DeclareVectorOutputPort(
-            "normal_force", BasicVector(1), self._calc_normal_force,
+            "normal_force",
+            BasicVector(1),
+            self._calc_normal_force,
             prerequisites_of_calc={self.all_state_ticket()},
         )
         # The servo runs on the controller's clock (same period, offset 0), so
@@ -111,8 +121,10 @@ class CaliperServo(LeafSystem):
             period_sec=self.clock_period, offset_sec=0.0, update=self._on_tick
         )
         self._arrival_witness = self.MakeWitnessFunction(
-            "servo reaches its target", WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._calc_remaining, UnrestrictedUpdateEvent(self._on_arrival),
+            "servo reaches its target",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._calc_remaining,
+            UnrestrictedUpdateEvent(self._on_arrival),
         )
 
     # ---- ports ----
@@ -163,7 +175,8 @@ class CaliperServo(LeafSystem):
         if command != command:  # NaN: the damper's input on the test bed
             raise DamperCommandError(
                 f"lever_command is NaN at t = {context.get_time():.6f} s: "
-                "the strategy produced no number")
+                "the strategy produced no number"
+            )
         if self._register_index is not None:
             queue = context.get_discrete_state(self._register_index).value()
             target = float(queue[0])

@@ -53,8 +53,13 @@ from pydrake.systems.framework import (
 class SlackCoupling(LeafSystem):
     """Dead-zone coupling with a compliant Hunt-Crossley contact (module doc)."""
 
-    def __init__(self, slack: float, contact_stiffness: float,
-                 contact_dissipation: float, locate_contacts: bool = False) -> None:
+    def __init__(
+        self,
+        slack: float,
+        contact_stiffness: float,
+        contact_dissipation: float,
+        locate_contacts: bool = False,
+    ) -> None:
         super().__init__()
         if not (math.isfinite(slack) and slack >= 0):
             raise ValueError(f"slack = {slack} is out of range: accepted >= 0 rad")
@@ -79,12 +84,16 @@ class SlackCoupling(LeafSystem):
         if locate_contacts and self.half_gap > 0:
             self._witnesses = [
                 self.MakeWitnessFunction(
-                    "slack: positive flank", WitnessFunctionDirection.kCrossesZero,
-                    self._calc_positive_flank, PublishEvent(self._on_flank),
+                    "slack: positive flank",
+                    WitnessFunctionDirection.kCrossesZero,
+                    self._calc_positive_flank,
+                    PublishEvent(self._on_flank),
                 ),
                 self.MakeWitnessFunction(
-                    "slack: negative flank", WitnessFunctionDirection.kCrossesZero,
-                    self._calc_negative_flank, PublishEvent(self._on_flank),
+                    "slack: negative flank",
+                    WitnessFunctionDirection.kCrossesZero,
+                    self._calc_negative_flank,
+                    PublishEvent(self._on_flank),
                 ),
             ]
 

@@ -29,14 +29,14 @@ def seacd_run(scenario: str, strategy: str) -> dict:
     sys.path.insert(0, str(HERE.parent))
     from seacd_cli import run_cli
 
-    proc = run_cli("run", "--scenario", scenario, "--strategy", strategy, "--json",
-                   timeout=600)
+    proc = run_cli("run", "--scenario", scenario, "--strategy", strategy, "--json", timeout=600)
     if proc.stdout.strip():
         out = json.loads(proc.stdout)
     else:
         out = {"error": proc.stderr.strip().splitlines()[-1]}
-    out = {k: v for k, v in out.items()
-           if k not in TIMING_KEYS and not k.startswith(TIMING_PREFIXES)}
+    out = {
+        k: v for k, v in out.items() if k not in TIMING_KEYS and not k.startswith(TIMING_PREFIXES)
+    }
     out["exit"] = proc.returncode
     return out
 
@@ -53,8 +53,10 @@ def run_all(jobs: int = 2) -> dict[str, dict]:
     pairs = [(sc, st) for sc in SCENARIOS for st in STRATEGIES]
     with ThreadPoolExecutor(jobs) as pool:
         results = list(pool.map(lambda p: seacd_run(*p), pairs))
-    return {f"{sc} / {st}": {k: rounded(v) for k, v in r.items()}
-            for (sc, st), r in zip(pairs, results, strict=True)}
+    return {
+        f"{sc} / {st}": {k: rounded(v) for k, v in r.items()}
+        for (sc, st), r in zip(pairs, results, strict=True)
+    }
 
 
 if __name__ == "__main__":

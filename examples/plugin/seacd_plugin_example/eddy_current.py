@@ -38,13 +38,13 @@ def _positive(name: str, value: float, upper: float | None = None) -> None:
 class EddyCurrentDamper(DamperLaw):
     """Eddy-current brake; the command is the air-gap field, T (see the module doc)."""
 
-    sigma: float = 5.8e7        # S/m, copper
-    thickness: float = 8e-3     # m, disc
-    pole_area: float = 6e-3     # m², all poles together
-    radius: float = 0.15        # m, pole centre to axis
+    sigma: float = 5.8e7  # S/m, copper
+    thickness: float = 8e-3  # m, disc
+    pole_area: float = 6e-3  # m², all poles together
+    radius: float = 0.15  # m, pole centre to axis
     shape_factor: float = 0.5
-    field_max: float = 1.2      # T
-    b0: float = 2.0             # N·m·s/rad, bearings
+    field_max: float = 1.2  # T
+    b0: float = 2.0  # N·m·s/rad, bearings
     command_name = "field"
     command_unit = "T"
 
@@ -57,8 +57,11 @@ class EddyCurrentDamper(DamperLaw):
         _positive("shape_factor", self.shape_factor, upper=1.0)
         if not (math.isfinite(self.b0) and self.b0 >= 0):
             raise ValueError(f"b0 = {self.b0} is out of range: accepted >= 0")
-        object.__setattr__(self, "c_field", self.shape_factor * self.sigma * self.thickness
-                           * self.pole_area * self.radius**2)
+        object.__setattr__(
+            self,
+            "c_field",
+            self.shape_factor * self.sigma * self.thickness * self.pole_area * self.radius**2,
+        )
 
     @property
     def command_range(self) -> tuple[float, float]:

@@ -52,12 +52,15 @@ class SkyhookDamperController(LeafSystem):
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         joints = self._joint_state.Eval(context)  # [thl, wl, thm, wm]
         discrete_state.get_mutable_vector(self._command).SetAtIndex(
-            0, self.command_for(float(joints[1]), float(joints[3])))
+            0, self.command_for(float(joints[1]), float(joints[3]))
+        )
 
 
 def make_skyhook(setup: StrategySetup) -> SkyhookDamperController:
     """The skyhook strategy between the setup's low and high commands."""
     if setup.sample_period is not None:
-        raise ValueError("skyhook needs the arm's velocity, which a sampled test bed "
-                         "does not give its strategies")
+        raise ValueError(
+            "skyhook needs the arm's velocity, which a sampled test bed "
+            "does not give its strategies"
+        )
     return SkyhookDamperController(setup.command_low, setup.command_high)

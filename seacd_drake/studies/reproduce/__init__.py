@@ -16,7 +16,8 @@ Study = Callable[[Path, list[str]], str]
 def _deferred(module: str, name: str) -> Study:
     def study(out: Path, overrides: list[str]) -> str:
         return getattr(import_module(f"seacd_drake.studies.reproduce.{module}"), name)(
-            out, overrides)
+            out, overrides
+        )
 
     study.__name__ = study.__qualname__ = name
     return study

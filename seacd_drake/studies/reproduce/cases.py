@@ -37,8 +37,9 @@ def run_case(scenario, strategy: str, label: str, i: int, n: int) -> RunResult:
         if _Study.bar is not None:
             _Study.bar.close()
         guess = typical_run_s(scenario.kind, strategy, scenario.simulation.duration)
-        _Study.bar = ProgressBar(n - i + 1, f"reproduce {scenario.kind}",
-                                 expected_s=guess * (n - i + 1))
+        _Study.bar = ProgressBar(
+            n - i + 1, f"reproduce {scenario.kind}", expected_s=guess * (n - i + 1)
+        )
     bar = _Study.bar
     bar.now(label)
     run = simulate(scenario, strategy)

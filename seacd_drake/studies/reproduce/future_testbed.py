@@ -91,8 +91,9 @@ def _share(value: float | None, base: float | None, target: float | None) -> flo
     return (value - base) / (target - base)
 
 
-def gap_rows(means: dict[tuple[str, str], dict[str, float | None]],
-             chapter2: dict[str, float]) -> list[dict]:
+def gap_rows(
+    means: dict[tuple[str, str], dict[str, float | None]], chapter2: dict[str, float]
+) -> list[dict]:
     """Per bench: SEA-CD's reductions of largest error and ringing against the
     bench's SEA, and the share of the chapter 2 / thesis-bench gap closed."""
     r2_err = _reduction(chapter2["sea_overshoot"], chapter2["cd_overshoot"])
@@ -106,33 +107,50 @@ def gap_rows(means: dict[tuple[str, str], dict[str, float | None]],
         r_ring = _reduction(sea["ringing_time_s"], cd["ringing_time_s"])
         if label == BENCHES[0][0]:
             base_err, base_ring = r_err, r_ring
-        rows.append({
-            "bench": label,
-            "error_reduction": r_err, "ringing_reduction": r_ring,
-            "error_vs_thesis_sea": _reduction(thesis_sea["max_overshoot_deg"],
-                                              cd["max_overshoot_deg"]),
-            "ringing_vs_thesis_sea": _reduction(thesis_sea["ringing_time_s"],
-                                                cd["ringing_time_s"]),
-            "error_gap_closed": _share(r_err, base_err, r2_err),
-            "ringing_gap_closed": _share(r_ring, base_ring, r2_ring),
-        })
+        rows.append(
+            {
+                "bench": label,
+                "error_reduction": r_err,
+                "ringing_reduction": r_ring,
+                "error_vs_thesis_sea": _reduction(
+                    thesis_sea["max_overshoot_deg"], cd["max_overshoot_deg"]
+                ),
+                "ringing_vs_thesis_sea": _reduction(
+                    thesis_sea["ringing_time_s"], cd["ringing_time_s"]
+                ),
+                "error_gap_closed": _share(r_err, base_err, r2_err),
+                "ringing_gap_closed": _share(r_ring, base_ring, r2_ring),
+            }
+        )
     m_sea, m_cd = THESIS_MEASURED["SEA"], THESIS_MEASURED["SEA-CD"]
-    rows.append({"bench": "thesis, measured (chapter 4)",
-                 "error_reduction": _reduction(m_sea[0], m_cd[0]),
-                 "ringing_reduction": _reduction(m_sea[1], m_cd[1])})
-    rows.append({"bench": "chapter 2 simulation (ideal, b_high 50)",
-                 "error_reduction": r2_err, "ringing_reduction": r2_ring,
-                 "error_gap_closed": 1.0, "ringing_gap_closed": 1.0})
+    rows.append(
+        {
+            "bench": "thesis, measured (chapter 4)",
+            "error_reduction": _reduction(m_sea[0], m_cd[0]),
+            "ringing_reduction": _reduction(m_sea[1], m_cd[1]),
+        }
+    )
+    rows.append(
+        {
+            "bench": "chapter 2 simulation (ideal, b_high 50)",
+            "error_reduction": r2_err,
+            "ringing_reduction": r2_ring,
+            "error_gap_closed": 1.0,
+            "ringing_gap_closed": 1.0,
+        }
+    )
     return rows
 
 
-GAP_COLUMNS = [("bench", "bench"),
-               ("error_reduction", "largest error cut by SEA-CD"),
-               ("ringing_reduction", "ringing cut by SEA-CD"),
-               ("error_vs_thesis_sea", "error cut against the thesis bench's SEA"),
-               ("ringing_vs_thesis_sea", "ringing cut against the thesis bench's SEA"),
-               ("error_gap_closed", "error gap closed"),
-               ("ringing_gap_closed", "ringing gap closed")]
+GAP_COLUMNS = [
+    ("bench", "bench"),
+    ("error_reduction", "largest error cut by SEA-CD"),
+    ("ringing_reduction", "ringing cut by SEA-CD"),
+    ("error_vs_thesis_sea", "error cut against the thesis bench's SEA"),
+    ("ringing_vs_thesis_sea", "ringing cut against the thesis bench's SEA"),
+    ("error_gap_closed", "error gap closed"),
+    ("ringing_gap_closed", "ringing gap closed"),
+]
 
 
 def _percent(value: float | None) -> str:
@@ -156,7 +174,7 @@ def analysis(gaps: list[dict], means: dict, chapter2: dict[str, float]) -> str:
         f"{_percent(gaps[0]['error_reduction'])} and {_percent(gaps[0]['ringing_reduction'])}.",
         "",
     ]
-    for row in gaps[1:len(BENCHES)]:
+    for row in gaps[1 : len(BENCHES)]:
         label = row["bench"]
         sea, cd = means[(label, "SEA")], means[(label, "SEA-CD")]
         lines.append(
@@ -166,7 +184,8 @@ def analysis(gaps: list[dict], means: dict, chapter2: dict[str, float]) -> str:
             f"error cut {_percent(row['error_reduction'])} closes "
             f"{_percent(row['error_gap_closed'])} of the gap, the ringing cut "
             f"{_percent(row['ringing_reduction'])} closes "
-            f"{_percent(row['ringing_gap_closed'])}.")
+            f"{_percent(row['ringing_gap_closed'])}."
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -194,8 +213,9 @@ def _plot(samples: dict[tuple[str, str], dict], path: Path, t_max: float) -> Non
     plt.close(fig)
 
 
-def reproduce_future_testbed(out: Path, overrides: list[str],
-                             seeds: tuple[int, ...] = SEEDS) -> str:
+def reproduce_future_testbed(
+    out: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS
+) -> str:
     """The study of the module doc (``seeds``: the runs per case); returns
     the Markdown tables."""
     base = make_scenario("testbed", overrides=overrides)  # bad --set fails here, once
@@ -204,22 +224,25 @@ def reproduce_future_testbed(out: Path, overrides: list[str],
         apply_overrides(base, list(bench))  # validate each bench before running
         for case, strategy in CASES:
             for seed in seeds:
-                jobs.append(("testbed", (*overrides, *bench, f"seed={seed}"), strategy,
-                             seed == seeds[0]))
+                jobs.append(
+                    ("testbed", (*overrides, *bench, f"seed={seed}"), strategy, seed == seeds[0])
+                )
                 keys.append((label, case, seed))
     jobs += [("ideal", (), "passive", False), ("ideal", (), "bang-bang", False)]
     with ProcessPoolExecutor(WORKERS) as pool:
         results = list(pool.map(_one_run, jobs))
     ideal_sea, ideal_cd = (r["summary"] for r in results[-2:])
-    chapter2 = {"sea_overshoot": ideal_sea["max_overshoot_deg"],
-                "cd_overshoot": ideal_cd["max_overshoot_deg"],
-                "sea_ringing": ideal_sea["ringing_time_s"],
-                "cd_ringing": ideal_cd["ringing_time_s"]}
+    chapter2 = {
+        "sea_overshoot": ideal_sea["max_overshoot_deg"],
+        "cd_overshoot": ideal_cd["max_overshoot_deg"],
+        "sea_ringing": ideal_sea["ringing_time_s"],
+        "cd_ringing": ideal_cd["ringing_time_s"],
+    }
 
     runs: list[dict] = []
     by_case: dict[tuple[str, str], list[dict]] = {}
     samples: dict[tuple[str, str], dict] = {}
-    for (label, case, seed), result in zip(keys, results[:len(keys)], strict=True):
+    for (label, case, seed), result in zip(keys, results[: len(keys)], strict=True):
         run_row = {"bench": label, "case": case, "seed": seed, **result["summary"]}
         runs.append(run_row)
         by_case.setdefault((label, case), []).append(run_row)
@@ -229,8 +252,12 @@ def reproduce_future_testbed(out: Path, overrides: list[str],
     table_rows: list[dict] = []
     means: dict[tuple[str, str], dict[str, float | None]] = {}
     for (label, case), rows in by_case.items():
-        row: dict[str, Any] = {"bench": label, "case": case, "runs": len(rows),
-                               "ok": sum(r["status"] == "ok" for r in rows)}
+        row: dict[str, Any] = {
+            "bench": label,
+            "case": case,
+            "runs": len(rows),
+            "ok": sum(r["status"] == "ok" for r in rows),
+        }
         means[(label, case)] = {}
         for key, _ in SUMMARY:
             mean, std, n = summarize(rows, key)
@@ -244,14 +271,21 @@ def reproduce_future_testbed(out: Path, overrides: list[str],
     table = markdown(table_rows, columns)
     (out / "table.md").write_text(table)
     csv_keys = ["bench", "case", "runs", "ok"] + [
-        f"{k}_{s}" for k, _ in SUMMARY for s in ("mean", "std")]
+        f"{k}_{s}" for k, _ in SUMMARY for s in ("mean", "std")
+    ]
     (out / "table.csv").write_text(to_csv(table_rows, csv_keys))
-    run_keys = ["bench", "case", "seed", "status", *[k for k, _ in SUMMARY],
-                "crossing_time_s", "ise_deg2s"]
+    run_keys = [
+        "bench",
+        "case",
+        "seed",
+        "status",
+        *[k for k, _ in SUMMARY],
+        "crossing_time_s",
+        "ise_deg2s",
+    ]
     (out / "runs.csv").write_text(to_csv(runs, run_keys))
     gaps = gap_rows(means, chapter2)
-    shown = [{k: (_percent(v) if isinstance(v, float) else v) for k, v in g.items()}
-             for g in gaps]
+    shown = [{k: (_percent(v) if isinstance(v, float) else v) for k, v in g.items()} for g in gaps]
     gap_table = markdown(shown, GAP_COLUMNS)
     (out / "gap.md").write_text(gap_table)
     (out / "gap.csv").write_text(to_csv(gaps, [k for k, _ in GAP_COLUMNS]))
@@ -261,7 +295,12 @@ def reproduce_future_testbed(out: Path, overrides: list[str],
         "Produced by `seacd reproduce future-testbed --out DIR` (seeds "
         f"{', '.join(map(str, seeds))} per case, mean ± standard deviation; metrics from "
         "the 5 ms encoder samples).\n\n"
-        + table + "\n" + gap_table + "\n" + analysis(gaps, means, chapter2)
-        + "\n![measured error per bench](future_testbed.png)\n")
+        + table
+        + "\n"
+        + gap_table
+        + "\n"
+        + analysis(gaps, means, chapter2)
+        + "\n![measured error per bench](future_testbed.png)\n"
+    )
     (out / "report.md").write_text(report)
     return table + "\n" + gap_table

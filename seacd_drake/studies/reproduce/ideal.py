@@ -31,19 +31,33 @@ def reproduce_ideal(out: Path, overrides: list[str]) -> str:
         label = "passive SEA" if strategy == "passive" else f"{name}, b_high {b_high:g}"
         run = run_case(scenario, strategy, label, i, len(cases))
         runs.append(run)
-        rows.append({"case": label, "b_high": None if strategy == "passive" else b_high,
-                     **run.summary()})
+        rows.append(
+            {"case": label, "b_high": None if strategy == "passive" else b_high, **run.summary()}
+        )
     out.mkdir(parents=True, exist_ok=True)
     t_max = base.move.move_start + 5.0
     passive, rest = runs[0], runs[1:]
     control1 = [r for r in rest if r.strategy == "bang-bang"]
     control2 = [r for r in rest if r.strategy == "trajectory-aware"]
-    plot_response([passive, *control1], out / "responses_control1.png",
-                  "Control 1 (bang-bang): all cases", t_max)
-    plot_response([passive, *control2], out / "responses_control2.png",
-                  "Control 2 (trajectory-aware): all cases", t_max)
+    plot_response(
+        [passive, *control1],
+        out / "responses_control1.png",
+        "Control 1 (bang-bang): all cases",
+        t_max,
+    )
+    plot_response(
+        [passive, *control2],
+        out / "responses_control2.png",
+        "Control 2 (trajectory-aware): all cases",
+        t_max,
+    )
     plot_response([passive], out / "passive.png", "Passive SEA", base.simulation.duration)
-    plot_pairs([(f"b_high = {b:g}", [c1, c2])
-                for b, c1, c2 in zip(IDEAL_B_HIGH, control1, control2, strict=True)],
-               out / "control1_vs_control2.png", t_max)
+    plot_pairs(
+        [
+            (f"b_high = {b:g}", [c1, c2])
+            for b, c1, c2 in zip(IDEAL_B_HIGH, control1, control2, strict=True)
+        ],
+        out / "control1_vs_control2.png",
+        t_max,
+    )
     return write_tables(out, rows, [("case", "case")])

@@ -44,9 +44,19 @@ EXTRA_ROWS: list[tuple[str, str, tuple[str, ...]]] = [
 ]
 
 COLUMNS = [
-    ("case", "case"), ("label", "strategy"),
-    *columns(["impact_speed_deg_s", "peak_contact_torque_nm", "contact_energy_j",
-              "press_torque_nm", "contacts", "peak_joint_torque_nm", "damping_effort_s"]),
+    ("case", "case"),
+    ("label", "strategy"),
+    *columns(
+        [
+            "impact_speed_deg_s",
+            "peak_contact_torque_nm",
+            "contact_energy_j",
+            "press_torque_nm",
+            "contacts",
+            "peak_joint_torque_nm",
+            "damping_effort_s",
+        ]
+    ),
 ]
 
 COMMAND = "seacd reproduce impact --out docs/analysis"
@@ -73,10 +83,16 @@ def run_study(overrides: Sequence[str] = (), workers: int = 2):
     from seacd_drake.studies.bench import BenchCase, execute
 
     plan = rows_plan(overrides)
-    cases = [BenchCase("impact", strategy, over, variant=f"{case} / {label}")
-             for case, label, strategy, over in plan]
-    bar = ProgressBar(len(cases), "reproduce impact", workers=workers, expected_s=estimate_s(
-        [typical_run_s("impact", c.strategy) for c in cases], workers))
+    cases = [
+        BenchCase("impact", strategy, over, variant=f"{case} / {label}")
+        for case, label, strategy, over in plan
+    ]
+    bar = ProgressBar(
+        len(cases),
+        "reproduce impact",
+        workers=workers,
+        expected_s=estimate_s([typical_run_s("impact", c.strategy) for c in cases], workers),
+    )
 
     def progress(outcome) -> None:
         bar.advance(f"{outcome.case.variant}: {outcome.status}")
@@ -116,17 +132,27 @@ def plot_impact(rows, outcomes, path: Path) -> Path:
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.6))
     first = CASES[0][0]
-    shown = ("passive", "bang-bang", "trajectory-aware", "clipped-lqr", "mpc", "locked",
-             "locked, b_high 200", "locked + reflex")
-    drawn = [(row, outcome) for row, outcome in zip(rows, outcomes, strict=True)
-             if row["case"] == first and row["label"] in shown and outcome.trace is not None]
+    shown = (
+        "passive",
+        "bang-bang",
+        "trajectory-aware",
+        "clipped-lqr",
+        "mpc",
+        "locked",
+        "locked, b_high 200",
+        "locked + reflex",
+    )
+    drawn = [
+        (row, outcome)
+        for row, outcome in zip(rows, outcomes, strict=True)
+        if row["case"] == first and row["label"] in shown and outcome.trace is not None
+    ]
     # each line in its strategy's style ("locked, b_high 200" is a locked shade)
     bases = [row["label"].split(",")[0].split(" +")[0] for row, _ in drawn]
     for (row, outcome), style in zip(drawn, styles_for(bases), strict=True):
         c = resample(outcome.trace, ["contact_torque"], 2e-4)
         keep = (c["t"] >= 1.0) & (c["t"] <= 1.6)
-        ax1.plot(c["t"][keep], c["contact_torque"][keep], **style.line(),
-                 label=row["label"])
+        ax1.plot(c["t"][keep], c["contact_torque"][keep], **style.line(), label=row["label"])
     ax1.set_title(f"{first}: torque on the obstacle")
     ax1.set_xlabel("time (s)")
     ax1.set_ylabel("contact torque (N·m)")  # a trace, not a metric key
@@ -137,17 +163,24 @@ def plot_impact(rows, outcomes, path: Path) -> Path:
     x = np.arange(len(labels))
     marks = []
     for i, (case, _) in enumerate(CASES):
-        peaks = [next((r.get("peak_contact_torque_nm") for r in rows
-                       if r["case"] == case and r["label"] == lab), None) for lab in labels]
+        peaks = [
+            next(
+                (
+                    r.get("peak_contact_torque_nm")
+                    for r in rows
+                    if r["case"] == case and r["label"] == lab
+                ),
+                None,
+            )
+            for lab in labels
+        ]
         at = x + (i - (len(CASES) - 1) / 2) * width
         ax2.bar(at, [p if p else np.nan for p in peaks], width, label=case)
         # a log axis cannot draw 0 (no contact) or a missing run: say which
-        marks += [(a, "0" if p == 0 else "n/a") for a, p in zip(at, peaks, strict=True)
-                  if not p]
+        marks += [(a, "0" if p == 0 else "n/a") for a, p in zip(at, peaks, strict=True) if not p]
     ax2.set_yscale("log")
     for a, text in marks:
-        ax2.annotate(text, (a, 0.01), xycoords=("data", "axes fraction"), ha="center",
-                     fontsize=6)
+        ax2.annotate(text, (a, 0.01), xycoords=("data", "axes fraction"), ha="center", fontsize=6)
     ax2.set_xticks(x, labels, rotation=35, ha="right", fontsize=8)
     ax2.set_ylabel(f"{label('peak_contact_torque_nm')}, log scale")
     ax2.set_title("peak contact torque per strategy")
@@ -247,8 +280,10 @@ def _section(rows, modal_table: str, out: Path, still: bool = False) -> str:
         "|---|---|---|---|---|",
     ]
     for case in (first, overshoot, slow):
-        lines.append(f"| {case} | {r(case, 'locked')} | {r(case, 'locked, b_high 200')} | "
-                     f"{r(case, 'trajectory-aware')} | {r(case, 'stiff joint (k = 1e6)')} |")
+        lines.append(
+            f"| {case} | {r(case, 'locked')} | {r(case, 'locked, b_high 200')} | "
+            f"{r(case, 'trajectory-aware')} | {r(case, 'stiff joint (k = 1e6)')} |"
+        )
     lines += [
         "",
         "Collision reflex (release the damper 5 ms after contact), peak relative to",
@@ -258,8 +293,10 @@ def _section(rows, modal_table: str, out: Path, still: bool = False) -> str:
         "|---|---|---|",
     ]
     for case in (first, overshoot, slow):
-        lines.append(f"| {case} | {r(case, 'locked + reflex', 'locked')} | "
-                     f"{r(case, 'trajectory-aware + reflex', 'trajectory-aware')} |")
+        lines.append(
+            f"| {case} | {r(case, 'locked + reflex', 'locked')} | "
+            f"{r(case, 'trajectory-aware + reflex', 'trajectory-aware')} |"
+        )
     lines += ["", *_findings(rows)]
     lines += [
         "",

@@ -29,8 +29,11 @@ from seacd_drake.studies.reproduce.cases import report_progress, run_case, write
 
 #: on-state yield stresses of the thesis' chapter 5 figures, Pa
 MR_YIELD_STRESSES = (5e3, 10e3)
-MR_STRATEGIES = (("locked", "locked"), ("bang-bang", "control 1"),
-                 ("trajectory-aware", "control 2"))
+MR_STRATEGIES = (
+    ("locked", "locked"),
+    ("bang-bang", "control 1"),
+    ("trajectory-aware", "control 2"),
+)
 
 STICK_COLUMNS = [
     ("case", "case"),
@@ -54,8 +57,9 @@ def reproduce_mr(out: Path, overrides: list[str]) -> str:
     """Thesis chapter 5 (see module doc); returns the Markdown tables."""
     base = make_scenario("mr", overrides=overrides)
     cases = [(0.0, "passive", "field off")]
-    cases += [(stress, strategy, name) for stress in MR_YIELD_STRESSES
-              for strategy, name in MR_STRATEGIES]
+    cases += [
+        (stress, strategy, name) for stress in MR_YIELD_STRESSES for strategy, name in MR_STRATEGIES
+    ]
     runs: list[RunResult] = []
     rows: list[dict] = []
     for i, (stress, strategy, name) in enumerate(cases, start=1):
@@ -73,19 +77,38 @@ def reproduce_mr(out: Path, overrides: list[str]) -> str:
     control2 = [r for r in runs[1:] if r.strategy == "trajectory-aware"]
     plot_response([passive], out / "mr_0kPa.png", "MR damper, field off (0 kPa)", t_max)
     for stress, run in zip(MR_YIELD_STRESSES, control1, strict=True):
-        plot_response([run], out / f"mr_{stress / 1e3:g}kPa.png",
-                      f"MR damper, control 1, {_kpa(stress)} on", t_max)
-    plot_response([passive, *control1], out / "responses_control1.png",
-                  "MR damper, control 1 (bang-bang)", t_max)
-    plot_response([passive, *control2], out / "responses_control2.png",
-                  "MR damper, control 2 (trajectory-aware)", t_max)
-    table = write_tables(
-        out, rows, [("case", "case"), *columns(["stick_time_s", "mode_switches"])],
+        plot_response(
+            [run],
+            out / f"mr_{stress / 1e3:g}kPa.png",
+            f"MR damper, control 1, {_kpa(stress)} on",
+            t_max,
+        )
+    plot_response(
+        [passive, *control1],
+        out / "responses_control1.png",
+        "MR damper, control 1 (bang-bang)",
+        t_max,
     )
-    stick_rows = [{"case": row["case"], "stick_time_s": row.get("stick_time_s"),
-                   "mode_switches": row.get("mode_switches"),
-                   "intervals": _intervals_text(run, t_move)}
-                  for row, run in zip(rows, runs, strict=True)]
+    plot_response(
+        [passive, *control2],
+        out / "responses_control2.png",
+        "MR damper, control 2 (trajectory-aware)",
+        t_max,
+    )
+    table = write_tables(
+        out,
+        rows,
+        [("case", "case"), *columns(["stick_time_s", "mode_switches"])],
+    )
+    stick_rows = [
+        {
+            "case": row["case"],
+            "stick_time_s": row.get("stick_time_s"),
+            "mode_switches": row.get("mode_switches"),
+            "intervals": _intervals_text(run, t_move),
+        }
+        for row, run in zip(rows, runs, strict=True)
+    ]
     sticks = markdown(stick_rows, STICK_COLUMNS)
     (out / "stick_intervals.md").write_text(sticks)
     return table + "\n" + sticks
