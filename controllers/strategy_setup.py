@@ -36,7 +36,7 @@ class StrategySetup:
     #: strategy fields of the scenario (hold_window, arm_delay, ...)
     params: Any
     #: the whole scenario (for model-based strategies)
-    scenario: Scenario = None
+    scenario: Scenario | None = None
     #: controller period, s, when the strategy sees only sampled measurements
     #: (input ``measured_error``); None: continuous signals, exact events
     sample_period: float | None = None

@@ -109,10 +109,9 @@ def simulate(scenario: Scenario, strategy: str) -> RunResult:
         watchdog = WallClockWatchdog(
             built.diagram, scenario.simulation.wall_time_limit, scenario.simulation.duration
         )
-    monitors = [
-        StepBudget(built.diagram, scenario.simulation.max_steps),
-        *([watchdog] if watchdog else []),
-    ]
+    monitors: list[Monitor] = [StepBudget(built.diagram, scenario.simulation.max_steps)]
+    if watchdog is not None:
+        monitors.append(watchdog)
     simulator = make_simulator(built, scenario, monitors)
     status, error = "ok", None
     wall = 0.0
