@@ -83,7 +83,7 @@ def test_fields_table_names_each_field_once(capsys):
     assert [line.split("|")[1].strip() for line in lines] == list(
         field_index(scenario_class("ideal"))
     )
-    assert "| Jl | 5 | kg·m² | > 0 and <= 1e+06 | arm (load) inertia |" in out
+    assert "| Jl | 5 | kg·m² | >= 1e-06 and <= 1e+06 | arm (load) inertia |" in out
     for line in lines:  # five cells in every row: a "|" in a doc is escaped
         assert len(line.replace("\\|", "").split("|")) == 7, line
 

@@ -125,11 +125,11 @@ def test_unknown_scenario_is_a_config_error():
         ("b_high", r"--set 'b_high' has no value: expected b_high=VALUE, accepted >= 0"),
         ("b_high=", r"has no value"),
         ("=5", r"--set '=5' is malformed: expected KEY=VALUE"),
-        ("Jl=abc", r"Jl = 'abc' is not accepted: a number, > 0"),
+        ("Jl=abc", r"Jl = 'abc' is not accepted: a number, >= 1e-06"),
         ("Jl=1=2", r"Jl = '1=2' is not accepted: a number"),
         ("Jl=inf", r"Jl = inf is not accepted: a finite number"),
-        ("Jl=0", r"Jl = 0 is out of range: accepted > 0"),
-        ("k=-80", r"k = -80 is out of range: accepted > 0"),
+        ("Jl=0", r"Jl = 0 is out of range: accepted >= 1e-06"),
+        ("k=-80", r"k = -80 is out of range: accepted >= 1e-06"),
         ("b0=-1", r"b0 = -1 is out of range: accepted >= 0"),
         ("integrator=euler", r"integrator = 'euler' is not accepted: one of auto"),
         ("move_time=0", r"move_time = 0 is out of range: accepted > 0"),
@@ -337,3 +337,49 @@ def test_a_field_part_replaced_by_hand_is_still_checked():
     broken = dc.replace(scenario, damper=dc.replace(scenario.damper, b_high=-1.0))
     with pytest.raises(ConfigError, match="b_high = -1"):
         validate(broken)
+
+
+# ---- values the field ranges used to let through (issue: one line naming the field)
+
+
+@pytest.mark.parametrize(
+    ("assignment", "message"),
+    [
+        ("Jl=5e-324", "Jl = 4.94066e-324 is out of range: accepted >= 1e-06"),
+        ("Jl=5_0", "Jl = '5_0' is not accepted: a number"),
+        ("Jl=1e400", "Jl = inf is not accepted: a finite number"),
+        ("k=1e-300", "k = 1e-300 is out of range: accepted >= 1e-06"),
+    ],
+)
+def test_edge_numbers_are_one_line_naming_the_field(assignment, message, capsys):
+    from seacd_drake.cli.main import main
+
+    assert main(["run", "--scenario", "ideal", "--set", assignment, "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_analyze_refuses_a_tiny_inertia_naming_it(capsys):
+    from seacd_drake.cli.main import main
+
+    assert main(["analyze", "--set", "Jl=1e-300"]) == 2
+    assert "Jl = 1e-300 is out of range" in capsys.readouterr().err
+
+
+def test_a_yaml_integer_beyond_float_range_is_one_line(tmp_path, capsys):
+    from seacd_drake.cli.main import main
+
+    config = tmp_path / "big.yaml"
+    config.write_text("Jl: 1" + "0" * 400 + "\n")
+    assert main(["run", "--config", str(config), "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Jl = 1000" in err[0] and "is out of range" in err[0]
+
+
+def test_a_part_set_to_none_in_python_is_a_config_error():
+    from seacd_drake.scenarios import ConfigError, make_scenario, validate
+
+    scenario = make_scenario("ideal")
+    scenario.damper = None
+    with pytest.raises(ConfigError, match="damper = None is not accepted: a ViscousDamperConfig"):
+        validate(scenario)

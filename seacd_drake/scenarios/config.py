@@ -291,8 +291,25 @@ def _replace_path(obj: Any, path: tuple[str, ...], value: Any) -> Any:
     return dc.replace(obj, **{path[0]: _replace_path(child, path[1:], value)})
 
 
+def _check_parts(obj: Any, cls: type) -> None:
+    """Every dataclass part is an instance of its declared type (a Python user
+    may have set one to None): ConfigError naming the part."""
+    hints = typing.get_type_hints(cls)
+    for f in dc.fields(cls):
+        tp = hints[f.name]
+        if _is_dataclass_type(tp):
+            part = getattr(obj, f.name)
+            if not isinstance(part, tp):
+                raise ConfigError(
+                    f"{f.name} = {shown(part)} is not accepted: a "
+                    f"{tp.__name__} (the scenario's {f.name} part)"
+                )
+            _check_parts(part, tp)
+
+
 def validate(scenario: Any) -> Any:
     """Check every field's type and range and the cross-field rules; return it."""
+    _check_parts(scenario, type(scenario))
     for name, path, f, tp in leaf_fields(scenario):
         value = get_value(scenario, path)
         _check_type(name, value, tp, f.metadata)
@@ -356,12 +373,12 @@ def _coerce(name: str, text: str, tp: Any, meta: dict) -> Any:
             return True
         if lowered in ("false", "0", "no", "off"):
             return False
-    elif tp is int:
+    elif tp is int and "_" not in text:  # Python reads 5_0 as 50: refused
         try:
             return int(text)
         except ValueError:
             pass
-    elif tp is float:
+    elif tp is float and "_" not in text:
         try:
             return float(text)
         except ValueError:
@@ -377,7 +394,12 @@ def _typed_value(name: str, value: Any, tp: Any, meta: dict) -> Any:
         return _coerce(name, value, tp, meta)
     number = isinstance(value, int | float) and not isinstance(value, bool)
     if tp is float and number:
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # a YAML integer beyond float range
+            raise ConfigError(
+                f"{name} = {shown(value)} is out of range: {_expected(tp, meta)}"
+            ) from None
     if (tp is int and number and isinstance(value, int)) or (
         tp is bool and isinstance(value, bool)
     ):
