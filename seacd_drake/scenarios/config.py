@@ -93,7 +93,8 @@ def _check_field(name: str, value: Any, meta: dict) -> None:
         return
     if isinstance(value, int | float):
         accepted = describe_range(meta)
-        if not math.isfinite(value):
+        # an integer is compared exactly: a huge one need not fit a float
+        if not isinstance(value, int) and not math.isfinite(value):
             raise ConfigError(f"{name} = {value} is not accepted: a finite number, {accepted}")
         bad = (
             (meta.get("gt") is not None and not value > meta["gt"])
@@ -102,7 +103,8 @@ def _check_field(name: str, value: Any, meta: dict) -> None:
             or (meta.get("le") is not None and not value <= meta["le"])
         )
         if bad:
-            raise ConfigError(f"{name} = {value:g} is out of range: accepted {accepted}")
+            value_text = shown(value) if isinstance(value, int) else f"{value:g}"
+            raise ConfigError(f"{name} = {value_text} is out of range: accepted {accepted}")
 
 
 def _check_type(name: str, value: Any, tp: Any, meta: dict) -> None:
