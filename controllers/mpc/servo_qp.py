@@ -1,62 +1,18 @@
 """The test-bed MPC's QP: the caliper lever over the horizon, servo-limited.
 
-Decision: the lever level ``lam[k]`` in [0, 1] (lever angle / full
-travel) for each period of the horizon. What the servo allows is a set of
-*linear* constraints on it, exactly:
-
-* the first ``delay_ticks`` levels are already decided (commands in the
-  servo's pipeline): equalities;
-* ``|lam[k] - lam[k-1]| <= step`` (the servo's rate limit), from the
-  current lever level.
-
-The friction the caliper delivers follows from the lever and the
-predicted motion (:mod:`~seacd_drake.controllers.mpc.testbed_model`):
-slipping, exactly ``mu_k r Fn_max c(lam)`` against the relative velocity;
-stuck, whatever holds the pair, up to ``mu_s r Fn_max c(lam)``. So the
-decision is bounded by what the caliper can deliver by construction: it
-never pushes, never exceeds the friction range, and a lever that cannot
-yet be there is not planned.
-
-**Solution: sequential QPs on the hybrid model.** The model is piecewise
-affine (mode: slipping either way or stuck; PID saturated or not), and
-``c(lam) = lam^p`` is smooth. Each QP linearizes the model along the
-rollout of the current plan: the mode and saturation sequences are those of
-the rollout, ``c`` is replaced by its tangent (by the secant to
-:data:`SECANT_LEVEL` below it, where the tangent is flat and would hide
-the lever's effect). Each step adds one row: a slipping step may not
-reverse the relative motion (friction only stops it: a reversal means the
-step sticks, which the next rollout finds); a stuck step's holding torque
-stays within the static friction of its lever. The plan it returns is
-rolled out on the *hybrid* model and kept only if its cost there is lower
-(so linearization errors never make a plan worse than the one it started
-from); this repeats up to ``sign_iterations`` times. The starting plan
-(the previous one, shifted and projected on the servo's constraints)
-satisfies every row, so every QP is feasible.
-
-Objective (deg²·s, the ISE's unit): the arm-motor error and the arm
-tracking error over the horizon, the cost-to-go of the open caliper after
-it (discrete Lyapunov equation of the passive closed loop), and the
-damping effort: ``damping_weight`` per second of full lever, the
-``damping_effort_s`` metric's level.
-
-Solver: ``daqp-direct`` (the test bed's default): DAQP, a dual active-set
-method, exact on this small dense QP, one workspace for the run; each QP
-updates its data and starts from the working set the previous QP ended
-with. The QP's arrays are allocated once and filled in place by the
-compiled linearization (:mod:`~seacd_drake.controllers.mpc.testbed_kernels`);
-the box rows are DAQP's simple bounds, the rate and mode rows a view of
-the same buffer. Iteration limit ``max_iter``, so runs are deterministic.
-Where the prediction is stuck throughout with a heavy lever the QP is
-nearly a linear program (the error no longer depends on the lever): a dual
-method then adds and drops constraints for 100-200 iterations (about
-2.7 µs each) before it settles on the vertex, which bounds the slowest
-ticks. ``osqp`` is kept as a fallback (set up once on a fixed sparsity
-pattern; each QP updates the matrices' values, so OSQP refactors its KKT
-matrix, and warm-starts from the plan; an iterate stopped by the
-iteration limit is used if nearly feasible: it is projected on the
-servo's constraints and judged on the hybrid rollout anyway). Any
-``qpsolvers`` backend (``qp_solver=clarabel``, ...) solves the same QPs as
-new problems, for cross-checks.
+Decision: the lever level ``lam[k]`` in [0, 1] for each period. The servo
+allows a set of linear constraints on it exactly (the levels in its
+pipeline fixed, ``|lam[k] - lam[k-1]| <= step``), and the friction follows
+from the lever and the predicted motion
+(:mod:`~seacd_drake.controllers.mpc.testbed_model`), so a plan never pushes
+or asks for more than the caliper can deliver. Sequential QPs on the hybrid
+model: each linearizes it along the rollout of the current plan, and a new
+plan is kept only if its hybrid rollout costs less. Objective in deg²·s
+(error, tracking, the open caliper's cost-to-go, ``damping_weight`` per
+second of full lever). Solver: one warm-started DAQP workspace
+(``daqp-direct``, default; arrays filled in place by
+:mod:`~seacd_drake.controllers.mpc.testbed_kernels`), OSQP as fallback, any
+``qpsolvers`` backend for cross-checks. The design in full: ``docs/mpc.md`` §10.
 """
 
 from __future__ import annotations
