@@ -401,6 +401,6 @@ def test_a_missing_qpsolvers_backend_names_each_accepted_backend_once():
     message = str(info.value)
     assert message.startswith(f"qp_solver = {missing!r}")
     accepted = message.split("accepted ")[1].split(", ")
-    assert accepted[0] == "osqp" and len(accepted) == len(set(accepted))
+    assert accepted[:2] == ["daqp-direct", "osqp"] and len(accepted) == len(set(accepted))
     expected = {"qpsolvers-osqp" if n == "osqp" else n for n in qpsolvers.available_solvers}
-    assert set(accepted[1:]) == expected
+    assert set(accepted[2:]) == expected

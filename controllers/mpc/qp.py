@@ -136,8 +136,9 @@ class SolverSettings:
 
         name = "osqp" if self.backend == "qpsolvers-osqp" else self.backend
         if name not in qpsolvers.available_solvers:
-            # osqp itself is the direct backend; through qpsolvers it is qpsolvers-osqp
-            accepted = ["osqp"] + [
+            # osqp and daqp-direct are the direct backends; through qpsolvers
+            # osqp is qpsolvers-osqp
+            accepted = ["daqp-direct", "osqp"] + [
                 "qpsolvers-osqp" if n == "osqp" else n for n in qpsolvers.available_solvers
             ]
             raise ValueError(
