@@ -101,3 +101,19 @@ def test_reproduce_ideal_writes_the_table_and_figures(tmp_path):
         "control1_vs_control2.png",
     ):
         assert (out / figure).stat().st_size > 1000
+
+
+def test_reproduce_testbed_writes_its_tables_and_figures(tmp_path):
+    """The whole study on short runs: every case, the summary and the
+    resonance table, every figure (the study's shape, not its numbers)."""
+    out = tmp_path / "testbed"
+    proc = seacd("reproduce", "testbed", "--out", str(out), "--set", "duration=2")
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "runs.csv", newline="") as f:
+        runs = list(csv.DictReader(f))
+    assert len(runs) == 17  # three cases x five seeds, then SEA-CD and SEA at a larger ki
+    assert all(r["status"] == "ok" for r in runs)
+    table = (out / "table.md").read_text()
+    assert table == proc.stdout and "SEA-CD" in table and "late" in table
+    for figure in ("sea.png", "stiff.png", "sea_cd.png", "cases.png", "resonance.png"):
+        assert (out / figure).stat().st_size > 0

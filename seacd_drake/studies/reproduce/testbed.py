@@ -159,8 +159,8 @@ def reproduce_testbed(out: Path, overrides: list[str]) -> str:
     ]
     (out / "runs.csv").write_text(to_csv(every, keys))
     summary = _summary_rows(rows)
-    columns = [("case", "case"), ("runs", "runs"), *SUMMARY]
-    table = markdown(summary, columns)
+    summary_columns = [("case", "case"), ("runs", "runs"), *SUMMARY]
+    table = markdown(summary, summary_columns)
     table += "\n" + markdown(
         res_rows, [("case", "case"), *SUMMARY[:5], *columns(["late_peak_to_peak_deg"])]
     )
