@@ -33,7 +33,7 @@ CASES: list[tuple[list[str], str]] = [
     (["run", "--strategy", "nope"], "strategy = 'nope' is unknown: accepted"),
     (["run", "--config", "missing.yaml"], "config file 'missing.yaml' cannot be read"),
     (["run", "--config", "{dir}"], "cannot be read"),
-    (["run", "--set", "Jl=-1"], "Jl = -1 is out of range: accepted > 0"),
+    (["run", "--set", "Jl=-1"], "Jl = -1 is out of range: accepted >= 1e-06"),
     (["run", "--set", "nope=1"], "--set 'nope' is unknown"),
     (["run", "--set", "Jl"], "--set 'Jl' has no value"),
     (

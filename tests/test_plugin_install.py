@@ -77,7 +77,7 @@ def _rows(folder: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def test_the_entry_points_register_a_strategy_a_damper_law_and_a_scenario(plugin_env):
+def test_the_entry_points_register_a_strategy_a_damper_law_and_a_scenario(plugin_env, tmp_path):
     code = (
         "from seacd_drake.controllers import STRATEGIES\n"
         "from seacd_drake.scenarios import PLUGIN_SCENARIOS, SCENARIOS\n"
@@ -85,8 +85,16 @@ def test_the_entry_points_register_a_strategy_a_damper_law_and_a_scenario(plugin
         "print(list(STRATEGIES), PLUGIN_SCENARIOS, 'eddy' in SCENARIOS,\n"
         "      damper_law_class('eddy-current').__name__)\n"
     )
+    # run outside the checkout: `python -c` puts the current folder first on
+    # sys.path, and the checkout's seacd_drake/ (without controllers/, which
+    # installs from its own folder) would shadow the installed package
     proc = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=plugin_env
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=plugin_env,
+        cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split("] ")[0].endswith("'mpc', 'skyhook'")  # after the built-ins

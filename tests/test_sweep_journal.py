@@ -200,8 +200,11 @@ def _hold_lock(out: Path) -> subprocess.Popen:
         "OutputLock; lock = OutputLock(Path(sys.argv[1])); lock.acquire(); "
         "print('held', flush=True); time.sleep(60)"
     )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE, text=True
+    proc = subprocess.Popen(  # outside the checkout: see CONCURRENT's runs
+        [sys.executable, "-c", code, str(out)],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=out.parent,
     )
     assert proc.stdout.readline().strip() == "held"
     return proc
@@ -536,8 +539,14 @@ print("ran", report.ran)
 def test_two_sweeps_started_together_run_each_run_once(tmp_path, delay):
     out = tmp_path / "rows.csv"
     procs = [
+        # run outside the checkout: `python -c` puts the current folder first on
+        # sys.path, and the checkout's seacd_drake/ (without controllers/, which
+        # installs from its own folder) would shadow a non-editable install
         subprocess.Popen(
-            [sys.executable, "-c", CONCURRENT, str(out), str(d)], stdout=subprocess.PIPE, text=True
+            [sys.executable, "-c", CONCURRENT, str(out), str(d)],
+            stdout=subprocess.PIPE,
+            text=True,
+            cwd=tmp_path,
         )
         for d in (0.0, delay)
     ]

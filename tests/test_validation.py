@@ -129,7 +129,7 @@ def test_unknown_scenario_is_a_config_error():
         ("Jl=1=2", r"Jl = '1=2' is not accepted: a number"),
         ("Jl=inf", r"Jl = inf is not accepted: a finite number"),
         ("Jl=0", r"Jl = 0 is out of range: accepted >= 1e-06"),
-        ("k=-80", r"k = -80 is out of range: accepted >= 1e-06"),
+        ("k=-80", r"k = -80 is out of range: accepted > 0"),
         ("b0=-1", r"b0 = -1 is out of range: accepted >= 0"),
         ("integrator=euler", r"integrator = 'euler' is not accepted: one of auto"),
         ("move_time=0", r"move_time = 0 is out of range: accepted > 0"),
@@ -348,7 +348,6 @@ def test_a_field_part_replaced_by_hand_is_still_checked():
         ("Jl=5e-324", "Jl = 4.94066e-324 is out of range: accepted >= 1e-06"),
         ("Jl=5_0", "Jl = '5_0' is not accepted: a number"),
         ("Jl=1e400", "Jl = inf is not accepted: a finite number"),
-        ("k=1e-300", "k = 1e-300 is out of range: accepted >= 1e-06"),
     ],
 )
 def test_edge_numbers_are_one_line_naming_the_field(assignment, message, capsys):
@@ -364,6 +363,20 @@ def test_analyze_refuses_a_tiny_inertia_naming_it(capsys):
 
     assert main(["analyze", "--set", "Jl=1e-300"]) == 2
     assert "Jl = 1e-300 is out of range" in capsys.readouterr().err
+
+
+def test_analyze_of_a_vanishing_spring_has_no_resonance_rather_than_a_math_error(capsys):
+    """k = 1e-300 N·m/rad: the natural frequency underflows; no peak, no crash."""
+    import json
+
+    from seacd_drake.cli.main import main
+
+    assert main(["analyze", "--set", "k=1e-300", "--json"]) == 0
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert out["natural_frequency_rad_s"] == [0.0, 0.0]
+    assert all(level["error_peak_frequency_rad_s"] is None for level in out["bode"])
+    assert "Warning" not in captured.err
 
 
 def test_a_yaml_integer_beyond_float_range_is_one_line(tmp_path, capsys):

@@ -91,9 +91,10 @@ class Modes:
         if lam.size != 2:
             raise NotLinearizableError(f"expected a 2-state model, got {lam.size} states")
         lam = tuple(sorted(lam, key=lambda z: (z.real, z.imag)))
-        product = (lam[0] * lam[1]).real
+        product = max((lam[0] * lam[1]).real, 0.0)  # k / Jl >= 0; -0.0 at underflow
         wn = math.sqrt(product)
-        zeta = -(lam[0] + lam[1]).real / (2.0 * wn)
+        # no spring left in double precision (k = 1e-300): no oscillation
+        zeta = -(lam[0] + lam[1]).real / (2.0 * wn) if wn > 0.0 else math.inf
         return cls(float(damping), lam, wn, zeta)
 
 
@@ -268,6 +269,8 @@ def motor_angle_response(model: LinearModel, w: np.ndarray, output: int = 0) -> 
 
 def _peak(response, wn: float) -> Peak:
     """Resonant peak of ``|response(w)|`` by a grid and a golden refinement."""
+    if not (wn > 0.0 and math.isfinite(wn)):
+        return Peak(None, None)  # no finite natural frequency (e.g. k = 1e-300): no resonance
     w = np.logspace(math.log10(wn) - 3, math.log10(wn) + 3, 1201)
     mag = np.abs(response(w))
     j = int(np.argmax(mag))

@@ -93,7 +93,7 @@ class ImpactScenario(Scenario):
 
     kind: ClassVar[str] = "impact"
     Jl: float = param(5.0, "kg·m²", "arm (load) inertia", ge=1e-6, le=1e6)
-    k: float = param(80.0, "N·m/rad", "spring rate", ge=1e-6, le=1e9)
+    k: float = param(80.0, "N·m/rad", "spring rate", gt=0.0, le=1e9)
     damper: ViscousDamperConfig = dc.field(default_factory=ViscousDamperConfig)
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     impact: ObstacleConfig = dc.field(default_factory=ObstacleConfig)

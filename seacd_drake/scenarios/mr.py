@@ -99,7 +99,7 @@ class MrScenario(Scenario):
 
     kind: ClassVar[str] = "mr"
     Jl: float = param(1.0, "kg·m²", "arm (load) inertia", ge=1e-6, le=1e6)
-    k: float = param(2.0, "N·m/rad", "spring rate", ge=1e-6, le=1e9)
+    k: float = param(2.0, "N·m/rad", "spring rate", gt=0.0, le=1e9)
     damper: MrDamperConfig = dc.field(default_factory=MrDamperConfig)
     move: MoveConfig = dc.field(default_factory=MoveConfig)
     control: ControlConfig = dc.field(default_factory=_chapter5_control)
