@@ -484,19 +484,7 @@ class DamperTorqueQp:
                         z, y = self._cold_primal, self._cold_dual
                 self._fill_bounds(signs, edge_low, edge_high, reversal_edge)
                 ok, zz, yy, iters, status, obj = self._solve_once(q, self._l, self._u, z, y)
-            if self.recorded is not None:
-                self.recorded.append(
-                    RecordedQp(
-                        q.copy(),
-                        self._l.copy(),
-                        self._u.copy(),
-                        unit,
-                        solves == 0,
-                        bool(ok),
-                        zz.copy() if ok else None,
-                        status,
-                    )
-                )
+            self._record(q, self._l, self._u, unit, solves == 0, ok, zz, status)
             total_iter += iters
             solves += 1
             if not ok:
@@ -854,19 +842,7 @@ class DamperTorqueQp:
                     ok, x, lam, more, status, obj = self._solve_osqp(q, l, u, z, y)
                     iters += more
                     status = f"{status} (osqp: daqp exit {flag})"
-            if self.recorded is not None:
-                self.recorded.append(
-                    RecordedQp(
-                        q.copy(),
-                        l.copy(),
-                        u.copy(),
-                        unit,
-                        solves == 0,
-                        bool(ok),
-                        x.copy() if ok else None,
-                        status,
-                    )
-                )
+            self._record(q, l, u, unit, solves == 0, ok, x, status)
             total_iter += iters
             solves += 1
             if not ok:
@@ -935,6 +911,22 @@ class DamperTorqueQp:
             if obj == obj or start == "empty":
                 return x, lam, flag, iters, obj
         raise AssertionError("unreachable")  # pragma: no cover
+
+    def _record(self, q, l, u, unit, first, ok, x, status) -> None:  # noqa: E741
+        """Keep a copy of one solved QP when recording (benchmarks, tests)."""
+        if self.recorded is not None:
+            self.recorded.append(
+                RecordedQp(
+                    q.copy(),
+                    l.copy(),
+                    u.copy(),
+                    unit,
+                    first,
+                    bool(ok),
+                    x.copy() if ok else None,
+                    status,
+                )
+            )
 
     def reset_warm_start(self) -> None:
         """Forget the solver's working set (a new run starts cold)."""
