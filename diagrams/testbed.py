@@ -24,8 +24,8 @@ gearmotor's place (same ports; its mode is recorded as ``gear_moving``,
 ``gear_direction``), and ``testbed_damper = mr`` the MR damper in the
 caliper's: the strategy's command (a yield stress) goes through a
 :class:`~seacd_drake.systems.coil_driver.CoilDriver` (recorded as ``yield_stress``)
-instead of the servo. The test-bed MPC plans the caliper's lever and
-refuses the MR damper with one line. Systems that
+instead of the servo. The test-bed MPC plans the caliper's lever, or with
+the MR damper the yield stress through the coil driver's lag. Systems that
 feed back (gearmotor, plant, servo, PID, strategy) output only state, so
 there is no algebraic loop.
 """
@@ -44,7 +44,6 @@ from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_sp
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.metrics.trace import MetricsSpec, compute_metrics
 from seacd_drake.scenarios.base import Scenario
-from seacd_drake.scenarios.config import ConfigError
 from seacd_drake.systems.coil_driver import CoilDriver
 from seacd_drake.systems.encoders import QuantizedEncoder
 from seacd_drake.systems.faults import (
@@ -243,12 +242,6 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
 
     # Damper logic -> servo -> caliper normal force (or -> coil driver -> yield stress).
     low, high = scenario.command_range()
-    if mr_damper and strategy_name == "mpc":
-        raise ConfigError(
-            "strategy = 'mpc' is not accepted with testbed_damper = mr: the test-bed "
-            "MPC's prediction model knows only the servo-pulled caliper; accepted "
-            "testbed_damper = caliper"
-        )
     setup = StrategySetup(
         damper=damper,
         command_low=low,

@@ -214,10 +214,6 @@ def test_every_strategy_runs_on_every_combination(damper, backdrivable, strategy
             "move_start=0.3",
         ],
     )
-    if damper == "mr" and strategy == "mpc":
-        with pytest.raises(ConfigError, match="testbed_damper = mr"):
-            simulate(scenario, strategy)
-        return
     result = simulate(scenario, strategy)
     assert result.status == "ok", result.error
     m = result.metrics

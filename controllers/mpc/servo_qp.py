@@ -42,6 +42,7 @@ from seacd_drake.controllers.mpc.testbed_kernels import (
 from seacd_drake.controllers.mpc.testbed_model import (
     DEG,
     STUCK,
+    CoilLag,
     Rollout,
     ServoLag,
     TestbedPrediction,
@@ -226,6 +227,17 @@ class LeverQp:
             )
         )
 
+    def _roll(
+        self,
+        x0: np.ndarray,
+        lever: float,
+        plan: np.ndarray,
+        refs: np.ndarray,
+        first_duty: float | None,
+    ) -> Rollout:
+        """The hybrid rollout of a feasible plan (here the lever levels themselves)."""
+        return self.model.rollout(x0, plan, refs[:-1], first_duty)
+
     def _slope(self, lam: np.ndarray) -> np.ndarray:
         """d c / d lam of the linearization (tangent, or secant near 0)."""
         out = np.empty(len(lam))
@@ -246,7 +258,7 @@ class LeverQp:
         ``u``: minimize ``z'Hz/2 + q'z`` subject to ``l <= Az <= u``; copies)
         and the plan it is linearized at: for cross-checks of the solvers."""
         lam = self.feasible_plan(lever, queue, np.zeros(self.N) if plan is None else plan)
-        roll = self.model.rollout(x0, lam, refs[:-1], first_duty)
+        roll = self._roll(x0, lever, lam, refs, first_duty)
         return tuple(a.copy() for a in self._qp(roll, lam, refs, lever)), lam
 
     def _qp(self, roll: Rollout, lam: np.ndarray, refs: np.ndarray, lever: float):
@@ -375,7 +387,7 @@ class LeverQp:
         N = self.N
         plan = np.zeros(N) if plan is None else plan
         lam = self.feasible_plan(lever, queue, plan)
-        roll = self.model.rollout(x0, lam, refs[:-1], first_duty)
+        roll = self._roll(x0, lever, lam, refs, first_duty)
         best_lam, best_roll = lam, roll
         best_cost = self.cost(roll, lam, refs)
         iterations, solves, status, solved = 0, 0, "not solved", False
@@ -387,7 +399,7 @@ class LeverQp:
                 break
             solved = True
             new = self.feasible_plan(lever, queue, z)
-            new_roll = self.model.rollout(x0, new, refs[:-1], first_duty)
+            new_roll = self._roll(x0, lever, new, refs, first_duty)
             cost = self.cost(new_roll, new, refs)
             if cost < best_cost:
                 best_lam, best_roll, best_cost = new, new_roll, cost
@@ -422,7 +434,7 @@ class LeverQp:
     ) -> QpSolution:
         """The plan that releases as fast as the servo can (nothing solved)."""
         lam = self.feasible_plan(lever, queue, np.zeros(self.N))
-        roll = self.model.rollout(x0, lam, refs[:-1], first_duty)
+        roll = self._roll(x0, lever, lam, refs, first_duty)
         return QpSolution(
             True,
             self._torques(roll),
@@ -439,3 +451,105 @@ class LeverQp:
     def _torques(self, roll: Rollout) -> np.ndarray:
         slipping = roll.modes != STUCK
         return np.where(slipping, roll.modes * self.model.kinetic * roll.force, roll.hold)
+
+
+class CoilQp(LeverQp):
+    """The MR damper's plan on the test bed: the yield-stress commands
+    ``u[k]`` in [0, 1] (of ``yield_stress_on``) over the horizon, through the
+    coil driver's exact lag (:class:`~seacd_drake.controllers.mpc.testbed_model.CoilLag`).
+
+    The friction of step k is the mean level ``c = M u + m s0`` (``s0`` the
+    yield-stress level now), linear in the commands, and the MR friction
+    law is linear in ``c`` (no lever map), so each QP is :class:`LeverQp`'s
+    linearization in ``c`` (the same compiled kernel, slope 1) carried to
+    ``u`` by ``M``: ``H_u = M'HM``, the mode rows times ``M``, their bounds
+    less what ``m s0`` contributes. The box ``0 <= u <= 1`` is DAQP's simple
+    bounds; there is no rate row or pipeline (their rows stay unbounded).
+    The ``lever`` argument of the methods is ``s0``; the plan and the
+    ``levels`` of a solution are commands; the effort term is on ``c``
+    (the yield stress the damper has)."""
+
+    def __init__(
+        self,
+        model: TestbedPrediction,
+        coil: CoilLag,
+        horizon: int,
+        weights: LeverWeights,
+        settings: SolverSettings | None = None,
+    ) -> None:
+        self.coil = coil
+        self._mean_M, self._mean_m = coil.matrices(int(max(horizon, 1)))
+        self._ones = np.ones(int(max(horizon, 1)))
+        super().__init__(model, coil, horizon, weights, settings)
+
+    def _load_kernels(self) -> None:
+        N = self.N
+        lam, refs = np.zeros(N), np.zeros(N + 1)
+        roll = self._roll(np.zeros(6), 0.0, lam, refs, 0.0)
+        self.cost(roll, lam, refs)
+        self._qp(roll, lam, refs, 0.0)
+
+    def feasible_plan(self, lever: float, queue: np.ndarray, plan: np.ndarray) -> np.ndarray:
+        """The commands clipped to [0, 1] (the coil takes any command)."""
+        return np.clip(np.asarray(plan, dtype=float), 0.0, 1.0)
+
+    def _roll(self, x0, lever, plan, refs, first_duty) -> Rollout:
+        """The hybrid rollout with the mean yield-stress level of each step."""
+        levels = self._mean_M @ plan + self._mean_m * float(lever)
+        return self.model.rollout(x0, levels, refs[:-1], first_duty)
+
+    def cost(self, roll: Rollout, levers: np.ndarray, refs: np.ndarray) -> float:
+        """The objective (:meth:`LeverQp.cost`), the effort on the mean levels."""
+        return super().cost(roll, roll.force, refs)
+
+    def _qp(self, roll: Rollout, lam: np.ndarray, refs: np.ndarray, lever: float):
+        """(H, q, A, l, u) of the QP in the commands, linearized at ``lam``."""
+        m, N = self.model, self.N
+        lo, up = self._lo, self._up
+        c = np.array(roll.force)
+        rows, lo_m, up_m = self._A[2 * N :], lo[2 * N :], up[2 * N :]
+        linearize_kernel(
+            roll.modes,
+            roll.duty_fixed,
+            roll.hold,
+            roll.force,
+            roll.x,
+            refs,
+            c,
+            self._ones,
+            m.transitions,
+            self._force_cols,
+            self._hold_rows,
+            self._P_term,
+            self._q_error,
+            self._q_track,
+            m.dt,
+            float(self.weights.damping),
+            m.static,
+            m.grip_margin,
+            REGULARIZATION,
+            self._G,
+            self._Ge,
+            self._Gt,
+            self._H,
+            self._q,
+            rows,
+            lo_m,
+            up_m,
+            OSQP_INFINITY,
+        )
+        # c = M u + off: the same QP in u
+        M, off = self._mean_M, self._mean_m * float(lever)
+        H = M.T @ self._H @ M
+        q = M.T @ (self._H @ off + self._q)
+        scale = max(float(np.max(np.diag(H))), 1e-12)
+        self._H[:] = H / scale
+        self._q[:] = q / scale
+        shift = rows @ off
+        ru = rows @ M
+        norm = np.maximum(np.max(np.abs(ru), axis=1), 1e-12)
+        finite_lo, finite_up = lo_m > -OSQP_INFINITY, up_m < OSQP_INFINITY
+        lo_m[:] = np.where(finite_lo, (lo_m - shift) / norm, -OSQP_INFINITY)
+        up_m[:] = np.where(finite_up, (up_m - shift) / norm, OSQP_INFINITY)
+        rows[:] = ru / norm[:, None]
+        return self._H, self._q, self._A, lo, up

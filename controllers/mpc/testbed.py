@@ -32,11 +32,20 @@ angle (the move plan) and its own past lever commands:
    for ``hold_window``) gives the command of that period; it is counted
    (``mpc_fallbacks``).
 
+With ``testbed_damper = mr`` the same controller plans the MR damper's
+yield stress instead (:class:`~seacd_drake.controllers.mpc.servo_qp.CoilQp`):
+step 2 is the coil driver's lag run on the commands sent
+(:class:`~seacd_drake.controllers.mpc.testbed_model.CoilLag`), the command
+sent is the plan's first (the driver reads it at this tick), and the output
+is the yield stress (Pa, ``level * yield_stress_on``). ``servo_aware =
+false`` plans as if the yield stress followed at the tick; ``servo_model``
+does not apply.
+
 An optional ``effort_budget`` is kept as on the ideal scenario: the applied
 level is clipped to what is left (see ``controllers/mpc/controller.py``).
 
 Inputs ``arm_reading`` and ``motor_reading`` (rad, quantized); output
-``damper_command`` (the lever angle, rad).
+``damper_command`` (the lever angle, rad; or the yield stress, Pa).
 """
 
 from __future__ import annotations
@@ -52,9 +61,9 @@ from scipy.linalg import solve_discrete_are
 
 from seacd_drake.controllers.mpc.controller import EffortWindow, FallbackLaw
 from seacd_drake.controllers.mpc.qp import SolverSettings
-from seacd_drake.controllers.mpc.servo_qp import LeverQp, LeverWeights
+from seacd_drake.controllers.mpc.servo_qp import CoilQp, LeverQp, LeverWeights
 from seacd_drake.controllers.mpc.statistics import SolveStatistics
-from seacd_drake.controllers.mpc.testbed_model import DEG, ServoLag, TestbedPrediction
+from seacd_drake.controllers.mpc.testbed_model import DEG, CoilLag, ServoLag, TestbedPrediction
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import advance_sampled_window
 from seacd_drake.controllers.strategy_setup import StrategySetup
@@ -109,6 +118,8 @@ class TestbedMpcController(LeafSystem):
         super().__init__()
         self._model, self._qp, self._gain, self._pid = model, qp, gain, pid
         self._servo = qp.servo
+        #: the MR damper's coil driver in the servo's place
+        self._coil = isinstance(self._servo, CoilLag)
         self._times = np.array(motion.times, dtype=float)
         self._angles = np.array(motion.angles, dtype=float)
         self._preview = bool(preview)
@@ -122,8 +133,9 @@ class TestbedMpcController(LeafSystem):
         self._spent_index = self.DeclareDiscreteState([0.0])
         #: [started, mechanical estimate (4), PID integral, PID previous error, duty]
         self._observer_index = self.DeclareDiscreteState(np.zeros(8))
-        #: [lever level, the servo's pipeline (delay_ticks targets)]
-        self._servo_index = self.DeclareDiscreteState(np.zeros(1 + d))
+        #: [lever level, the servo's pipeline (delay_ticks targets)]; with the
+        #: coil: [yield-stress level now, mean level of the step just ended]
+        self._servo_index = self.DeclareDiscreteState(np.zeros(2 if self._coil else 1 + d))
         self._plan_index = self.DeclareDiscreteState(np.zeros(self._N))
         #: fallback: [sign of the last counted side, window end]
         self._fallback_index = self.DeclareDiscreteState([0.0, -math.inf])
@@ -171,7 +183,7 @@ class TestbedMpcController(LeafSystem):
         """Advance the observer and the PID replica (``reference``: the
         commanded arm angle now): (x0 for the plan, duty now)."""
         memory = context.get_discrete_state(self._observer_index).value()
-        lever = context.get_discrete_state(self._servo_index).GetAtIndex(0)
+        lever = context.get_discrete_state(self._servo_index).GetAtIndex(1 if self._coil else 0)
         y = np.array([arm, motor])
         if memory[0] < 0.5:  # the first tick: at rest at the readings
             z = np.array([arm, 0.0, motor, 0.0])
@@ -214,6 +226,8 @@ class TestbedMpcController(LeafSystem):
         x0, duty = self._observe(context, state, t, float(refs[0]), arm, motor)
         servo = context.get_discrete_state(self._servo_index).value()
         lever, queue = float(servo[0]), servo[1:]
+        if self._coil:
+            queue = servo[:0]
         plan = context.get_discrete_state(self._plan_index).value()
         fraction = self._window.fraction(t, self._dt)
         spent = context.get_discrete_state(self._spent_index).GetAtIndex(0)
@@ -235,6 +249,15 @@ class TestbedMpcController(LeafSystem):
         state.get_mutable_discrete_state(self._spent_index).SetAtIndex(0, spent)
         state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, level * self._high)
         state.get_mutable_discrete_state(self._plan_index).SetFromVector(next_plan)
+        if self._coil:  # the coil model: this period's mean level, the next tick's
+            mean, level_next = self._servo.advance(lever, level)
+            state.get_mutable_discrete_state(self._servo_index).SetFromVector([level_next, mean])
+            self._stats.record(
+                solution,
+                (time.perf_counter() - start) * 1e6,
+                (time.process_time() - cpu_start) * 1e6,
+            )
+            return
         # the servo model: this period's lever, the command joins the pipeline
         targets = np.concatenate([queue, [level]])
         lever_next = float(self._servo.follow(lever, targets[:1])[0])
@@ -286,27 +309,31 @@ def make_testbed_mpc(setup: StrategySetup) -> TestbedMpcController:
         k=config.model_stiffness(scenario.k),
         kick_margin=config.kick_margin,
     )
-    servo = ServoLag.instant()
-    if config.servo_aware:
-        servo = ServoLag.of_scenario(_servo_model(scenario), period)
-    qp = LeverQp(
-        model,
-        servo,
-        config.horizon,
-        LeverWeights(
-            error=config.error_weight,
-            tracking=config.tracking_weight,
-            damping=config.damping_weight,
-            terminal=config.terminal_cost != "none",
-        ),
-        SolverSettings(
-            backend=config.qp_solver,
-            max_iter=config.max_iter,
-            tolerance=config.qp_tolerance,
-            time_limit=config.solve_time_limit,
-            sign_iterations=config.sign_iterations,
-        ),
+    weights = LeverWeights(
+        error=config.error_weight,
+        tracking=config.tracking_weight,
+        damping=config.damping_weight,
+        terminal=config.terminal_cost != "none",
     )
+    settings = SolverSettings(
+        backend=config.qp_solver,
+        max_iter=config.max_iter,
+        tolerance=config.qp_tolerance,
+        time_limit=config.solve_time_limit,
+        sign_iterations=config.sign_iterations,
+    )
+    if scenario.testbed_damper == "mr":
+        # the MR damper: yield-stress commands through the coil driver's lag
+        # (servo_aware = false: as if the yield stress followed at the tick)
+        coil = CoilLag.of_time_constant(
+            scenario.mr.coil_time_constant if config.servo_aware else 0.0, period
+        )
+        qp = CoilQp(model, coil, config.horizon, weights, settings)
+    else:
+        servo = ServoLag.instant()
+        if config.servo_aware:
+            servo = ServoLag.of_scenario(_servo_model(scenario), period)
+        qp = LeverQp(model, servo, config.horizon, weights, settings)
     enc = scenario.encoders
     gain = observer_gain(
         model,

@@ -27,6 +27,14 @@ calibration of the test bed is a new model. What it keeps and what it drops:
   after a command (dead time plus the mean wait for the servo's PWM
   frame, whose phase the controller does not know).
 
+* ``testbed_damper = mr``: the MR damper in the caliper's place. ``c`` is
+  the yield-stress level (of ``yield_stress_on``), the friction law
+  Bingham's: static = kinetic = ``c_yield yield_stress_on c`` (stuck up to
+  the yield torque, slipping against the relative velocity), plus the
+  fluid's viscous coupling ``c_visc`` between the bodies in every slipping
+  step (always on). Its actuator is :class:`CoilLag`, the coil driver's
+  first-order lag discretized exactly over a period, in place of the servo.
+
 State ``x = [thl, wl, thm, wm, I, E_prev]`` (rad, rad/s; deg·s, deg).
 Every transition is the exact zero-order hold of its mode with the duty
 and the friction torque held over the period, so the model is
@@ -86,6 +94,64 @@ class ServoLag:
         return out
 
 
+@dataclass(frozen=True)
+class CoilLag:
+    """The MR damper's coil driver as the prediction sees it (levels of
+    ``yield_stress_on`` in [0, 1]): the yield stress ``s`` follows the command
+    ``u`` held over a period as ``1 - exp(-t/T)``, so over one period, exactly,
+
+        s[k+1] = a s[k] + (1 - a) u[k],                a = exp(-period/T)
+        mean of step k = beta s[k] + (1 - beta) u[k],  beta = (T/period)(1 - a)
+
+    and the friction of step k is taken at that mean (the torque held over
+    the step that gives the same impulse). The command acts at its own tick
+    (the driver reads it at once): no pipeline, no rate limit."""
+
+    #: decay of the yield stress over one period
+    decay: float
+    #: weight of the yield stress at the tick in the step's mean level
+    mean_weight: float
+    #: the controller sends the command of plan step 0 (no pipeline)
+    delay_ticks: int = 0
+    #: no rate limit on the command
+    step: float = math.inf
+
+    @classmethod
+    def of_time_constant(cls, time_constant: float, period: float) -> CoilLag:
+        if time_constant <= 0.0:
+            return cls(decay=0.0, mean_weight=0.0)
+        a = math.exp(-period / time_constant)
+        return cls(decay=a, mean_weight=(time_constant / period) * (1.0 - a))
+
+    @classmethod
+    def of_scenario(cls, scenario: Scenario, period: float) -> CoilLag:
+        return cls.of_time_constant(scenario.mr.coil_time_constant, period)
+
+    def advance(self, level: float, command: float) -> tuple[float, float]:
+        """(mean level of the step, level at its end) from ``level`` at the tick."""
+        b = self.mean_weight
+        return b * level + (1.0 - b) * command, self.decay * level + (1.0 - self.decay) * command
+
+    def mean_levels(self, level: float, commands: np.ndarray) -> np.ndarray:
+        """Mean level of each step while the commands are applied one a period."""
+        out = np.empty(len(commands))
+        for i, u in enumerate(np.asarray(commands, dtype=float)):
+            out[i], level = self.advance(level, float(u))
+        return out
+
+    def matrices(self, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(M, m)``: the mean levels are ``M @ commands + m * level`` (M lower
+        triangular, each row of ``[M, m]`` summing to 1)."""
+        a, b = self.decay, self.mean_weight
+        M, m = np.zeros((horizon, horizon)), np.zeros(horizon)
+        for k in range(horizon):
+            M[k, k] = 1.0 - b
+            for j in range(k):
+                M[k, j] = b * (1.0 - a) * a ** (k - 1 - j)
+            m[k] = b * a**k
+        return M, m
+
+
 @dataclass
 class Rollout:
     """The hybrid model run over a horizon from ``x0`` with levers ``lever``."""
@@ -117,7 +183,7 @@ class TestbedPrediction:
         joint must also hold the duty kick of one arm-encoder line (see
         :attr:`grip_margin`)."""
         gear = scenario.gearmotor.parameters()
-        pid, cal = scenario.pid, scenario.caliper
+        pid = scenario.pid
         self.dt = T = float(period)
         Jl = float(scenario.Jl if Jl is None else Jl)
         k = float(scenario.k if k is None else k)
@@ -126,9 +192,22 @@ class TestbedPrediction:
         bm = scenario.shaft_friction + gear.viscous + gear.back_emf_damping
         stall = gear.stall_torque / 100.0  # N·m per percent duty
         self.Jl, self.Jm, self.k = Jl, Jm, k
-        self.kinetic = cal.mu_k * cal.r_eff * cal.Fn_max  # N·m at c = 1
-        self.static = cal.mu_s * cal.r_eff * cal.Fn_max
-        self.exponent = scenario.servo.lever_exponent
+        #: the MR damper on the bench (else the caliper): its fluid's viscous
+        #: coupling between the bodies, N·m·s/rad (always on)
+        self.mr = scenario.testbed_damper == "mr"
+        self.viscous = 0.0
+        if self.mr:
+            # Bingham: the static limit is the yield torque itself, at c = 1
+            # the yield stress yield_stress_on; c is the yield-stress level
+            law = scenario.mr.law()
+            self.kinetic = self.static = law.c_yield * scenario.mr.yield_stress_on
+            self.exponent = 1.0
+            self.viscous = law.c_visc
+        else:
+            cal = scenario.caliper
+            self.kinetic = cal.mu_k * cal.r_eff * cal.Fn_max  # N·m at c = 1
+            self.static = cal.mu_s * cal.r_eff * cal.Fn_max
+            self.exponent = scenario.servo.lever_exponent
         self.duty_limit = 100.0
         # PID: u = kE*E + ki*I_prev - (kd/T)*E_prev, E = DEG*(r - thl)
         self.kp, self.ki, self.kd = pid.kp, pid.ki, pid.kd
@@ -144,6 +223,10 @@ class TestbedPrediction:
                 [k / Jm, 0.0, -k / Jm, -bm / Jm],
             ]
         )
+        if self.viscous:  # the fluid's c_visc * edot between arm and shaft
+            cv = self.viscous
+            Ac[1] += np.array([0.0, -cv / Jl, 0.0, cv / Jl])
+            Ac[3] += np.array([0.0, cv / Jm, 0.0, -cv / Jm])
         Bc = np.array([[0.0, 0.0], [0.0, -1.0 / Jl], [0.0, 0.0], [stall / Jm, 1.0 / Jm]])
         Az, Bz = zero_order_hold(Ac, Bc, T)
         self.slip_A, self.slip_duty, self.slip_tau = Az, Bz[:, 0], Bz[:, 1]
