@@ -1,7 +1,8 @@
 """Fields of the MPC on the test bed: the shared ``mpc`` part, test-bed defaults.
 
 The test-bed MPC (``controllers/mpc/testbed.py``) runs on the bench's 5 ms
-controller clock and plans the caliper lever; these are the shared
+controller clock and plans the caliper lever (or, with ``testbed_damper =
+mr``, the MR damper's yield stress); these are the shared
 :class:`~seacd_drake.scenarios.mpc_config.MpcConfig` fields with the test
 bed's defaults (its QPs solved by DAQP, warm-started), plus ``servo_aware``
 (plan with the servo's lag, or as if the lever followed at once: the
@@ -76,6 +77,7 @@ class TestbedMpcConfig(MpcConfig):
     servo_aware: bool = param(
         True,
         "",
-        "predict the caliper servo's rate limit and delay (false: "
-        "plan as if the lever followed its command at once)",
+        "predict the caliper servo's rate limit and delay, or with "
+        "testbed_damper = mr the coil driver's lag (false: plan as if the lever "
+        "or the yield stress followed its command at once)",
     )
