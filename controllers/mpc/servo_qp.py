@@ -543,8 +543,10 @@ class CoilQp(LeverQp):
         H = M.T @ self._H @ M
         q = M.T @ (self._H @ off + self._q)
         scale = max(float(np.max(np.diag(H))), 1e-12)
-        self._H[:] = H / scale
-        self._q[:] = q / scale
+        # M'HM is less well conditioned than H: the proximal term again, in u
+        # (about the plan ``lam``), so that DAQP's iterations stay few
+        self._H[:] = H / scale + 2.0 * REGULARIZATION * np.eye(N)
+        self._q[:] = q / scale - 2.0 * REGULARIZATION * np.asarray(lam, dtype=float)
         shift = rows @ off
         ru = rows @ M
         norm = np.maximum(np.max(np.abs(ru), axis=1), 1e-12)
