@@ -493,7 +493,14 @@ class CoilQp(LeverQp):
         """The commands clipped to [0, 1] (the coil takes any command)."""
         return np.clip(np.asarray(plan, dtype=float), 0.0, 1.0)
 
-    def _roll(self, x0, lever, plan, refs, first_duty) -> Rollout:
+    def _roll(
+        self,
+        x0: np.ndarray,
+        lever: float,
+        plan: np.ndarray,
+        refs: np.ndarray,
+        first_duty: float | None,
+    ) -> Rollout:
         """The hybrid rollout with the mean yield-stress level of each step."""
         levels = self._mean_M @ plan + self._mean_m * float(lever)
         return self.model.rollout(x0, levels, refs[:-1], first_duty)
