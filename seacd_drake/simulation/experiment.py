@@ -72,7 +72,13 @@ def make_simulator(
     integrator (error control) and the root context (witness isolation).
     ``integrator: auto`` is resolved from the plant's stiffness. Its monitor
     runs a :class:`~seacd_drake.simulation.isolation.WitnessStepLimiter` (cheap witness
-    isolation), then ``monitors``."""
+    isolation), then ``monitors``.
+
+    The monitor refers back to the simulator (the limiter drives its
+    integrator) from inside Drake's C++, where Python's garbage collector
+    cannot see the cycle: call ``simulator.clear_monitor()`` once the run is
+    over, or the simulator, its context and its diagram live as long as the
+    process (:func:`simulate` does)."""
     sim_cfg = scenario.simulation
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(
@@ -131,6 +137,8 @@ def simulate(scenario: Scenario, strategy: str) -> RunResult:
     except SystemExit as err:  # pydrake reports a failed internal check this way
         text = str(err).strip().splitlines()[0] if str(err).strip() else "SystemExit"
         status, error = "error", f"Drake stopped the simulation: {text}"
+    finally:
+        simulator.clear_monitor()  # the run is over: release the cycle (see make_simulator)
     trace = built.trace()
     integrator = simulator.get_integrator()
     stats = {
