@@ -1,13 +1,53 @@
-"""Memory of runs: a finished run leaves its simulator to the garbage
-collector."""
+"""Memory of runs: the recorder stores its samples in growing numpy blocks
+(not one Python object per sample), and a finished run leaves its
+simulator to the garbage collector."""
 
 from __future__ import annotations
 
 import gc
 import weakref
 
+import numpy as np
+
 import seacd_drake.simulation.experiment as experiment
 from seacd_drake.scenarios import make_scenario
+from seacd_drake.systems.recording import INITIAL, STEP_END, STEP_START, SampleBuffer
+
+
+def test_the_sample_buffer_keeps_every_row_through_its_growths():
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(1000, 4))
+    buffer = SampleBuffer(4, capacity=3)
+    for row in rows:
+        buffer.next_row()[:] = row
+    assert len(buffer) == 1000
+    assert np.array_equal(buffer.view(), rows)
+    assert np.array_equal(buffer.last(), rows[-1])
+    # amortized doubling: 3 * 2**9 = 1536 rows allocated for 1000
+    assert buffer._data.shape == (1536, 4)
+
+
+def test_an_empty_sample_buffer_is_a_zero_row_array():
+    buffer = SampleBuffer(5)
+    assert buffer.view().shape == (0, 5)
+    assert buffer.last() is None
+
+
+def test_the_trace_brackets_every_step_with_its_two_samples():
+    scenario = make_scenario("ideal", overrides=["duration=3"])
+    run = experiment.simulate(scenario, "bang-bang")
+    trace = run.trace
+    steps = run.stats["integrator_steps"]
+    # Initialize publishes the per-step publish too: one end sample at t = 0
+    assert list(trace.kind[:2]) == [INITIAL, STEP_END] and trace.time[1] == 0.0
+    pairs = (trace.kind.size - 2) // 2
+    assert np.array_equal(trace.kind[2:], np.tile([STEP_START, STEP_END], pairs))
+    # the integrator also counts the steps witness isolation re-integrated
+    assert 0 < pairs <= steps
+    assert np.all(np.diff(trace.time) >= 0)
+    assert trace.time[-1] == run.stats["simulated_s"]
+    for column in trace.columns.values():
+        assert column.shape == trace.time.shape and column.flags.owndata
 
 
 def test_a_finished_run_releases_its_simulator(monkeypatch):

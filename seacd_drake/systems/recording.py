@@ -40,6 +40,38 @@ from seacd_drake.systems.templates import fast_template_scope
 
 _NEVER = 1e12
 
+
+class SampleBuffer:
+    """Rows of ``width`` floats in one preallocated numpy block that doubles
+    when full: a run of S samples holds about 8 * S * width bytes (at most
+    twice that while growing), not one Python array object per sample."""
+
+    def __init__(self, width: int, capacity: int = 1024) -> None:
+        self._data = np.empty((max(1, capacity), width))
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    def next_row(self) -> np.ndarray:
+        """The next row, appended (uninitialized) and returned to be filled."""
+        if self._size == self._data.shape[0]:
+            grown = np.empty((2 * self._data.shape[0], self._data.shape[1]))
+            grown[: self._size] = self._data
+            self._data = grown
+        row = self._data[self._size]
+        self._size += 1
+        return row
+
+    def view(self) -> np.ndarray:
+        """The rows so far (a view: copy what must outlive the next append)."""
+        return self._data[: self._size]
+
+    def last(self) -> np.ndarray | None:
+        """The last row, or None when empty."""
+        return self._data[self._size - 1] if self._size else None
+
+
 #: sample kinds in :attr:`Trace.kind`
 INITIAL, STEP_START, STEP_END = 0, 1, 2
 
@@ -136,9 +168,8 @@ def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
             return self._names
 
         def _reset(self) -> None:
-            self._times: list[float] = []
-            self._kinds: list[int] = []
-            self._rows: list[np.ndarray] = []
+            # one row per sample: time, kind, then the signals
+            self._rows = SampleBuffer(2 + len(self._names))
             self._crossings: list[tuple[float, bool]] = []
 
         def DoGetWitnessFunctions(self, context: Context):
@@ -151,9 +182,10 @@ def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
             return self._detector.next_stop_time(context)
 
         def _sample(self, context: Context, kind: int) -> None:
-            self._times.append(context.get_time())
-            self._kinds.append(kind)
-            self._rows.append(self._signals_port.Eval(context).copy())
+            row = self._rows.next_row()
+            row[0] = context.get_time()
+            row[1] = kind
+            row[2:] = self._signals_port.Eval(context)
 
         def _on_initialize(self, context: Context) -> None:
             self._reset()
@@ -180,12 +212,12 @@ def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
 
         def trace(self) -> Trace:
             """Everything recorded since the last initialization."""
-            rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
-            columns = {name: rows[:, i].copy() for i, name in enumerate(self._names)}
+            rows = self._rows.view()
+            columns = {name: rows[:, 2 + i].copy() for i, name in enumerate(self._names)}
             crossings = np.array(self._crossings, dtype=float).reshape(-1, 2)
             return Trace(
-                time=np.array(self._times),
-                kind=np.array(self._kinds, dtype=int),
+                time=rows[:, 0].copy(),
+                kind=rows[:, 1].astype(int),
                 columns=columns,
                 crossing_times=crossings[:, 0],
                 crossing_rising=crossings[:, 1].astype(bool),
@@ -218,27 +250,29 @@ class SampleRecorder(LeafSystem):
         self._signals_port = self.DeclareVectorInputPort("signals", BasicVector(len(self._names)))
         self.DeclareInitializationPublishEvent(self._on_initialize)
         self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0, publish=self._on_tick)
-        self._times: list[float] = []
-        self._rows: list[np.ndarray] = []
+        # one row per tick: time, then the signals
+        self._rows = SampleBuffer(1 + len(self._names))
 
     def get_signals_input_port(self):
         return self._signals_port
 
     def _on_initialize(self, context: Context) -> None:
-        self._times, self._rows = [], []
+        self._rows = SampleBuffer(1 + len(self._names))
 
     def _on_tick(self, context: Context) -> None:
         t = context.get_time()
-        if self._times and t <= self._times[-1]:
+        last = self._rows.last()
+        if last is not None and t <= last[0]:
             return  # the tick at t = 0 may be published twice (initialization)
-        self._times.append(t)
-        self._rows.append(self._signals_port.Eval(context).copy())
+        row = self._rows.next_row()
+        row[0] = t
+        row[1:] = self._signals_port.Eval(context)
 
     def samples(self) -> dict[str, np.ndarray]:
         """``{"t": times, name: values, ...}`` since the last initialization."""
-        rows = np.array(self._rows) if self._rows else np.zeros((0, len(self._names)))
-        out = {"t": np.array(self._times)}
-        out.update({name: rows[:, i].copy() for i, name in enumerate(self._names)})
+        rows = self._rows.view()
+        out = {"t": rows[:, 0].copy()}
+        out.update({name: rows[:, 1 + i].copy() for i, name in enumerate(self._names)})
         return out
 
 
