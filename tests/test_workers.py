@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -31,6 +32,21 @@ def test_without_crashes_every_item_once():
     items = [f"{i} * {i}" for i in range(7)]
     pairs = list(resilient_map(eval, items, 2, on_crash=lambda item: None))
     assert sorted(pairs) == [(i, i * i) for i in range(7)]
+
+
+def test_a_pool_is_replaced_after_its_share_of_runs():
+    items = ["__import__('os').getpid()"] * 9
+    pids = dict(resilient_map(eval, items, 2, on_crash=lambda item: None, tasks_per_worker=2))
+    assert sorted(pids) == list(range(9))
+    runs = Counter(pids.values())
+    # 9 runs in pools of 2 processes taking 4 runs each: 3 pools, and no
+    # process runs more than its pool's 4; the parent runs none
+    assert max(runs.values()) <= 4 and len(runs) >= 3 and os.getpid() not in runs
+
+
+def test_tasks_per_worker_below_one_is_refused():
+    with pytest.raises(ValueError, match="tasks_per_worker = 0 is out of range: accepted >= 1"):
+        list(resilient_map(eval, ["1"], 1, on_crash=lambda item: None, tasks_per_worker=0))
 
 
 def _children(pid: int) -> set[int]:

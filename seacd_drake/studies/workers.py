@@ -107,12 +107,18 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
+#: runs a pool takes per process before it is replaced by a fresh one
+#: (see :func:`resilient_map`)
+TASKS_PER_WORKER = 50
+
+
 def resilient_map(
     func: Callable[[Any], Any],
     items: Sequence[Any],
     workers: int,
     on_crash: Callable[[Any], Any],
     order: Sequence[int] | None = None,
+    tasks_per_worker: int | None = TASKS_PER_WORKER,
 ) -> Iterator[tuple[int, Any]]:
     """``(index, func(item))`` pairs as they finish, on ``workers`` processes,
     submitted in ``order``, surviving workers that die.
@@ -122,12 +128,23 @@ def resilient_map(
     runs are retried one at a time, each in a fresh one-process pool; one
     that kills that too gives ``on_crash(item)`` as its result. Then the
     rest continue on a fresh pool.
+
+    Worker memory stays flat in the number of runs: a pool is given at most
+    ``workers * tasks_per_worker`` runs, then replaced by a fresh one (None:
+    never). Each run leaves a little behind that no collector can free
+    (pydrake keeps a Python LeafSystem with event callbacks alive for the
+    process's life: its diagram, about 1 MB a run here), so without this a
+    worker grew by ~3 MB a run. A new pool forks again (the old one is shut
+    down first, so the parent has no other thread), about 0.4 s.
     """
+    if tasks_per_worker is not None and tasks_per_worker < 1:
+        raise ValueError(f"tasks_per_worker = {tasks_per_worker} is out of range: accepted >= 1")
     pending = list(order) if order is not None else list(range(len(items)))
     while pending:
         suspects: list[int] = []
-        with process_pool(min(workers, len(pending))) as pool:
-            futures = {pool.submit(func, items[i]): i for i in pending}
+        batch = pending if tasks_per_worker is None else pending[: workers * tasks_per_worker]
+        with process_pool(min(workers, len(batch))) as pool:
+            futures = {pool.submit(func, items[i]): i for i in batch}
             try:
                 for future in as_completed(futures):
                     i = futures[future]
