@@ -73,6 +73,18 @@ class BuiltDiagram:
             trace.samples = self.sample_recorder.samples()
         return trace
 
+    def clear_records(self) -> None:
+        """Drop what the recorders hold, once the run's trace was taken.
+
+        A run's diagram can outlive it: pydrake keeps a Python system that
+        declares events alive for the process's life (its C++ callbacks hold
+        it), and the diagram with it. A batch worker calls this after each
+        run so that what stays behind is small (a 20 s ideal MPC run's
+        samples: about 3 MB)."""
+        self.recorder.clear()
+        if self.sample_recorder is not None:
+            self.sample_recorder.clear()
+
     def metrics(self, trace: Trace) -> dict:
         """The run's metrics: the builder's ``measure`` or the default ones."""
         if self.measure is not None:

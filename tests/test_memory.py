@@ -11,7 +11,13 @@ import numpy as np
 
 import seacd_drake.simulation.experiment as experiment
 from seacd_drake.scenarios import make_scenario
-from seacd_drake.systems.recording import INITIAL, STEP_END, STEP_START, SampleBuffer
+from seacd_drake.systems.recording import (
+    INITIAL,
+    STEP_END,
+    STEP_START,
+    SampleBuffer,
+    SampleRecorder,
+)
 
 
 def test_the_sample_buffer_keeps_every_row_through_its_growths():
@@ -66,3 +72,23 @@ def test_a_finished_run_releases_its_simulator(monkeypatch):
     # the monitor (a Python callable held by C++) referred back to the
     # simulator: a cycle the collector cannot see, kept for the process's life
     assert made[0]() is None
+
+
+def test_clear_records_drops_the_samples_but_not_the_runs_trace():
+    run = experiment.simulate(make_scenario("ideal", overrides=["duration=3"]), "bang-bang")
+    samples = run.trace.time.size
+    assert samples > 100
+    run.built.clear_records()
+    assert run.built.trace().time.size == 0 and run.built.trace().crossing_times.size == 0
+    assert run.built.recorder._rows._data.shape[0] == 1
+    assert run.trace.time.size == samples  # the result keeps its own copy
+
+
+def test_a_cleared_sample_recorder_is_empty():
+    recorder = SampleRecorder(["a", "b"], period=0.1)
+    recorder.clear()
+    assert {name: values.shape for name, values in recorder.samples().items()} == {
+        "t": (0,),
+        "a": (0,),
+        "b": (0,),
+    }

@@ -501,7 +501,9 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     try:
         scenario = make_scenario(task.scenario, overrides=task.overrides)
         try:
-            summary = simulate(scenario, task.strategy).summary()
+            result = simulate(scenario, task.strategy)
+            summary = result.summary()
+            result.built.clear_records()  # the row has what it needs (see clear_records)
         except StrategySpecError as err:  # a plugin's factory failed: not a rejection
             summary = {"status": "error", "error": _error_text(err)}
         except ValueError as err:

@@ -210,8 +210,14 @@ def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
         def _on_shared_crossing(self, t: float, rising: bool) -> None:
             self._crossings.append((t, rising))
 
+        def clear(self) -> None:
+            """Drop the samples (see :meth:`BuiltDiagram.clear_records`); a
+            new initialization records again."""
+            self._rows = SampleBuffer(2 + len(self._names), capacity=1)
+            self._crossings = []
+
         def trace(self) -> Trace:
-            """Everything recorded since the last initialization."""
+            """Everything recorded since the last initialization (or clear)."""
             rows = self._rows.view()
             columns = {name: rows[:, 2 + i].copy() for i, name in enumerate(self._names)}
             crossings = np.array(self._crossings, dtype=float).reshape(-1, 2)
@@ -267,6 +273,10 @@ class SampleRecorder(LeafSystem):
         row = self._rows.next_row()
         row[0] = t
         row[1:] = self._signals_port.Eval(context)
+
+    def clear(self) -> None:
+        """Drop the samples; a new initialization records again."""
+        self._rows = SampleBuffer(1 + len(self._names), capacity=1)
 
     def samples(self) -> dict[str, np.ndarray]:
         """``{"t": times, name: values, ...}`` since the last initialization."""
