@@ -131,11 +131,13 @@ def resilient_map(
 
     Worker memory stays flat in the number of runs: a pool is given at most
     ``workers * tasks_per_worker`` runs, then replaced by a fresh one (None:
-    never). Each run leaves a little behind that no collector can free
-    (pydrake keeps a Python LeafSystem with event callbacks alive for the
-    process's life: its diagram, about 1 MB a run here), so without this a
-    worker grew by ~3 MB a run. A new pool forks again (the old one is shut
-    down first, so the parent has no other thread), about 0.4 s.
+    never). Each run leaves a little behind that no collector can free:
+    pydrake keeps a Python LeafSystem that declares events alive for the
+    process's life, and its diagram with it (a sweep of the ideal
+    robustness spec: under 1 MB a run once the run's samples are dropped;
+    ``benchmarks/sweep_memory.py`` measures it). A new pool forks again (the
+    old one is shut down first, so the parent has no other thread), about
+    0.4 s.
     """
     if tasks_per_worker is not None and tasks_per_worker < 1:
         raise ValueError(f"tasks_per_worker = {tasks_per_worker} is out of range: accepted >= 1")
