@@ -16,7 +16,16 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from seacd_drake.metrics.trace import DenseTrace, MetricsSpec, compute_metrics
+from seacd_drake.metrics.impact import contact_metrics
+from seacd_drake.metrics.trace import (
+    DenseTrace,
+    MetricsSpec,
+    compute_metrics,
+    first_rising_crossing,
+    resample,
+    stick_intervals,
+)
+from seacd_drake.metrics.trace import last_exceedance as last_exceedance_of
 from seacd_drake.systems.recording import INITIAL, STEP_END, STEP_START, Trace
 
 MOVE_START = 1.0
@@ -187,3 +196,169 @@ def test_the_windowed_metrics_ignore_what_comes_after_the_window():
     long = compute_metrics(make_trace(t_end=20.0), spec())
     assert long["ise_deg2s"] == pytest.approx(short["ise_deg2s"], rel=1e-9)
     assert long["damping_effort_s"] == short["damping_effort_s"]
+
+
+# --- pinned by mutation testing (benchmarks/mutation.py) -------------------
+
+
+def step_trace(times, columns=None, held=None, crossings=(), rising=()) -> Trace:
+    """A trace of steps ``times[k] -> times[k+1]``: ``columns`` are functions of
+    time sampled at both ends, ``held`` per-step values (start and end sample)."""
+    times = np.asarray(times, dtype=float)
+    t_s, kind, step = [times[0]], [INITIAL], [0]
+    for k, (t0, t1) in enumerate(zip(times[:-1], times[1:], strict=True)):
+        t_s += [t0, t1]
+        kind += [STEP_START, STEP_END]
+        step += [k, k]
+    t_s, step = np.array(t_s), np.array(step)
+    cols = {name: np.zeros_like(t_s) for name in ENERGY_COLUMNS + ("e", "edot", "command")}
+    cols["damper_torque"] = np.zeros_like(t_s)
+    for name, f in (columns or {}).items():
+        cols[name] = np.asarray(f(t_s), dtype=float)
+    for name, values in (held or {}).items():
+        cols[name] = np.asarray(values, dtype=float)[step]
+    return Trace(t_s, np.array(kind), cols, np.asarray(crossings, float), np.asarray(rising, bool))
+
+
+ENERGY_COLUMNS = (
+    "motor_work",
+    "external_work",
+    "damper_energy",
+    "friction_energy",
+    "arm_kinetic",
+    "motor_kinetic",
+    "spring",
+)
+BASE_KEYS = {
+    "crossing_time_s",
+    "max_overshoot_deg",
+    "ringing_time_s",
+    "settling_time_s",
+    "ise_deg2s",
+    "damping_effort_s",
+    "damper_energy_j",
+    "peak_spring_torque_nm",
+    "peak_damper_torque_nm",
+    "damper_switches",
+    "energy_balance_error_j",
+}
+
+
+def test_energy_balance_is_supplied_minus_stored_between_the_ends():
+    """Each energy column a different ramp: the balance error is the hand sum
+    sum(sign_i * slope_i) * duration, the damper energy its last sample."""
+    slopes = dict(zip(ENERGY_COLUMNS, (3.0, 0.5, 1.25, 0.125, 0.75, 0.25, 2.0), strict=True))
+    offsets = dict(zip(ENERGY_COLUMNS, (0.3, 0.1, 0.7, 0.2, 0.4, 0.9, 0.6), strict=True))
+    funcs = {n: (lambda t, n=n: offsets[n] + slopes[n] * t) for n in ENERGY_COLUMNS}
+    funcs["damper_torque"] = lambda t: 5.0 - (t - 1.7) ** 2  # peak 5 at t = 1.7
+    times = np.linspace(0.0, 3.0, 31)
+    m = compute_metrics(step_trace(times, funcs), spec())
+    s = slopes
+    supplied = s["motor_work"] + s["external_work"] - s["damper_energy"] - s["friction_energy"]
+    stored = s["arm_kinetic"] + s["motor_kinetic"] + s["spring"]
+    assert m["energy_balance_error_j"] == pytest.approx((supplied - stored) * 3.0, rel=1e-12)
+    assert m["damper_energy_j"] == pytest.approx(0.7 + 1.25 * 3.0, rel=1e-12)
+    assert m["peak_damper_torque_nm"] == pytest.approx(5.0, rel=1e-12)
+    assert set(m) == BASE_KEYS
+
+
+def test_stick_time_mode_switches_and_stick_intervals_are_exact():
+    """Stuck on [0.4, 1.0) and [1.7, 2.2) of a run whose move starts at 1.0:
+    0.5 s of stick after the move, 3 changes from the move start on (the one
+    at 1.0 itself counts, the one at 0.4 does not)."""
+    times = np.round(np.arange(0.0, 3.05, 0.1), 12)
+    mid = 0.5 * (times[:-1] + times[1:])
+    stuck = ((mid > 0.4) & (mid < 1.0)) | ((mid > 1.7) & (mid < 2.2))
+    trace = step_trace(times, held={"slipping": np.where(stuck, 0.0, 1.0)})
+    m = compute_metrics(trace, spec())
+    assert set(m) == BASE_KEYS | {"stick_time_s", "mode_switches"}
+    assert m["stick_time_s"] == pytest.approx(0.5, abs=1e-12)
+    assert m["mode_switches"] == 3
+    got = stick_intervals(trace)
+    assert len(got) == 2
+    np.testing.assert_allclose(got, [(0.4, 1.0), (1.7, 2.2)], atol=1e-12)
+    assert stick_intervals(step_trace(times)) == []  # no stick mode, no interval
+
+
+def test_contact_metrics_are_those_of_the_move_start_and_spring_rate():
+    """A contact from 1.5 s on: compute_metrics reports contact_metrics' own
+    figures at the move start and spring rate (first contact 0.5 s after)."""
+    times = np.linspace(0.0, 3.0, 31)
+    cols = {
+        "contact_torque": lambda t: np.where(t >= 1.5, 2.0 * (t - 1.5), 0.0),
+        "compression_work": lambda t: 0.1 * t,
+        "contact_net_work": lambda t: 0.05 * t,
+        "penetration_rate": lambda t: np.full_like(t, 0.3),
+        "e": lambda t: 0.01 * t,
+    }
+    mid = 0.5 * (times[:-1] + times[1:])
+    trace = step_trace(times, cols, held={"in_contact": (mid > 1.5).astype(float)})
+    m = compute_metrics(trace, spec())
+    expected = contact_metrics(DenseTrace(trace), MOVE_START, 80.0)
+    assert m["first_contact_s"] == pytest.approx(0.5, abs=1e-12)
+    assert m["peak_joint_torque_nm"] == pytest.approx(80.0 * 0.03, rel=1e-12)
+    for key, value in expected.items():
+        assert m[key] == pytest.approx(value, rel=1e-12), key
+
+
+def test_first_rising_crossing_from_the_move_start_on():
+    trace = step_trace([0.0, 3.0], crossings=[0.5, 1.0, 2.0], rising=[True, True, False])
+    assert first_rising_crossing(trace, 1.0, 1.0) == 1.0  # a crossing at t_from counts
+    assert first_rising_crossing(trace, 1.0, -1.0) == 2.0  # falling, after t_from
+    assert first_rising_crossing(trace, 2.5, 1.0) is None
+
+
+def test_last_exceedance_edges():
+    """A run that ends at t_from says nothing; a signal equal to the threshold
+    does not exceed it; an exceedance ending in the last grid interval is
+    located there (a ramp 1 - t: |s| > 0.25 until t = 0.75)."""
+    ramp = step_trace([0.0, 0.3, 0.77], {"s": lambda t: 1.0 - t})
+    dense = DenseTrace(ramp)
+
+    def sig(t):
+        return dense.value("s", t)
+
+    assert last_exceedance_of(dense, sig, 0.25, 0.0, 0.1) == pytest.approx(0.75, abs=1e-12)
+    assert last_exceedance_of(dense, sig, 0.1, 0.77, 0.1) is None
+    flat = DenseTrace(step_trace([0.0, 1.0], {"s": lambda t: np.full_like(t, 0.5)}))
+    assert last_exceedance_of(flat, lambda t: flat.value("s", t), 0.5, 0.0, 0.1) == 0.0
+
+
+def test_dense_trace_edges():
+    """Right-continuous at a step boundary, held before the first and after
+    the last sample, linear where no rate is logged, a zero-length step and
+    an END with no START dropped, an empty trace empty."""
+    times = [0.0, 1.0, 2.0, 3.0]
+    trace = step_trace(times, {"thl": lambda t: t * t}, held={"command": [1.0, 5.0, 2.0]})
+    dense = DenseTrace(trace)
+    assert dense.value("command", [1.0])[0] == 5.0
+    # no "wl" column: thl is linear between samples, held outside them
+    np.testing.assert_allclose(dense.value("thl", [0.5, 2.25, -1.0, 4.0]), [0.5, 5.25, 0.0, 9.0])
+    # a zero-length step (an event at 1.0) and a stray END sample
+    t_s = np.r_[trace.time, 3.0, 3.0, 3.0]
+    kind = np.r_[trace.kind, STEP_START, STEP_END, STEP_END]
+    cols = {k: np.r_[v, v[-1], v[-1], v[-1]] for k, v in trace.columns.items()}
+    odd = DenseTrace(Trace(t_s, kind, cols, np.zeros(0), np.zeros(0, bool)))
+    np.testing.assert_array_equal(odd.t0, [0.0, 1.0, 2.0])
+    empty = DenseTrace(Trace(np.zeros(1), np.array([INITIAL]), {}, np.zeros(0), np.zeros(0, bool)))
+    assert empty.t0.size == 0 and empty.t_end == 0.0
+
+
+def test_dense_integrals_on_a_window_inside_one_step_and_outside_the_run():
+    times = [0.0, 1.0, 2.0]
+    trace = step_trace(times, {"e": lambda t: t**3, "edot": lambda t: 3 * t**2})
+    dense = DenseTrace(trace)
+    # a cubic is reconstructed exactly and 5-point Gauss integrates it exactly
+    assert dense.integrate(lambda v: v, "e", 0.2, 0.6) == pytest.approx(
+        (0.6**4 - 0.2**4) / 4, rel=1e-13
+    )
+    assert dense.integrate(lambda v: v, "e", 5.0, 6.0) == 0.0
+    assert dense.held_integral(np.array([1.0, 3.0]), 0.5, 1.25) == pytest.approx(0.5 + 0.75)
+
+
+def test_resample_spans_the_run_on_the_period():
+    trace = step_trace([0.0, 0.5, 1.0], {"e": lambda t: t**3, "edot": lambda t: 3 * t**2}, held={})
+    out = resample(trace, ["e"], 0.25)
+    np.testing.assert_allclose(out["t"], [0.0, 0.25, 0.5, 0.75, 1.0])
+    np.testing.assert_allclose(out["e"], out["t"] ** 3, rtol=1e-13)
+    assert set(out) == {"t", "e"}
