@@ -171,3 +171,54 @@ def test_laws_take_symbolic_expressions(law):
     assert value == pytest.approx(law.slip_torque(0.7, command, 1.0))
     limit = law.static_limit(Expression(u)).Evaluate({u: high + 10.0})
     assert limit == pytest.approx(law.static_limit(high))
+
+
+# ---- pinned by mutation testing (benchmarks/mutation.py) -------------------
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: ViscousDamper(-1.0, 1.0), "b0 = -1.0 is out of range: accepted >= 0"),
+        (lambda: ViscousDamper(1.0, -1.0), "b_high = -1.0 is out of range: accepted >= 0"),
+        (lambda: MrDamper(R1=-0.001), "R1 = -0.001 is out of range: accepted >= 0"),
+        (lambda: MrDamper(R2=0.02), "R2 = 0.02 is out of range: accepted > 0.02"),
+        (lambda: MrDamper(h=0.0), "h = 0.0 is out of range: accepted > 0"),
+        (lambda: MrDamper(n=0), "n = 0 is out of range: accepted > 0"),
+        (lambda: MrDamper(eta=-1.0), "eta = -1.0 is out of range: accepted >= 0"),
+        (
+            lambda: MrDamper(yield_stress_max=-1.0),
+            "yield_stress_max = -1.0 is out of range: accepted >= 0",
+        ),
+        (lambda: CaliperDamper(mu_k=0.0), "mu_k = 0.0 is out of range: accepted > 0"),
+        (lambda: CaliperDamper(mu_s=0.4), "mu_s = 0.4 is out of range: accepted > 0.4"),
+        (lambda: CaliperDamper(r_eff=0.0), "r_eff = 0.0 is out of range: accepted > 0"),
+        (lambda: CaliperDamper(Fn_max=-1.0), "Fn_max = -1.0 is out of range: accepted >= 0"),
+    ],
+)
+def test_a_bad_parameter_is_one_line_naming_it_and_its_range(make, message):
+    with pytest.raises(ValueError) as err:
+        make()
+    assert str(err.value) == message
+
+
+def test_the_edges_of_the_accepted_ranges_are_accepted():
+    """``>= 0`` admits 0 and ``> 0`` admits any positive value, e.g. 0.5."""
+    assert ViscousDamper(0.0, 0.0).command_range == (0.0, 0.0)
+    assert MrDamper(R1=0.0).c_yield == pytest.approx(2 * (2 / 3) * math.pi * 0.080**3)
+    assert MrDamper(n=1).c_yield == pytest.approx(MrDamper().c_yield / 2)
+    assert MrDamper(yield_stress_max=0.5).command_range == (0.0, 0.5)
+    assert CaliperDamper(Fn_max=0.5).command_range == (0.0, 0.5)
+
+
+def test_zero_parts_at_a_zero_command_and_no_own_state():
+    """The parts a law lacks are 0 at every command, 0 included; a law with
+    no hysteresis has no state and says so by name when asked for it."""
+    viscous, caliper = ViscousDamper(0.0, 3.0), CaliperDamper()
+    assert viscous.yield_torque(0.0) == 0.0 and viscous.static_limit(0.0) == 0.0
+    assert caliper.viscous_coefficient(0.0) == 0.0
+    assert viscous.initial_state() == []
+    with pytest.raises(NotImplementedError, match="^ViscousDamper has no hysteretic state$"):
+        viscous.hysteretic_torque(1.0, 1.0, [])
+    with pytest.raises(NotImplementedError, match="^CaliperDamper has no hysteretic state$"):
+        caliper.state_derivatives(1.0, 1.0, [])
