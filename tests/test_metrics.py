@@ -362,3 +362,85 @@ def test_resample_spans_the_run_on_the_period():
     np.testing.assert_allclose(out["t"], [0.0, 0.25, 0.5, 0.75, 1.0])
     np.testing.assert_allclose(out["e"], out["t"] ** 3, rtol=1e-13)
     assert set(out) == {"t", "e"}
+
+
+def test_a_move_under_one_radian_keeps_its_direction():
+    """The sign is the move's: +0.5 rad looks for rising crossings like +120°."""
+    small = MetricsSpec(MOVE_START, 0.5, LOW, HIGH, 80.0, 4.0, 1e-3)
+    m = compute_metrics(make_trace(), small)
+    assert m["crossing_time_s"] == pytest.approx(0.5 * math.pi / OMEGA, abs=1e-15)
+
+
+def test_settling_is_measured_on_the_tracking_error_where_a_reference_is_logged():
+    """With a reference the arm follows exactly, nothing is left to settle
+    while e still rings; without one, settling falls back to e."""
+    trace = make_trace()
+    trace.columns["reference"] = trace.columns["thl"].copy()
+    trace.columns["reference_rate"] = trace.columns["wl"].copy()
+    m = compute_metrics(trace, spec())
+    assert m["settling_time_s"] == 0.0
+    assert m["ringing_time_s"] > 1.0
+    del trace.columns["reference"], trace.columns["reference_rate"]
+    no_ref = compute_metrics(trace, spec())
+    settling = last_exceedance(0.02 * MOVE, 12.0) - MOVE_START
+    assert no_ref["settling_time_s"] == pytest.approx(settling, abs=1e-7)
+
+
+def test_effort_clips_the_command_to_its_range_and_counts_half_as_high():
+    """Level = (clip(u) - low) / span: a command above the range is full
+    damping, below it none, a zero span none; level 0.5 counts as high."""
+    times = np.linspace(0.0, 3.0, 31)
+    mid = 0.5 * (times[:-1] + times[1:])
+    u = np.select([mid < 1.5, mid < 2.0, mid < 2.5], [5.0, 0.5, 1.5], default=-3.0)
+    trace = step_trace(times, held={"command": u})
+    unit = MetricsSpec(1.0, MOVE, 0.0, 1.0, 80.0, 2.0, 1e-3)
+    m = compute_metrics(trace, unit)
+    # within [1, 3]: 0.5 s at 5 -> 1, 0.5 s at 0.5, 0.5 s at 1.5 -> 1, 0.5 s at -3 -> 0
+    assert m["damping_effort_s"] == pytest.approx(0.5 + 0.25 + 0.5, abs=1e-12)
+    assert m["damper_switches"] == 1  # high from the start (0.5 is high) to 2.5 s
+    flat = MetricsSpec(1.0, MOVE, 1.0, 1.0, 80.0, 2.0, 1e-3)
+    assert compute_metrics(trace, flat)["damping_effort_s"] == 0.0
+
+
+def test_peak_spring_torque_counts_a_peak_between_samples():
+    """e = sin t logged every 0.25 s: the samples miss the peak 1 at pi/2 by
+    2.5e-3; the Hermite reconstruction finds it (error < 1e-5)."""
+    times = np.arange(0.0, 3.01, 0.25)
+    trace = step_trace(times, {"e": np.sin, "edot": np.cos})
+    assert np.max(np.abs(trace.columns["e"])) < 0.998
+    m = compute_metrics(trace, spec())
+    assert m["peak_spring_torque_nm"] == pytest.approx(80.0, abs=80.0 * 1e-5)
+
+
+def test_overshoot_on_a_coarse_sample_grid_is_refined_to_the_peak():
+    """A 50 ms search grid: the golden-section refinement still finds the
+    closed-form peak to the reconstruction's accuracy (1e-6 deg, as above);
+    the grid alone would miss it by up to 0.2 deg."""
+    coarse = MetricsSpec(MOVE_START, MOVE, LOW, HIGH, 80.0, 4.0, 0.05)
+    m = compute_metrics(make_trace(), coarse)
+    tau_p = (math.pi - math.atan(SIGMA / OMEGA)) / OMEGA
+    peak = math.degrees(float(e_exact(MOVE_START + tau_p)))
+    assert m["max_overshoot_deg"] == pytest.approx(peak, abs=1e-6)
+
+
+def test_overshoot_still_rising_at_the_end_is_the_value_at_the_end():
+    """Cut mid-rise 0.2 s after the first crossing (the peak would come at
+    0.75 s): the overshoot is the value at the end of the run."""
+    t_c = MOVE_START + 0.5 * math.pi / OMEGA
+    t_end = t_c + 0.2 + 1e-9
+    times = np.r_[np.arange(MOVE_START, t_end, 0.01), t_end]
+    trace = step_trace(times, {"e": e_exact, "edot": edot_exact}, crossings=[t_c], rising=[True])
+    m = compute_metrics(trace, spec())
+    assert m["crossing_time_s"] == pytest.approx(t_c - MOVE_START, abs=1e-15)
+    assert m["max_overshoot_deg"] == pytest.approx(math.degrees(float(e_exact(t_end))), abs=1e-6)
+
+
+def test_a_single_stuck_step_is_one_interval():
+    trace = Trace(
+        np.array([0.0, 0.2]),
+        np.array([STEP_START, STEP_END]),
+        {"slipping": np.zeros(2)},
+        np.zeros(0),
+        np.zeros(0, bool),
+    )
+    assert stick_intervals(trace) == [(0.0, 0.2)]
