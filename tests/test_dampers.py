@@ -11,7 +11,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Variable
 from scipy.integrate import quad
 
-from seacd_drake.systems.dampers import CaliperDamper, MrDamper, ViscousDamper
+from seacd_drake.systems.dampers import BoucWenMrDamper, CaliperDamper, MrDamper, ViscousDamper
 
 # ---- MR damper: the Bingham torque from first principles -------------------
 
@@ -222,3 +222,35 @@ def test_zero_parts_at_a_zero_command_and_no_own_state():
         viscous.hysteretic_torque(1.0, 1.0, [])
     with pytest.raises(NotImplementedError, match="^CaliperDamper has no hysteretic state$"):
         caliper.state_derivatives(1.0, 1.0, [])
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"yield_angle": 0.0}, "yield_angle = 0.0 is out of range: accepted > 0"),
+        ({"n": 0.5}, "n = 0.5 is out of range: accepted >= 1"),
+        ({"gamma_share": -0.1}, "gamma_share = -0.1 is out of range: accepted >= 0"),
+        ({"gamma_share": 1.5}, "gamma_share = 1.5 is out of range: accepted <= 1"),
+    ],
+)
+def test_bouc_wen_bad_parameter_is_one_line(kwargs, message):
+    with pytest.raises(ValueError) as err:
+        BoucWenMrDamper(**kwargs)
+    assert str(err.value) == message
+
+
+def test_bouc_wen_parts_are_the_bingham_laws_and_its_evolution_law_the_closed_form():
+    """Edges accepted (n = 1.5, gamma_share = 1); no static limit at any
+    command; yield and slip torques are the Bingham law's; for n = 3
+    z' = edot - gamma |edot| z |z|^2 - beta edot |z|^3."""
+    BoucWenMrDamper(n=1.5, gamma_share=1.0)
+    law = BoucWenMrDamper(n=3.0, gamma_share=0.3, yield_angle=0.02)
+    bingham = law.bingham
+    assert law.static_limit(0.0) == 0.0 and law.static_limit(5e3) == 0.0
+    assert law.yield_torque(7e3) == bingham.yield_torque(7e3)
+    assert law.slip_torque(-0.7, 7e3, -1.0) == bingham.slip_torque(-0.7, 7e3, -1.0)
+    total = 1.0 / 0.02**3
+    gamma, beta = 0.3 * total, 0.7 * total
+    z, edot = -0.013, 0.4
+    expected = edot - gamma * abs(edot) * z * abs(z) ** 2 - beta * edot * abs(z) ** 3
+    assert law.state_derivatives(edot, 1e3, [z])[0] == pytest.approx(expected, rel=1e-13)
