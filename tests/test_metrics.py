@@ -319,7 +319,7 @@ def test_last_exceedance_edges():
         return dense.value("s", t)
 
     assert last_exceedance_of(dense, sig, 0.25, 0.0, 0.1) == pytest.approx(0.75, abs=1e-12)
-    assert last_exceedance_of(dense, sig, 0.1, 0.77, 0.1) is None
+    assert last_exceedance_of(dense, sig, 0.5, 0.77, 0.1) is None  # |s| = 0.23 there
     flat = DenseTrace(step_trace([0.0, 1.0], {"s": lambda t: np.full_like(t, 0.5)}))
     assert last_exceedance_of(flat, lambda t: flat.value("s", t), 0.5, 0.0, 0.1) == 0.0
 
