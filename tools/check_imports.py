@@ -5,10 +5,10 @@ private name imported from another module, and no ``print()`` below the CLI.
     python tools/check_imports.py
 
 ``controllers/`` and ``diagrams/`` install as ``seacd_drake.controllers`` and
-``seacd_drake.diagrams`` (``[tool.setuptools.package-dir]``), which import-linter
-cannot follow in a source checkout: the check stages the package as installed,
-with symbolic links, in a temporary folder, and runs ``lint-imports`` there.
-Exit status 0 when every rule holds, 1 otherwise.
+``seacd_drake.diagrams`` (``[tool.setuptools.package-dir]``); in the checkout
+``seacd_drake/controllers`` and ``seacd_drake/diagrams`` are symbolic links to
+them, so ``lint-imports`` (and ``python -c "import seacd_drake..."``) sees the
+package as it is installed. Exit status 0 when every rule holds, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -18,34 +18,39 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: installed package -> source folder (pyproject's package-dir)
-SOURCES = {
-    "": ROOT / "seacd_drake",
-    "controllers": ROOT / "controllers",
-    "diagrams": ROOT / "diagrams",
-}
+PACKAGE = ROOT / "seacd_drake"
+
+
+def package_files() -> list[Path]:
+    """Every module of the package once, through the two links."""
+    seen: dict[Path, Path] = {}
+    for folder, _, names in os.walk(PACKAGE, followlinks=True):
+        for name in names:
+            if name.endswith(".py"):
+                path = Path(folder) / name
+                seen.setdefault(path.resolve(), path)
+    return sorted(seen.values())
+
+
+def _tree(path: Path) -> ast.AST:
+    return ast.parse(path.read_text(), str(path))
 
 
 def private_imports() -> list[str]:
     """``file:line: from M import _name`` for every private name imported
     from another module of the package."""
     found = []
-    for folder in SOURCES.values():
-        for path in sorted(folder.rglob("*.py")):
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
-                if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
-                    "seacd_drake"
-                ):
-                    found += [
-                        f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} "
-                        f"import {a.name}"
-                        for a in node.names
-                        if a.name.startswith("_") and not a.name.startswith("__")
-                    ]
+    for path in package_files():
+        for node in ast.walk(_tree(path)):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("seacd_drake"):
+                found += [
+                    f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} import {a.name}"
+                    for a in node.names
+                    if a.name.startswith("_") and not a.name.startswith("__")
+                ]
     return found
 
 
@@ -53,30 +58,17 @@ def prints_below_cli() -> list[str]:
     """``file:line`` of every ``print()`` call outside ``seacd_drake/cli/``:
     studies and reports return data, log, or drive a progress bar."""
     found = []
-    for folder in SOURCES.values():
-        for path in sorted(folder.rglob("*.py")):
-            if (SOURCES[""] / "cli") in path.parents:
-                continue
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
-                if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "print":
-                    found.append(f"{path.relative_to(ROOT)}:{node.lineno}: print()")
+    for path in package_files():
+        if PACKAGE / "cli" in path.parents:
+            continue
+        for node in ast.walk(_tree(path)):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "print":
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno}: print()")
     return found
 
 
-def stage(into: Path) -> Path:
-    """The package as installed, of symbolic links, under ``into``."""
-    pkg = into / "seacd_drake"
-    pkg.mkdir()
-    for entry in SOURCES[""].iterdir():
-        if entry.name != "__pycache__":
-            os.symlink(entry, pkg / entry.name)
-    for name in ("controllers", "diagrams"):
-        os.symlink(SOURCES[name], pkg / name)
-    return into
-
-
 def lint_imports() -> subprocess.CompletedProcess:
-    """``lint-imports`` on the staged package, with this checkout's contracts."""
+    """``lint-imports`` on this checkout, with its contracts."""
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which(
         "lint-imports"
     )
@@ -84,16 +76,14 @@ def lint_imports() -> subprocess.CompletedProcess:
         raise SystemExit(
             "lint-imports not found: pip install import-linter (it is in the test extra)"
         )
-    with tempfile.TemporaryDirectory() as tmp:
-        staged = stage(Path(tmp))
-        env = {**os.environ, "PYTHONPATH": str(staged)}
-        return subprocess.run(
-            [exe, "--no-cache", str(ROOT / "pyproject.toml")],
-            cwd=staged,
-            env=env,
-            capture_output=True,
-            text=True,
-        )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [exe, "--no-cache", str(ROOT / "pyproject.toml")],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
 
 
 def main() -> int:
