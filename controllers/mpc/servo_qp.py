@@ -264,8 +264,22 @@ class LeverQp:
     def _qp(self, roll: Rollout, lam: np.ndarray, refs: np.ndarray, lever: float):
         """(H, q, A, l, u) of the QP linearized at ``lam``: the preallocated
         buffers, filled in place (valid until the next call)."""
-        m, N, d = self.model, self.N, self.servo.delay_ticks
+        N, d = self.N, self.servo.delay_ticks
         lo, up = self._lo, self._up
+        self._linearize(roll, refs, lam, self._slope(lam))
+        lo[:d] = up[:d] = lam[:d]  # the servo's pipeline
+        step = self.servo.step
+        if math.isfinite(step):
+            lo[N], up[N] = lever - step, lever + step
+        return self._H, self._q, self._A, lo, up
+
+    def _linearize(
+        self, roll: Rollout, refs: np.ndarray, levels: np.ndarray, slope: np.ndarray
+    ) -> None:
+        """Fill ``H``, ``q`` and the per-step rows (from row ``2N``) of the QP
+        linearized along ``roll`` at ``levels``, with the force map's ``slope``
+        (the compiled kernel, into the buffers allocated once)."""
+        m, N = self.model, self.N
         linearize_kernel(
             roll.modes,
             roll.duty_fixed,
@@ -273,8 +287,8 @@ class LeverQp:
             roll.force,
             roll.x,
             refs,
-            lam,
-            self._slope(lam),
+            levels,
+            slope,
             m.transitions,
             self._force_cols,
             self._hold_rows,
@@ -292,15 +306,10 @@ class LeverQp:
             self._H,
             self._q,
             self._A[2 * N :],
-            lo[2 * N :],
-            up[2 * N :],
+            self._lo[2 * N :],
+            self._up[2 * N :],
             OSQP_INFINITY,
         )
-        lo[:d] = up[:d] = lam[:d]  # the servo's pipeline
-        step = self.servo.step
-        if math.isfinite(step):
-            lo[N], up[N] = lever - step, lever + step
-        return self._H, self._q, self._A, lo, up
 
     def solve_qp(self, H, q, A, lo, up, warm):
         """One QP with the configured backend: (ok, z, iterations, status)."""
@@ -511,40 +520,11 @@ class CoilQp(LeverQp):
 
     def _qp(self, roll: Rollout, lam: np.ndarray, refs: np.ndarray, lever: float):
         """(H, q, A, l, u) of the QP in the commands, linearized at ``lam``."""
-        m, N = self.model, self.N
+        N = self.N
         lo, up = self._lo, self._up
         c = np.array(roll.force)
         rows, lo_m, up_m = self._A[2 * N :], lo[2 * N :], up[2 * N :]
-        linearize_kernel(
-            roll.modes,
-            roll.duty_fixed,
-            roll.hold,
-            roll.force,
-            roll.x,
-            refs,
-            c,
-            self._ones,
-            m.transitions,
-            self._force_cols,
-            self._hold_rows,
-            self._P_term,
-            self._q_error,
-            self._q_track,
-            m.dt,
-            float(self.weights.damping),
-            m.static,
-            m.grip_margin,
-            REGULARIZATION,
-            self._G,
-            self._Ge,
-            self._Gt,
-            self._H,
-            self._q,
-            rows,
-            lo_m,
-            up_m,
-            OSQP_INFINITY,
-        )
+        self._linearize(roll, refs, c, self._ones)
         # c = M u + off: the same QP in u
         M, off = self._mean_M, self._mean_m * float(lever)
         H = M.T @ self._H @ M
