@@ -45,6 +45,7 @@ import numpy as np
 import yaml
 
 from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
+from seacd_drake.report.serialize import json_safe
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value, shown
 from seacd_drake.studies.workers import resilient_map
@@ -786,14 +787,14 @@ class ParquetRows:
         self.rows.pop(row["run_id"], None)
         self.rows[row["run_id"]] = row
         with open(self.journal, "a", encoding="utf-8") as f:
-            f.write(json.dumps(_json_safe(row)) + "\n")
+            f.write(json.dumps(json_safe(row)) + "\n")
 
     def finish(self, rows: Sequence[dict]) -> None:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         keys = _columns(rows)
-        table = pa.Table.from_pylist([{k: _json_safe(r.get(k)) for k in keys} for r in rows])
+        table = pa.Table.from_pylist([{k: json_safe(r.get(k)) for k in keys} for r in rows])
         tmp = self.path.with_name(self.path.name + ".tmp")
         pq.write_table(table, tmp)
         os.replace(tmp, self.path)
@@ -803,16 +804,6 @@ class ParquetRows:
 def journal_path(path: Path) -> Path:
     """Where a Parquet sweep journals its rows until it completes."""
     return path.with_name(path.name + ".partial.jsonl")
-
-
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if hasattr(value, "item") and not isinstance(value, str | bytes):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _check_out(path: Path) -> None:
