@@ -111,6 +111,16 @@ def format_duration(seconds: float) -> str:
     return f"{minutes} min" if minutes < 90 else f"{minutes // 60} h {minutes % 60:02d} min"
 
 
+class NullStream:
+    """A stream that drops what is written: a bar that must stay silent."""
+
+    def write(self, text: str) -> None:
+        pass
+
+    def flush(self) -> None:
+        pass
+
+
 class ProgressBar:
     """``bench 7/20 [00:12<00:25]  ideal / mpc`` for ``total`` runs.
 

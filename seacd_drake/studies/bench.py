@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from seacd_drake.report.labels import columns
-from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
+from seacd_drake.report.progress import NullStream, ProgressBar, estimate_s, typical_run_s
 from seacd_drake.studies.workers import resilient_map
 
 #: what a study says beside its results (the CLI prints it on stderr)
@@ -516,7 +516,7 @@ def run_bench(
     bar = ProgressBar(
         len(items),
         "bench",
-        stream=sys.stderr if progress else _Null(),
+        stream=sys.stderr if progress else NullStream(),
         expected_s=estimate_s(guess, workers),
         workers=workers,
     )
@@ -556,11 +556,3 @@ def run_bench(
     files += _write_figures(out / "figures", outcomes, optimum)
     files += _write_diagrams(out / "diagrams", outcomes)
     return BenchReport(outcomes, table, files, time.perf_counter() - start)
-
-
-class _Null:
-    def write(self, text: str) -> None:
-        pass
-
-    def flush(self) -> None:
-        pass

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from seacd_drake.report.progress import ProgressBar, estimate_s, typical_run_s
+from seacd_drake.report.progress import NullStream, ProgressBar, estimate_s, typical_run_s
 from seacd_drake.report.serialize import json_safe
 from seacd_drake.scenarios import ConfigError, field_index, make_scenario, scenario_class
 from seacd_drake.scenarios.config import get_value, shown
@@ -1259,7 +1259,7 @@ def run_sweep(
         bar = ProgressBar(
             len(todo),
             "sweep",
-            stream=sys.stderr if progress else _Null(),
+            stream=sys.stderr if progress else NullStream(),
             expected_s=estimate_s([typical_run_s(t.scenario, t.strategy) for t in todo], workers),
             workers=workers,
         )
@@ -1299,11 +1299,3 @@ def run_sweep(
         )
         store.finish(rows)
     return report
-
-
-class _Null:
-    def write(self, text: str) -> None:
-        pass
-
-    def flush(self) -> None:
-        pass
