@@ -76,6 +76,22 @@ def test_animate_writes_a_page_with_the_runs_frames(tmp_path, capsys):
     assert shown and set(shown) <= set(touching), "the contact marker shows contact"
 
 
+def test_a_window_past_the_run_is_clipped_to_it(tmp_path, capsys):
+    # --t-end past the run's 1.2 s: a note, and the frames of [1.0, 1.2] s
+    argv = ["animate", "--scenario", "ideal", "--strategy", "passive", "--set", "duration=1.2"]
+    argv += ["--fps", "10", "--t-start", "1.0", "--out"]
+    assert main([*argv, str(tmp_path / "past.html"), "--t-end", "50"]) == 0
+    err = capsys.readouterr().err
+    assert "--t-end = 50 s is past the run's end: the window is clipped to 1.2 s" in err
+    assert "(3 frames," in err  # 1.0, 1.1, 1.2 s
+    assert main([*argv, str(tmp_path / "end.html"), "--t-end", "1.2"]) == 0
+    err = capsys.readouterr().err
+    assert "clipped" not in err and "(3 frames," in err
+    run = simulate(make_scenario("ideal", overrides=["duration=1.2"]), "passive")
+    _, frames = animation.record_html(run, tmp_path / "api.html", fps=10, t_start=1.0, t_end=9.0)
+    assert frames == 3  # the Python API clips too
+
+
 def test_meshcat_listens_on_loopback_only(tmp_path, monkeypatch):
     hosts = []
     real = animation.Meshcat

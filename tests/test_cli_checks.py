@@ -111,7 +111,28 @@ CASES: list[tuple[list[str], str]] = [
         "--t-start = 1e+09 is out of range: accepted 0 to 20 s",
     ),
     (["animate", "--out", "a.html", "--t-end", "0"], "--t-end: 0 is out of range"),
-    (["animate", "--out", "a.html", "--t-end", "50"], "--t-end = 50 is out of range"),
+    (["animate", "--out", "a.html", "--max-frames", "0"], "--max-frames: 0 is out of range"),
+    (
+        [
+            "animate",
+            "--out",
+            "a.html",
+            "--set",
+            "duration=200",
+            "--t-start",
+            "0",
+            "--t-end",
+            "1e9",
+            "--fps",
+            "1000",
+        ],
+        "the window [0, 200] s at --fps 1000 is 200,001 frames: accepted up to --max-frames "
+        "100,000",
+    ),
+    (
+        ["animate", "--out", "a.html", "--fps", "10", "--max-frames", "40"],
+        "the window [0.7, 5] s at --fps 10 is 44 frames: accepted up to --max-frames 40",
+    ),
     (
         ["animate", "--out", "a.html", "--t-start", "2", "--t-end", "1.5"],
         "--t-end = 1.5 is out of range: accepted > --t-start",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from seacd_drake.cli.checks import number, output_file, time_window
+from seacd_drake.cli.checks import integer, number, output_file, time_window
 from seacd_drake.cli.common import (
     EXIT_OK,
     EXIT_RUN_FAILED,
@@ -16,6 +16,9 @@ from seacd_drake.cli.common import (
     check_strategy,
     scenario_from_args,
 )
+
+#: default cap on window x fps: a 28 min animation at 60 fps, a page of ~200 MB
+MAX_FRAMES = 100_000
 
 
 def add_animate_parser(sub) -> None:
@@ -44,8 +47,15 @@ def add_animate_parser(sub) -> None:
         "--t-end",
         type=number(gt=0.0, unit="s"),
         default=None,
-        help="end of the window, s, after --t-start and up to the run's "
-        "duration (default move_start + 4, or the run's end)",
+        help="end of the window, s, after --t-start; past the run's duration it "
+        "is clipped to it (default move_start + 4, or the run's end)",
+    )
+    p.add_argument(
+        "--max-frames",
+        type=integer(ge=1, le=10_000_000),
+        default=MAX_FRAMES,
+        help=f"largest number of frames (window x fps) accepted, checked before the run "
+        f"(default {MAX_FRAMES:,}: about 2 kB of page a frame)",
     )
     p.set_defaults(func=_cmd_animate)
 
@@ -55,22 +65,33 @@ def _cmd_animate(args) -> int:
     scenario = scenario_from_args(args)
     check_strategy(args.strategy)
     duration = scenario.simulation.duration
-    time_window(args.t_start, args.t_end, duration)
+    t_end, clipped = time_window(args.t_start, args.t_end, duration)
     default_end = min(duration, scenario.move.move_start + 4.0)  # record_html's default
-    if args.t_start is not None and args.t_end is None and not default_end > args.t_start:
+    if args.t_start is not None and t_end is None and not default_end > args.t_start:
         raise ValueError(
             f"--t-start = {args.t_start:g} is not before the window's default "
             f"end ({default_end:g} s, move_start + 4): give --t-end too"
         )
-    from seacd_drake.report.animation import record_html
+    from seacd_drake.report.animation import frame_count, record_html
     from seacd_drake.simulation.experiment import simulate
 
+    t0 = max(0.0, scenario.move.move_start - 0.3) if args.t_start is None else args.t_start
+    t1 = default_end if t_end is None else t_end
+    frames = frame_count(t0, t1, args.fps)
+    if frames > args.max_frames:
+        raise ValueError(
+            f"the window [{t0:g}, {t1:g}] s at --fps {args.fps:g} is {frames:,} frames: "
+            f"accepted up to --max-frames {args.max_frames:,} (a shorter window, a lower "
+            "--fps or a larger --max-frames)"
+        )
+    if clipped:
+        print(f"seacd: {clipped}", file=sys.stderr)
     print(f"running {scenario.kind} / {args.strategy} ...", file=sys.stderr, flush=True)
     run = simulate(scenario, args.strategy)
     if run.status != "ok":
         print(f"seacd: run failed: {run.error}", file=sys.stderr)
         return EXIT_RUN_FAILED
-    path, frames = record_html(run, args.out, fps=args.fps, t_start=args.t_start, t_end=args.t_end)
+    path, frames = record_html(run, args.out, fps=args.fps, t_start=args.t_start, t_end=t_end)
     print(f"wrote {path} ({frames} frames, {path.stat().st_size / 1e6:.1f} MB)", file=sys.stderr)
     print(path)
     return EXIT_OK

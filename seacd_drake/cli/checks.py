@@ -122,22 +122,30 @@ def integer(*, ge: int | None = None, le: int | None = None) -> Callable[[str], 
     return parse
 
 
-def time_window(t_start: float | None, t_end: float | None, duration: float) -> None:
-    """``--t-start`` and ``--t-end`` inside ``[0, duration]``, start before end."""
+def time_window(
+    t_start: float | None, t_end: float | None, duration: float
+) -> tuple[float | None, str | None]:
+    """``--t-start`` inside the run, ``--t-end`` clipped to it, start before end.
+
+    Returns the end to use (``t_end``, or the run's duration when ``t_end``
+    is past it) and the one-line note that says it was clipped (else None).
+    """
     if t_start is not None and not t_start < duration:
         raise ValueError(
             f"--t-start = {t_start:g} is out of range: accepted 0 to "
             f"{duration:g} s (the run's duration), before --t-end"
         )
-    if t_end is not None and not t_end <= duration:
-        raise ValueError(
-            f"--t-end = {t_end:g} is out of range: accepted up to "
-            f"{duration:g} s (the run's duration)"
+    note = None
+    if t_end is not None and t_end > duration:
+        note = (
+            f"--t-end = {t_end:g} s is past the run's end: the window is clipped to {duration:g} s"
         )
+        t_end = duration
     if t_start is not None and t_end is not None and not t_end > t_start:
         raise ValueError(
             f"--t-end = {t_end:g} is out of range: accepted > --t-start ({t_start:g} s)"
         )
+    return t_end, note
 
 
 def _fail(option: str, path: Path, why: str) -> PathError:

@@ -50,10 +50,15 @@ def _polar(angle: float, radius: float, z: float = 0.0) -> list[float]:
     return [radius * math.cos(angle), radius * math.sin(angle), z]
 
 
+def frame_count(t_start: float, t_end: float, fps: float) -> int:
+    """Frames of the window ``[t_start, t_end]`` at ``fps``: both ends included."""
+    return int(math.floor((t_end - t_start) * fps + 1e-9)) + 1
+
+
 def _frames(run, fps: float, t_start: float, t_end: float) -> dict[str, np.ndarray]:
     """Signals at ``t_start + i/fps`` up to ``t_end`` (Hermite between steps)."""
     dense = DenseTrace(run.trace)
-    n = int(math.floor((t_end - t_start) * fps + 1e-9)) + 1
+    n = frame_count(t_start, t_end, fps)
     t = np.minimum(t_start + np.arange(n) / fps, dense.t_end)
     frames = {"t": t, "thm": dense.value("thm", t), "thl": dense.value("thl", t)}
     if "in_contact" in run.trace.columns:
@@ -225,11 +230,12 @@ def record_html(
     port: int | None = None,
 ) -> AnimationFile:
     """Write the run's animation as a self-contained HTML page; returns the
-    path and the number of frames."""
+    path and the number of frames. A ``t_end`` past the run is clipped to it."""
     scenario = run.scenario
     move_start = scenario.move.move_start
     t0 = max(0.0, move_start - 0.3) if t_start is None else t_start
-    t1 = min(run.trace.time[-1], move_start + 4.0) if t_end is None else t_end
+    run_end = float(run.trace.time[-1])
+    t1 = min(run_end, move_start + 4.0) if t_end is None else min(run_end, t_end)
     if not t1 > t0:
         raise ValueError(f"animation window [{t0:g}, {t1:g}] s is empty")
     frames = _frames(run, fps, t0, t1)
