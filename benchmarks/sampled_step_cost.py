@@ -71,9 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="runs per strategy (default 5)")
     parser.add_argument("--profile", action="store_true", help="also profile one clipped-lqr run")
-    parser.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE"
-    )
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats = {args.repeats} is out of range: accepted >= 1")
@@ -87,7 +85,9 @@ def main(argv: list[str] | None = None) -> int:
         f"20 s ideal, {args.repeats} alternated runs each "
         f"(load {load:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
     )
-    print("| strategy | integrator | sim_wall_s median | min-max | steps | evaluations | µs / step |")
+    print(
+        "| strategy | integrator | sim_wall_s median | min-max | steps | evaluations | µs / step |"
+    )
     print("|---|---|---|---|---|---|---|")
     medians = {}
     for strategy, row in rows.items():
