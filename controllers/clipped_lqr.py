@@ -37,22 +37,43 @@ from seacd_drake.systems.dampers import DamperLaw
 from seacd_drake.systems.signals import ArmMotorError
 
 
+class SemiActiveClip:
+    """:func:`semi_active_command` for one law, its four end-point figures
+    read once: the clipped LQR calls it every period (every integration
+    step), so it works on Python floats, with no numpy scalar and no call
+    into the law."""
+
+    def __init__(self, law: DamperLaw) -> None:
+        low, high = (float(c) for c in law.command_range)
+        self.low, self.span = low, high - low
+        #: (yield torque, viscous coefficient) at the lowest / highest command
+        self.y_low, self.v_low = float(law.yield_torque(low)), float(law.viscous_coefficient(low))
+        self.y_high = float(law.yield_torque(high))
+        self.v_high = float(law.viscous_coefficient(high))
+
+    def __call__(self, desired: float, edot: float) -> float:
+        """The command whose damper torque is nearest ``desired`` at ``edot``."""
+        if edot == 0.0:
+            return self.low  # nothing to dissipate; stay compliant
+        speed = abs(edot)
+        t_low = self.y_low + self.v_low * speed
+        t_high = self.y_high + self.v_high * speed
+        if t_high == t_low:
+            return self.low
+        # magnitude wanted against edot (desired * sign(edot); NaN stays NaN)
+        wanted = desired if edot > 0.0 else (-desired if edot < 0.0 else edot)
+        level = min(max((wanted - t_low) / (t_high - t_low), 0.0), 1.0)
+        return self.low + level * self.span
+
+
 def semi_active_command(law: DamperLaw, desired: float, edot: float) -> float:
     """The command whose damper torque is nearest ``desired`` at ``edot``.
 
     Torques are signed like ``tau_d`` (positive opposes positive ``edot``).
+    Every damper law here is affine in its command, so the torques at the
+    two ends of the range bound the feasible set at this ``edot``.
     """
-    low, high = law.command_range
-    if edot == 0.0:
-        return low  # nothing to dissipate; stay compliant
-    t_low, t_high = (
-        law.yield_torque(c) + law.viscous_coefficient(c) * abs(edot) for c in (low, high)
-    )
-    wanted = desired * np.sign(edot)  # magnitude wanted against edot
-    if t_high == t_low:
-        return low
-    level = float(np.clip((wanted - t_low) / (t_high - t_low), 0.0, 1.0))
-    return low + level * (high - low)
+    return SemiActiveClip(law)(float(desired), float(edot))
 
 
 class LqrDesign(NamedTuple):
@@ -93,6 +114,10 @@ class ClippedLqrDamperController(LeafSystem):
     def __init__(self, law: DamperLaw, K: np.ndarray, period: float) -> None:
         super().__init__()
         self._law, self._K = law, np.asarray(K, dtype=float).reshape(1, 2)
+        # the tick's law: u* = -K z as numpy's dot (its rounding, which may
+        # fuse the multiply-add, is the law's), then the clip on floats
+        self._k_row = self._K[0].copy()
+        self._clip = SemiActiveClip(law)
         self._error_port = self.DeclareVectorInputPort(
             "arm_motor_error", BasicVector(ArmMotorError.size)
         )
@@ -114,8 +139,8 @@ class ClippedLqrDamperController(LeafSystem):
 
     def _on_tick(self, context: Context, state: State) -> None:
         z = self._error_port.Eval(context)
-        desired = float(-(self._K @ z)[0])
-        command = semi_active_command(self._law, desired, float(z[1]))
+        desired = -float(self._k_row @ z)
+        command = self._clip(desired, z.item(1))
         state.get_mutable_discrete_state(self._command_index).SetAtIndex(0, command)
 
 

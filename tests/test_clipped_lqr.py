@@ -85,3 +85,19 @@ def test_run_keeps_the_command_in_range_and_changes_only_on_ticks(capsys):
     changed = np.flatnonzero(np.diff(command) != 0) + 1
     ticks = t[changed] / 2e-3
     np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        ViscousDamper(2.0, 50.0),
+        MrDamper(R1=0.02, R2=0.08, h=2e-4, n=2, eta=0.28, yield_stress_max=60e3),
+    ],
+)
+def test_clip_at_rest_is_compliant_and_a_nan_stays_nan(law):
+    low = law.command_range[0]
+    assert semi_active_command(law, 80.0, 0.0) == low
+    assert semi_active_command(law, -80.0, -0.0) == low
+    # a NaN reaches the plant as a NaN, which stops the run with a clear error
+    assert np.isnan(semi_active_command(law, float("nan"), 0.4))
+    assert np.isnan(semi_active_command(law, 5.0, float("nan")))
