@@ -114,6 +114,7 @@ class ClippedLqrDamperController(LeafSystem):
     def __init__(self, law: DamperLaw, K: np.ndarray, period: float) -> None:
         super().__init__()
         self._law, self._K = law, np.asarray(K, dtype=float).reshape(1, 2)
+        self._period = float(period)
         # the tick's law: u* = -K z as numpy's dot (its rounding, which may
         # fuse the multiply-add, is the law's), then the clip on floats
         self._k_row = self._K[0].copy()
@@ -130,6 +131,12 @@ class ClippedLqrDamperController(LeafSystem):
     @property
     def gain(self) -> np.ndarray:
         return self._K.copy()
+
+    @property
+    def update_period(self) -> float:
+        """The command's update period, s: every one ends an integration
+        step (``integrator: auto`` chooses its method by it)."""
+        return self._period
 
     def get_arm_motor_error_input_port(self):
         return self._error_port

@@ -101,3 +101,61 @@ def test_clip_at_rest_is_compliant_and_a_nan_stays_nan(law):
     # a NaN reaches the plant as a NaN, which stops the run with a clear error
     assert np.isnan(semi_active_command(law, float("nan"), 0.4))
     assert np.isnan(semi_active_command(law, 5.0, float("nan")))
+
+
+def test_auto_takes_rk3_for_a_fast_sampled_strategy_only():
+    from seacd_drake.diagrams import build
+    from seacd_drake.simulation.stiffness import (
+        EXPLICIT,
+        IMPLICIT,
+        SAMPLED,
+        SAMPLED_PERIOD,
+        resolve_integrator,
+    )
+
+    plant = build(make_scenario("ideal"), "passive").plant
+    assert resolve_integrator("auto", plant, 2e-3) == SAMPLED
+    assert resolve_integrator("auto", plant, SAMPLED_PERIOD) == SAMPLED
+    assert resolve_integrator("auto", plant, 1.01 * SAMPLED_PERIOD) == EXPLICIT
+    assert resolve_integrator("auto", plant, None) == EXPLICIT
+    stiff = build(make_scenario("ideal", overrides=["b_high=1e6"]), "passive").plant
+    assert resolve_integrator("auto", stiff, 2e-3) == IMPLICIT
+    assert resolve_integrator("runge_kutta5", plant, 2e-3) == "runge_kutta5"
+
+
+def test_sampled_run_on_rk3_matches_a_tight_reference():
+    """The default (auto: RK3, every 2 ms tick ends a step) against RK5 at
+    accuracy 1e-11 over the move, its ringing and settling (3 s). Measured:
+    e within 2.6e-8 rad on the tick grid, the crossing 1.1e-8 s off, the
+    metrics within 8e-8 relative. The bounds are the run's accuracy target
+    (1e-6), which a second-order method at these steps misses (RK2, fixed
+    2 ms: e off by 2.5e-5 rad, the crossing by 1.6e-5 s, ISE by 3e-5)."""
+    from seacd_drake.simulation.experiment import simulate
+    from seacd_drake.systems.recording import STEP_END
+
+    short = ["duration=3.0"]
+    run = simulate(make_scenario("ideal", overrides=short), "clipped-lqr")
+    ref = simulate(
+        make_scenario("ideal", overrides=[*short, "integrator=runge_kutta5", "accuracy=1e-11"]),
+        "clipped-lqr",
+    )
+    assert run.stats["integrator"] == "runge_kutta3" and run.status == ref.status == "ok"
+    assert run.stats["derivative_evaluations"] < 3.1 * run.stats["integrator_steps"]
+    ticks = np.arange(0.0, 3.0, 2e-3)
+
+    def at_ticks(r, column):
+        ends = r.trace.kind == STEP_END
+        return np.interp(ticks, r.trace.time[ends], r.trace[column][ends])
+
+    assert np.max(np.abs(at_ticks(run, "e") - at_ticks(ref, "e"))) < 1e-6
+    np.testing.assert_allclose(run.trace.crossing_times, ref.trace.crossing_times, atol=1e-6)
+    assert run.trace.crossing_times.size == ref.trace.crossing_times.size > 0
+    for key in (
+        "ise_deg2s",
+        "damper_energy_j",
+        "settling_time_s",
+        "ringing_time_s",
+        "max_overshoot_deg",
+    ):
+        assert ref.metrics[key] is not None, key
+        assert run.metrics[key] == pytest.approx(ref.metrics[key], rel=1e-6), key

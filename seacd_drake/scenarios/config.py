@@ -186,7 +186,8 @@ class SimulationConfig:
     integrator: str = param(
         "auto",
         "",
-        "Drake integration scheme (auto: by the plant's stiffness)",
+        "Drake integration scheme (auto: by the plant's stiffness and the strategy's "
+        "update period)",
         choices=INTEGRATORS,
     )
     accuracy: float = param(

@@ -65,12 +65,21 @@ class RunResult:
         return out
 
 
+def integrator_of(built: BuiltDiagram, scenario: Scenario) -> str:
+    """The integration scheme of a run: the scenario's, with ``auto``
+    resolved from the plant's stiffness and the strategy's
+    ``update_period`` (s; a sampled strategy's, see
+    :func:`~seacd_drake.simulation.stiffness.resolve_integrator`)."""
+    period = getattr(built.strategy, "update_period", None)
+    return resolve_integrator(scenario.simulation.integrator, built.plant, period)
+
+
 def make_simulator(
     built: BuiltDiagram, scenario: Scenario, monitors: Sequence[Monitor] = ()
 ) -> Simulator:
     """A simulator with the scenario's integrator; accuracy set on both the
     integrator (error control) and the root context (witness isolation).
-    ``integrator: auto`` is resolved from the plant's stiffness. Its monitor
+    ``integrator: auto`` is resolved by :func:`integrator_of`. Its monitor
     runs a :class:`~seacd_drake.simulation.isolation.WitnessStepLimiter` (cheap witness
     isolation), then ``monitors``.
 
@@ -83,7 +92,7 @@ def make_simulator(
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
-            integration_scheme=resolve_integrator(sim_cfg.integrator, built.plant),
+            integration_scheme=integrator_of(built, scenario),
             max_step_size=sim_cfg.max_step,
             accuracy=sim_cfg.accuracy,
             use_error_control=sim_cfg.error_control,
@@ -142,7 +151,7 @@ def simulate(scenario: Scenario, strategy: str) -> RunResult:
     trace = built.trace()
     integrator = simulator.get_integrator()
     stats = {
-        "integrator": resolve_integrator(scenario.simulation.integrator, built.plant),
+        "integrator": integrator_of(built, scenario),
         "sim_wall_s": wall,
         "simulated_s": float(simulator.get_context().get_time()),
         "integrator_steps": int(integrator.get_num_steps_taken()),

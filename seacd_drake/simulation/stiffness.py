@@ -12,6 +12,10 @@ of a damper is piecewise constant between mode events and adds no
 stiffness. ``STIFF_RATE`` is the measured crossover of the two methods on
 the ideal scenario (``benchmarks/stiff_integrator.py``): below it the
 explicit method is faster, above it the implicit one.
+
+A sampled strategy (a command updated every period, e.g. the clipped LQR)
+ends a step at every update, so its steps are short whatever the method:
+there a third-order method is enough (``SAMPLED_PERIOD``).
 """
 
 from __future__ import annotations
@@ -21,6 +25,13 @@ import numpy as np
 #: fastest decay rate (1/s) above which ``auto`` chooses the implicit method
 STIFF_RATE = 5.0e3
 EXPLICIT, IMPLICIT = "runge_kutta5", "radau3"
+#: a strategy that updates its command at least this often (s) ends a step
+#: at every update; at such steps ``auto`` takes the third-order method: its
+#: three evaluations a step beat RK5's seven at the same accuracy target
+#: (``benchmarks/sampled_step_cost.py``; ideal clipped-lqr, wall RK3 / RK5:
+#: 0.67 at a 2 ms period, 0.76 at 10 ms, 1.18 at 50 ms)
+SAMPLED_PERIOD = 0.01
+SAMPLED = "runge_kutta3"
 
 
 def linear_part(plant, viscous: float) -> np.ndarray:
@@ -53,8 +64,15 @@ def fastest_rate(plant) -> float:
     return max(rates)
 
 
-def resolve_integrator(name: str, plant) -> str:
-    """``name`` itself, or for ``auto`` the method suited to the plant."""
+def resolve_integrator(name: str, plant, update_period: float | None = None) -> str:
+    """``name`` itself, or for ``auto`` the method suited to the plant and
+    to the strategy's ``update_period`` (s; None for a strategy that
+    updates at events only): implicit if stiff, else RK3 if the period is
+    at most ``SAMPLED_PERIOD``, else RK5."""
     if name != "auto":
         return name
-    return IMPLICIT if fastest_rate(plant) > STIFF_RATE else EXPLICIT
+    if fastest_rate(plant) > STIFF_RATE:
+        return IMPLICIT
+    if update_period is not None and 0.0 < update_period <= SAMPLED_PERIOD:
+        return SAMPLED
+    return EXPLICIT
