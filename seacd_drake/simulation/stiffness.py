@@ -28,8 +28,9 @@ EXPLICIT, IMPLICIT = "runge_kutta5", "radau3"
 #: a strategy that updates its command at least this often (s) ends a step
 #: at every update; at such steps ``auto`` takes the third-order method: its
 #: three evaluations a step beat RK5's seven at the same accuracy target
-#: (``benchmarks/sampled_step_cost.py``; ideal clipped-lqr, wall RK3 / RK5:
-#: 0.67 at a 2 ms period, 0.76 at 10 ms, 1.18 at 50 ms)
+#: (ideal clipped-lqr, wall RK3 / RK5: 0.67 at a 2 ms period, 0.76 at 10 ms,
+#: 1.18 at 50 ms; ``benchmarks/sampled_step_cost.py --set lqr_period=P
+#: --set integrator=runge_kutta3``, then ``runge_kutta5``)
 SAMPLED_PERIOD = 0.01
 SAMPLED = "runge_kutta3"
 
