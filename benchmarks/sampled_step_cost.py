@@ -14,7 +14,8 @@ recorder does anything: the plant alone with its command from a C++
 then the same simulator with an all-C++ ``LinearSystem`` of the plant's
 size in its place, each on RK5 and RK3 and alternated with the runs above.
 With ``--profile``, a cProfile of one more clipped-lqr run (the top
-functions by own time), to see what a step costs.
+functions by own time), to see what a step costs. ``--set`` applies to
+every run, bang-bang's included (``--set integrator=...`` changes both).
 
     python benchmarks/sampled_step_cost.py [--repeats 5] [--floor] [--profile] [--set KEY=VALUE ...]
 """
