@@ -170,6 +170,12 @@ class MpcDamperController(LeafSystem):
     def qp(self) -> DamperTorqueQp:
         return self._qp
 
+    @property
+    def update_period(self) -> float:
+        """The command's update period, s: every one ends an integration
+        step (``integrator: auto`` chooses its method by it)."""
+        return self._dt
+
     # ---- statistics ----
     def _reset_statistics(self) -> None:
         self._stats = SolveStatistics()
