@@ -28,7 +28,7 @@ from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_sp
 from seacd_drake.scenarios.base import Scenario
 from seacd_drake.systems.faults import insert_command_faults
 from seacd_drake.systems.motion import PrescribedMotorMotion
-from seacd_drake.systems.plant import SeaPlant
+from seacd_drake.systems.plant import make_plant
 from seacd_drake.systems.recording import TraceRecorder
 from seacd_drake.systems.signals import MotorMotion
 
@@ -94,7 +94,7 @@ def build_prescribed(
     damper = scenario.damper_law()
     plant = builder.AddNamedSystem(
         "sea_plant",
-        SeaPlant(
+        make_plant(
             damper,
             scenario.Jl,
             scenario.k,

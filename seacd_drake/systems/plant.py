@@ -44,19 +44,29 @@ so the energy balance closes to integrator accuracy. Leave it off to
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 from typing import Any
 
+import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.symbolic import Expression, if_then_else
+from pydrake.symbolic import (
+    DecomposeAffineExpressions,
+    Expression,
+    MakeVectorVariable,
+    if_then_else,
+)
 from pydrake.systems.framework import (
     BasicVector_,
+    Diagram,
+    DiagramBuilder,
     EventStatus,
     LeafSystem_,
     UnrestrictedUpdateEvent_,
     WitnessFunctionDirection,
 )
+from pydrake.systems.primitives import MatrixGain, Multiplexer, Saturation, SymbolicVectorSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from seacd_drake.systems.dampers import DamperLaw
@@ -331,10 +341,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             """The raw damper command; every law clips it to its range."""
             command = self._damper_command_port.Eval(context).item(0)
             if isinstance(command, float) and command != command:  # NaN
-                raise DamperCommandError(
-                    f"damper_command is NaN at t = {context.get_time():.6f} s: "
-                    "the strategy produced no number"
-                )
+                raise DamperCommandError(_nan_command_message(context.get_time()))
             return command
 
         def _motor(self, context, x=None):
@@ -357,7 +364,7 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             # numpy scalars is ~10x slower, and this runs per derivative.
             # Each port read is a pybind call of ~2 us: read each once.
             x = context.get_continuous_state_vector().CopyToVector().tolist()
-            e, wl = x[0], x[1]
+            e = x[0]
             if self.prescribed:
                 _, wm, am = self._motor_motion_port.Eval(context).tolist()
                 tau_m = None
@@ -401,16 +408,23 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 # holding torque's direction now; the per-step check makes the
                 # mode agree at the next step.
                 direction = _sign(hold)
-            edot = wl - wm
+            edot, tau_d, dwl, dwm = self._slip(x, wm, tau_m, tau_ext, command, direction)
+            return x, wm, tau_m, tau_ext, edot, tau_d, dwl, dwm
+
+        def _slip(self, x, wm, tau_m, tau_ext, command, direction):
+            """``(edot, tau_d, dwl, dwm)`` while slipping (or for a law that
+            cannot stick) from values; ``dwm`` is None when prescribed."""
+            edot = x[1] - wm
             if self.num_damper_states:
                 tau_d = self.damper.hysteretic_torque(edot, command, x[self._damper_state_offset :])
             else:
                 tau_d = self.damper.slip_torque(edot, command, direction)
+            spring = self.k * x[0]
             dwl = (tau_ext - spring - tau_d) / self.Jl
             dwm = None
             if not self.prescribed:
                 dwm = (tau_m - self.bm * wm + spring + tau_d) / self.Jm
-            return x, wm, tau_m, tau_ext, edot, tau_d, dwl, dwm
+            return edot, tau_d, dwl, dwm
 
         def _evaluate_symbolic_mode(self, context, flag):
             """:meth:`_evaluate` with a symbolic mode: ``if_then_else`` per result."""
@@ -493,11 +507,13 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
         def _calc_stored_energy(self, context, output) -> None:
             x = self._x(context)
             _, wm, _, _ = self._motor(context)
+            output.SetFromVector(self._stored(x, wm))
+
+        def _stored(self, x, wm) -> list:
+            """(arm kinetic, motor kinetic, spring) energy, J."""
             wl = x[1]
             motor_kinetic = 0.0 * wm if self.prescribed else 0.5 * self.Jm * wm * wm
-            output.SetFromVector(
-                [0.5 * self.Jl * wl * wl, motor_kinetic, 0.5 * self.k * x[0] * x[0]]
-            )
+            return [0.5 * self.Jl * wl * wl, motor_kinetic, 0.5 * self.k * x[0] * x[0]]
 
         def _calc_energy(self, context, output) -> None:
             """The energy counters in J."""
@@ -668,4 +684,352 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
 
 
 SeaPlant = SeaPlant_[None]
+
+
+def _nan_command_message(t: float) -> str:
+    return f"damper_command is NaN at t = {t:.6f} s: the strategy produced no number"
+
+
+@TemplateSystem.define("DamperCommandCheck_", scope=sys.modules[__name__])
+def DamperCommandCheck_(T):  # noqa: N802 (Drake template naming)
+    class Impl(LeafSystem_[T]):
+        """Passes the damper command on; a NaN raises :class:`DamperCommandError`.
+
+        In front of :class:`CompiledSeaPlant`, whose C++ equations would carry
+        a NaN into the state without a word. The output depends on the input
+        alone, so Drake recomputes it when the command changes (a strategy's
+        discrete state), not at every derivative evaluation.
+        """
+
+        def _construct(self, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter=converter)
+            self._input = self.DeclareVectorInputPort("damper_command", BasicVector_[T](1))
+            self.DeclareVectorOutputPort(
+                "damper_command",
+                BasicVector_[T](1),
+                self._calc_command,
+                prerequisites_of_calc={self.input_port_ticket(self._input.get_index())},
+            )
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, converter=converter)
+
+        def _calc_command(self, context, output) -> None:
+            command = self._input.Eval(context)
+            value = command.item(0)
+            if type(value) is float and value != value:
+                raise DamperCommandError(_nan_command_message(context.get_time()))
+            output.SetFromVector(command)
+
+    return Impl
+
+
+DamperCommandCheck = DamperCommandCheck_[None]
+
+
+@TemplateSystem.define("SeaPlantOutputs_", scope=sys.modules[__name__])
+def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
+    class Impl(LeafSystem_[T]):
+        """Damper torque, power and stored energy of ``SeaPlant_[T](*plant_args)``
+        (a law that cannot stick) from its state and inputs, given as inputs:
+        the outputs of :class:`CompiledSeaPlant` that are not affine. The
+        Python plant's own functions, evaluated only where something reads
+        them (a recorder, once a step), never inside a derivative."""
+
+        def _construct(self, plant_args: tuple, names: tuple, converter=None) -> None:
+            LeafSystem_[T].__init__(self, converter=converter)
+            self._args, self._names = plant_args, names
+            model = SeaPlant_[T](*plant_args)
+            self._model = model
+            self._state = self.DeclareVectorInputPort(
+                "state", BasicVector_[T](model.num_continuous_states())
+            )
+            self._inputs = [
+                self.DeclareVectorInputPort(p.get_name(), BasicVector_[T](p.size()))
+                for p in (model.get_input_port(i) for i in range(model.num_input_ports()))
+            ]
+            calcs = {
+                "damper_torque": self._calc_damper_torque,
+                "power": self._calc_power,
+                "stored_energy": self._calc_stored_energy,
+            }
+            for name in names:
+                size = model.GetOutputPort(name).size()
+                self.DeclareVectorOutputPort(name, BasicVector_[T](size), calcs[name])
+
+        def _construct_copy(self, other, converter=None) -> None:
+            Impl._construct(self, other._args, other._names, converter=converter)
+
+        def _read(self, context):
+            """(x, wm, tau_m, tau_ext, edot, tau_d) in slip."""
+            x = self._state.Eval(context).tolist()
+            command_port, external_port, motor_port = self._inputs
+            command = command_port.Eval(context).item(0)
+            tau_ext = external_port.Eval(context).item(0)
+            if self._model.prescribed:
+                wm, tau_m = motor_port.Eval(context).item(1), None
+            else:
+                wm, tau_m = x[3], motor_port.Eval(context).item(0)
+            edot, tau_d, _, _ = self._model._slip(x, wm, tau_m, tau_ext, command, 0.0)
+            return x, wm, tau_m, tau_ext, edot, tau_d
+
+        def _calc_damper_torque(self, context, output) -> None:
+            output.SetAtIndex(0, self._read(context)[5])
+
+        def _calc_power(self, context, output) -> None:
+            output.SetFromVector(self._model._power_flows(*self._read(context)))
+
+        def _calc_stored_energy(self, context, output) -> None:
+            x = self._state.Eval(context).tolist()
+            wm = self._inputs[2].Eval(context).item(1) if self._model.prescribed else x[3]
+            output.SetFromVector(self._model._stored(x, wm))
+
+    return Impl
+
+
 _restore_template_scope()
+
+
+def _with_realized_command(damper: DamperLaw) -> DamperLaw:
+    """A copy of ``damper`` whose ``clip_command`` passes the command through.
+
+    :class:`CompiledSeaPlant` clips the command upstream (a C++
+    ``Saturation`` to the law's range): the equations it derives then have
+    no min/max, whose symbolic derivative is NaN where the command sits on a
+    limit (as a passive or bang-bang command always does), which
+    AutoDiffXd (``Linearize``) would meet.
+    """
+    cls = type(damper)
+    realized = type(f"Realized{cls.__name__}", (cls,), {"clip_command": _identity_command})
+    proxy = copy.copy(damper)
+    object.__setattr__(proxy, "__class__", realized)  # frozen dataclasses too
+    return proxy
+
+
+def _identity_command(self, command):
+    return command
+
+
+def _variable_ids(values) -> set[int]:
+    """The ids of every symbolic variable in ``values`` (Expressions)."""
+    found: set[int] = set()
+    for value in values:
+        found.update(v.get_id() for v in value.GetVariables())
+    return found
+
+
+class CompiledSeaPlant(Diagram):
+    """:class:`SeaPlant`'s equations carried by Drake's C++ systems.
+
+    For a damper law that cannot stick the plant has no mode and no
+    witnesses: a smooth ODE in its state and inputs. Its derivative is
+    derived once, symbolically, from ``SeaPlant_[Expression]`` (the same
+    code: no second copy of the physics) and evaluated in C++ by a
+    ``SymbolicVectorSystem``: ~2 us a derivative instead of the Python
+    plant's ~10 us, whose floor is six Python/C++ crossings (the call, the
+    state, three inputs, the result). The outputs that are affine in the
+    state and the inputs (state, joint state, arm-motor error, energy) are
+    ``MatrixGain``s of what they read (so Drake's feedthrough is exact);
+    the others are the Python plant's own output functions
+    (:class:`SeaPlantOutputs_`), read once a step at most. Ports, port
+    names, accessors and attributes are :class:`SeaPlant`'s; it converts to
+    AutoDiffXd and Expression like any diagram of C++ and templated systems.
+    """
+
+    def __init__(
+        self,
+        damper: DamperLaw,
+        Jl: float,
+        k: float,
+        Jm: float | None = None,
+        bm: float = 0.0,
+        energy_accounting: bool = False,
+        energy_unit: float = 1.0,
+    ) -> None:
+        super().__init__()
+        if damper.can_stick:
+            raise ValueError(f"{type(damper).__name__} can stick: it needs SeaPlant's modes")
+        args = (damper, Jl, k, Jm, bm, energy_accounting, energy_unit)
+        model = SeaPlant_[Expression](_with_realized_command(damper), *args[1:])
+        self.damper = damper
+        self.Jl, self.k, self.Jm, self.bm = model.Jl, model.k, model.Jm, model.bm
+        self.prescribed = model.prescribed
+        self.energy_accounting = energy_accounting
+        self.energy_unit = model.energy_unit
+        self.num_physical_states = model.num_physical_states
+        self.num_damper_states = model.num_damper_states
+
+        context = model.CreateDefaultContext()
+        x = MakeVectorVariable(model.num_continuous_states(), "x")
+        context.SetContinuousState([Expression(v) for v in x])
+        inputs = []  # (name, variables), in the plant's order
+        for i in range(model.num_input_ports()):
+            port = model.get_input_port(i)
+            u = MakeVectorVariable(port.size(), port.get_name())
+            port.FixValue(context, [Expression(v) for v in u])
+            inputs.append((port.get_name(), u))
+        dynamics = model.EvalTimeDerivatives(context).CopyToVector()
+        if not all(f.is_polynomial() for f in dynamics):
+            # abs, min, max, pow of a state: a symbolic Jacobian NaN at a kink
+            raise ValueError(f"{type(damper).__name__}'s equations are not polynomial")
+
+        builder = DiagramBuilder()
+        sources = {}  # input name -> the output port that carries it inside
+        for name, u in inputs:
+            if name == "damper_command":
+                gate = builder.AddNamedSystem("damper_command_check", DamperCommandCheck())
+                low, high = damper.command_range
+                clip = builder.AddNamedSystem("realized_command", Saturation([low], [high]))
+                builder.Connect(gate.get_output_port(0), clip.get_input_port())
+                sources[name] = clip.get_output_port()
+            else:
+                gate = builder.AddNamedSystem(f"{name}_input", Multiplexer([u.size]))
+                sources[name] = gate.get_output_port(0)
+            builder.ExportInput(gate.get_input_port(0), name)
+
+        def reads_of(values) -> list:
+            used = _variable_ids(values)
+            return [(n, u) for n, u in inputs if any(v.get_id() in used for v in u)]
+
+        def mux_into(target, parts: list, name: str) -> None:
+            """Connect the concatenation of ``parts`` (ports) to ``target``."""
+            mux = builder.AddNamedSystem(name, Multiplexer([p.size() for p in parts]))
+            for i, part in enumerate(parts):
+                builder.Connect(part, mux.get_input_port(i))
+            builder.Connect(mux.get_output_port(), target)
+
+        reads = reads_of(dynamics)
+        core = builder.AddNamedSystem(
+            "dynamics",
+            SymbolicVectorSystem(
+                state=x,
+                input=np.concatenate([u for _, u in reads]) if reads else [],
+                dynamics=dynamics,
+                output=x,
+            ),
+        )
+        if reads:
+            mux_into(core.get_input_port(), [sources[n] for n, _ in reads], "dynamics_inputs")
+        state = core.get_output_port()
+        # Each output: the state itself, a gain of what it reads, or the
+        # Python plant's own function; exported in the plant's order.
+        plan = []
+        for i in range(model.num_output_ports()):
+            name = model.get_output_port(i).get_name()
+            if name == "state":
+                plan.append((name, None))
+                continue
+            values = model.get_output_port(i).Eval(context)
+            reads = reads_of(values)
+            try:
+                gain, offset = DecomposeAffineExpressions(
+                    values, np.concatenate([x] + [u for _, u in reads])
+                )
+                affine = not np.any(offset != 0.0)
+            except RuntimeError:  # a product, a min or max: not affine
+                affine = False
+            plan.append((name, (gain, reads) if affine else ()))
+        nonlinear = tuple(name for name, how in plan if how == ())
+        if nonlinear:
+            rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, nonlinear))
+            builder.Connect(state, rest.GetInputPort("state"))
+            for name, _ in inputs:
+                builder.Connect(sources[name], rest.GetInputPort(name))
+        for name, how in plan:
+            if how is None:
+                builder.ExportOutput(state, name)
+            elif how == ():
+                builder.ExportOutput(rest.GetOutputPort(name), name)
+            else:
+                gain, reads = how
+                system = builder.AddNamedSystem(name, MatrixGain(gain))
+                mux_into(
+                    system.get_input_port(),
+                    [state] + [sources[n] for n, _ in reads],
+                    f"{name}_inputs",
+                )
+                builder.ExportOutput(system.get_output_port(), name)
+        builder.BuildInto(self)
+
+    # ---- SeaPlant's port accessors ----
+    def get_damper_command_input_port(self):
+        return self.GetInputPort("damper_command")
+
+    def get_external_torque_input_port(self):
+        return self.GetInputPort("external_torque")
+
+    def get_motor_motion_input_port(self):
+        if not self.prescribed:
+            raise RuntimeError("the two-inertia plant has no motor_motion input")
+        return self.GetInputPort("motor_motion")
+
+    def get_motor_torque_input_port(self):
+        if self.prescribed:
+            raise RuntimeError("the prescribed-motion plant has no motor_torque input")
+        return self.GetInputPort("motor_torque")
+
+    def get_state_output_port(self):
+        return self.GetOutputPort("state")
+
+    def get_joint_state_output_port(self):
+        return self.GetOutputPort("joint_state")
+
+    def get_arm_motor_error_output_port(self):
+        return self.GetOutputPort("arm_motor_error")
+
+    def get_damper_torque_output_port(self):
+        return self.GetOutputPort("damper_torque")
+
+    def get_power_output_port(self):
+        return self.GetOutputPort("power")
+
+    def get_stored_energy_output_port(self):
+        return self.GetOutputPort("stored_energy")
+
+    def get_energy_output_port(self):
+        return self.GetOutputPort("energy") if self.energy_accounting else None
+
+    def get_damper_mode_output_port(self):
+        return None
+
+    # ---- SeaPlant's context helpers ----
+    def set_initial_state(self, context, e=0.0, wl=0.0, thm=0.0, wm=0.0) -> None:
+        """Physical initial state (zero energy counters)."""
+        x = [e, wl] if self.prescribed else [e, wl, thm, wm]
+        if self.energy_accounting:
+            x = x + [0.0] * PowerFlows.size
+        if self.num_damper_states:
+            x = x + list(self.damper.initial_state())
+        context.SetContinuousState(x)
+
+    def set_slip_mode(self, context, direction: float = 1.0) -> None:
+        """Nothing: a law that cannot stick has no mode."""
+
+    def is_stuck(self, context) -> bool:
+        return False
+
+
+#: :func:`make_plant` compiles the plant of a law that cannot stick (True),
+#: or builds the Python :class:`SeaPlant` for every law (False: the reference
+#: that tests and ``benchmarks/ideal_vs_scipy.py`` compare the compiled one with)
+COMPILE_SMOOTH_PLANTS = True
+
+
+def make_plant(
+    damper: DamperLaw,
+    Jl: float,
+    k: float,
+    Jm: float | None = None,
+    bm: float = 0.0,
+    energy_accounting: bool = False,
+    energy_unit: float = 1.0,
+):
+    """The plant to simulate: a :class:`CompiledSeaPlant` for a law that cannot
+    stick and whose math is symbolic (every built-in one), else a :class:`SeaPlant`."""
+    args = (damper, Jl, k, Jm, bm, energy_accounting, energy_unit)
+    if COMPILE_SMOOTH_PLANTS and not damper.can_stick:
+        try:
+            return CompiledSeaPlant(*args)
+        except (TypeError, ValueError, RuntimeError):
+            pass  # a law whose math takes floats only (a plugin): the Python plant
+    return SeaPlant(*args)
