@@ -8,21 +8,32 @@ RK45 with event location (crossing, re-arm), restarted at every event, the
 ramp knots and window ends as segment boundaries, motor work and damper
 energy integrated alongside (as the Drake plant does).
 
-Printed: median wall time of the integration alone over several repeats
-(Drake: ``sim_wall_s``, the ``AdvanceTo`` alone), the ratio, and both
-solutions' accuracy against the exact solution
-(:mod:`seacd_drake.analysis.closed_form`), so the comparison is at stated, measured
-accuracy; then the wall time of ``seacd run`` of one case, import included
-(subprocess, median).
+Drake runs twice per repeat: with the plant it builds (the compiled
+``CompiledSeaPlant``, C++) and with the Python ``SeaPlant`` (the baseline,
+``COMPILE_SMOOTH_PLANTS = False``); scipy runs on a ladder of tolerances.
+All interleaved, so load drifts hit every row. Printed: median wall time of
+the integration alone (Drake: ``sim_wall_s``, the ``AdvanceTo`` alone), each
+solution's accuracy against the exact solution
+(:mod:`seacd_drake.analysis.closed_form`), and the ratios against the scipy
+peer *at the same accuracy*: the loosest tolerance of the ladder whose
+errors (max e error and max crossing-time error) are no larger than
+Drake's. ``--integrators`` adds Drake's other schemes at the same accuracy
+(the measurement behind the scenario's choice), ``--profile N`` the N
+heaviest cProfile lines of one run of each plant, and the last line the
+wall time of ``seacd run`` of one case, import included (subprocess).
 
-    python benchmarks/ideal_vs_scipy.py [--repeats 5] [--set KEY=VALUE ...]
+    python benchmarks/ideal_vs_scipy.py [--repeats 7] [--integrators] [--profile 12]
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import io
 import json
 import math
+import os
+import pstats
 import shutil
 import statistics
 import subprocess
@@ -33,6 +44,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+import seacd_drake.systems.plant as plant_module
 from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
@@ -135,17 +147,40 @@ def seacd_run_wall(repeats: int, overrides: list[str]) -> float:
     return statistics.median(walls)
 
 
+#: scipy tolerances tried (atol = rtol / 100, as the defaults before)
+RTOL_LADDER = (1e-7, 1.5e-7, 2e-7, 3e-7, 5e-7, 1e-6)
+#: Drake's other schemes, timed with ``--integrators``
+OTHER_INTEGRATORS = ("runge_kutta3", "bogacki_shampine3", "radau3")
+
+
+def drake_run(scenario, compiled: bool):
+    """One Drake run with the compiled plant or the Python one."""
+    saved = plant_module.COMPILE_SMOOTH_PLANTS
+    plant_module.COMPILE_SMOOTH_PLANTS = compiled
+    try:
+        return simulate(scenario, "bang-bang")
+    finally:
+        plant_module.COMPILE_SMOOTH_PLANTS = saved
+
+
+def profile_lines(scenario, compiled: bool, count: int) -> str:
+    """The ``count`` heaviest lines (own time) of one profiled run."""
+    drake_run(scenario, compiled)  # warm
+    profiler = cProfile.Profile()
+    profiler.enable()
+    drake_run(scenario, compiled)
+    profiler.disable()
+    out = io.StringIO()
+    pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(count)
+    return out.getvalue()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--set", dest="overrides", action="append", default=[])
-    parser.add_argument(
-        "--rtol",
-        type=float,
-        default=1e-7,
-        help="scipy relative tolerance (default: matches Drake's accuracy)",
-    )
-    parser.add_argument("--atol", type=float, default=1e-9, help="scipy absolute tolerance")
+    parser.add_argument("--integrators", action="store_true", help="time Drake's other schemes")
+    parser.add_argument("--profile", type=int, default=0, help="print N cProfile lines")
     args = parser.parse_args(argv)
 
     scenario = make_scenario("ideal", overrides=args.overrides)
@@ -155,50 +190,95 @@ def main(argv=None) -> int:
         threshold, scenario.simulation.max_step, scenario.move.move_start
     )
 
-    settings = [(args.rtol, args.atol), (10 * args.rtol, 10 * args.atol)]
-    drake_walls, scipy_walls = [], {tol: [] for tol in settings}
-    drake_run, scipy_out = None, {}
-    for _ in range(args.repeats):  # interleaved, so load drifts hit both
-        drake_run = simulate(scenario, "bang-bang")
-        drake_walls.append(drake_run.stats["sim_wall_s"])
-        for tol in settings:
-            scipy_out[tol] = scipy_bang_bang(scenario, *tol)
-            scipy_walls[tol].append(scipy_out[tol][3])
-    tr = drake_run.trace
-    d_acc = accuracy(exact, tr.time, tr["e"], tr.crossing_times, valid_until)
-    d_med = statistics.median(drake_walls)
-    sim = scenario.simulation
+    def acc(run):
+        tr = run.trace
+        return accuracy(exact, tr.time, tr["e"], tr.crossing_times, valid_until)
 
+    labels = {True: "Drake, compiled plant (default)", False: "Drake, Python plant (before)"}
+    drake_walls = {True: [], False: []}
+    drake_last = {}
+    scipy_walls = {r: [] for r in RTOL_LADDER}
+    scipy_last = {}
+    for compiled in (True, False):  # warm both (imports, first diagram)
+        drake_run(scenario, compiled)
+    for _ in range(args.repeats):  # interleaved, so load drifts hit every row
+        for compiled in (True, False):
+            drake_last[compiled] = drake_run(scenario, compiled)
+            drake_walls[compiled].append(drake_last[compiled].stats["sim_wall_s"])
+        for rtol in RTOL_LADDER:
+            scipy_last[rtol] = scipy_bang_bang(scenario, rtol, rtol / 100)
+            scipy_walls[rtol].append(scipy_last[rtol][3])
+    med = {c: statistics.median(w) for c, w in drake_walls.items()}
+    d_acc = {c: acc(r) for c, r in drake_last.items()}
+    s_med = {r: statistics.median(w) for r, w in scipy_walls.items()}
+    s_acc = {}
+    for rtol, (t, e, crossings, _, _) in scipy_last.items():
+        s_acc[rtol] = accuracy(exact, t, e, crossings, valid_until)
+    # the peer: the loosest tolerance at least as accurate as Drake (default plant)
+    ok = [r for r in RTOL_LADDER if s_acc[r][0] <= d_acc[True][0] and s_acc[r][1] <= d_acc[True][1]]
+    peer = max(ok) if ok else min(RTOL_LADDER)
+
+    sim = scenario.simulation
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
-        f"ideal bang-bang, {sim.duration:g} s simulated, median of {args.repeats}; "
-        f"accuracy vs exact over t < {valid_until:.3f} s"
+        f"ideal bang-bang, {sim.duration:g} s simulated, median of {args.repeats} "
+        f"(interleaved, load {load:.1f}); accuracy vs exact over t < {valid_until:.3f} s"
     )
     print()
     print(
-        "| solver | settings | wall (s) | derivative evals | max abs e error (rad) "
-        "| max crossing error (s) |"
+        "| solver | settings | wall (s) | steps | derivative evals "
+        "| max abs e error (rad) | max crossing error (s) |"
     )
-    print("|---|---|---|---|---|---|")
-    scheme = drake_run.stats["integrator"]
-    print(
-        f"| Drake | {scheme}, accuracy {sim.accuracy:g}, max step {sim.max_step:g} "
-        f"| {d_med:.4f} | {drake_run.stats['derivative_evaluations']} | {d_acc[0]:.2e} "
-        f"| {d_acc[1]:.2e} |"
-    )
-    for rtol, atol in settings:
-        t, e, crossings, _, nfev = scipy_out[(rtol, atol)]
-        s_acc = accuracy(exact, t, e, crossings, valid_until)
-        s_med = statistics.median(scipy_walls[(rtol, atol)])
+    print("|---|---|---|---|---|---|---|")
+    for compiled in (True, False):
+        run = drake_last[compiled]
         print(
-            f"| scipy solve_ivp | RK45, rtol {rtol:g}, atol {atol:g} | {s_med:.4f} "
-            f"| {nfev} | {s_acc[0]:.2e} | {s_acc[1]:.2e} |"
+            f"| {labels[compiled]} | {run.stats['integrator']}, accuracy {sim.accuracy:g}, "
+            f"max step {sim.max_step:g} | {med[compiled]:.4f} | {run.stats['integrator_steps']} "
+            f"| {run.stats['derivative_evaluations']} | {d_acc[compiled][0]:.2e} "
+            f"| {d_acc[compiled][1]:.2e} |"
+        )
+    for rtol in RTOL_LADDER:
+        t, _, _, _, nfev = scipy_last[rtol]
+        mark = " (peer)" if rtol == peer else ""
+        print(
+            f"| scipy solve_ivp{mark} | RK45, rtol {rtol:g}, atol {rtol / 100:g} "
+            f"| {s_med[rtol]:.4f} | | {nfev} | {s_acc[rtol][0]:.2e} | {s_acc[rtol][1]:.2e} |"
         )
     print()
-    s_med = statistics.median(scipy_walls[settings[0]])
+    verdict = "met" if med[True] <= s_med[peer] else "NOT MET"
     print(
-        f"Drake / scipy (rtol {settings[0][0]:g}: max e error no larger than Drake's) "
-        f"wall ratio: {d_med / s_med:.2f} (target <= 1.5)"
+        f"peer: scipy at rtol {peer:g}, the loosest of the ladder with both errors no "
+        f"larger than Drake's{'' if ok else ' (none is: the tightest shown)'}"
     )
+    print(
+        f"Drake / scipy peer wall ratio: {med[True] / s_med[peer]:.2f} "
+        f"(target <= 1.0: {verdict}); before (Python plant): {med[False] / s_med[peer]:.2f}; "
+        f"compiled / Python plant: {med[True] / med[False]:.2f}"
+    )
+    if args.integrators:
+        print()
+        print(
+            "| Drake scheme (compiled plant) | wall (s) | steps | evals "
+            "| max e error | crossing error |"
+        )
+        print("|---|---|---|---|---|---|")
+        for name in OTHER_INTEGRATORS:
+            other = make_scenario("ideal", overrides=[*args.overrides, f"integrator={name}"])
+            walls = []
+            for _ in range(max(1, args.repeats // 2)):
+                run = drake_run(other, True)
+                walls.append(run.stats["sim_wall_s"])
+            a = acc(run)
+            print(
+                f"| {name} | {statistics.median(walls):.4f} | {run.stats['integrator_steps']} "
+                f"| {run.stats['derivative_evaluations']} | {a[0]:.2e} | {a[1]:.2e} |"
+            )
+    if args.profile:
+        for compiled in (True, False):
+            print()
+            print(f"cProfile, one run, {labels[compiled]}:")
+            print(profile_lines(scenario, compiled, args.profile))
     wall = seacd_run_wall(max(3, args.repeats // 2), args.overrides)
     print(
         f"`seacd run --strategy bang-bang --json` wall, import included: {wall:.3f} s "
