@@ -45,6 +45,7 @@ so the energy balance closes to integrator accuracy. Leave it off to
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import sys
 from typing import Any
@@ -736,9 +737,12 @@ def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
         Python plant's own functions, evaluated only where something reads
         them (a recorder, once a step), never inside a derivative."""
 
-        def _construct(self, plant_args: tuple, names: tuple, converter=None) -> None:
+        def _construct(self, plant_args: tuple, outputs: tuple, converter=None) -> None:
+            """``outputs``: ``(name, names of the inputs it reads)`` pairs; the
+            state input is read by all (declared, so Drake's feedthrough needs
+            no symbolic analysis)."""
             LeafSystem_[T].__init__(self, converter=converter)
-            self._args, self._names = plant_args, names
+            self._args, self._outputs = plant_args, outputs
             model = SeaPlant_[T](*plant_args)
             self._model = model
             self._state = self.DeclareVectorInputPort(
@@ -753,12 +757,20 @@ def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
                 "power": self._calc_power,
                 "stored_energy": self._calc_stored_energy,
             }
-            for name in names:
-                size = model.GetOutputPort(name).size()
-                self.DeclareVectorOutputPort(name, BasicVector_[T](size), calcs[name])
+            tickets = {p.get_name(): self.input_port_ticket(p.get_index()) for p in self._inputs}
+            for name, reads in outputs:
+                self.DeclareVectorOutputPort(
+                    name,
+                    BasicVector_[T](model.GetOutputPort(name).size()),
+                    calcs[name],
+                    prerequisites_of_calc={
+                        self.input_port_ticket(self._state.get_index()),
+                        *(tickets[n] for n in reads),
+                    },
+                )
 
         def _construct_copy(self, other, converter=None) -> None:
-            Impl._construct(self, other._args, other._names, converter=converter)
+            Impl._construct(self, other._args, other._outputs, converter=converter)
 
         def _read(self, context):
             """(x, wm, tau_m, tau_ext, edot, tau_d) in slip."""
@@ -818,6 +830,66 @@ def _variable_ids(values) -> set[int]:
     return found
 
 
+def _derive(args: tuple):
+    """``(x, inputs, dynamics, dynamics_reads, plan, model)`` of
+    ``SeaPlant_[Expression](*args)`` (see :class:`CompiledSeaPlant`); the
+    last few distinct arguments' derivations are kept (a sweep over a few
+    plants builds each once; a sweep over many keeps memory flat)."""
+    try:
+        hash(args)
+    except TypeError:  # an unhashable law (a plugin's): derive every time
+        return _derive_now(args)
+    return _derive_cached(args)
+
+
+@functools.lru_cache(maxsize=16)
+def _derive_cached(args: tuple):
+    return _derive_now(args)
+
+
+def _derive_now(args: tuple):
+    damper = args[0]
+    model = SeaPlant_[Expression](_with_realized_command(damper), *args[1:])
+    context = model.CreateDefaultContext()
+    x = MakeVectorVariable(model.num_continuous_states(), "x")
+    context.SetContinuousState([Expression(v) for v in x])
+    inputs = []  # (name, variables), in the plant's order
+    for i in range(model.num_input_ports()):
+        port = model.get_input_port(i)
+        u = MakeVectorVariable(port.size(), port.get_name())
+        port.FixValue(context, [Expression(v) for v in u])
+        inputs.append((port.get_name(), u))
+    dynamics = model.EvalTimeDerivatives(context).CopyToVector()
+    if not all(f.is_polynomial() for f in dynamics):
+        # abs, min, max, pow of a state: a symbolic Jacobian NaN at a kink
+        raise ValueError(f"{type(damper).__name__}'s equations are not polynomial")
+
+    def reads_of(values) -> list:
+        used = _variable_ids(values)
+        return [(n, u) for n, u in inputs if any(v.get_id() in used for v in u)]
+
+    # Each output: the state itself (None), a gain of what it reads, or the
+    # Python plant's own function (the names of the inputs it reads).
+    plan = []
+    for i in range(model.num_output_ports()):
+        name = model.get_output_port(i).get_name()
+        if name == "state":
+            plan.append((name, None))
+            continue
+        values = model.get_output_port(i).Eval(context)
+        reads = reads_of(values)
+        try:
+            gain, offset = DecomposeAffineExpressions(
+                values, np.concatenate([x] + [u for _, u in reads])
+            )
+            affine = not np.any(offset != 0.0)
+        except RuntimeError:  # a product, a min or max: not affine
+            affine = False
+        names = tuple(n for n, _ in reads)
+        plan.append((name, ("gain", gain, names) if affine else ("python", names)))
+    return x, inputs, dynamics, reads_of(dynamics), tuple(plan), model
+
+
 class CompiledSeaPlant(Diagram):
     """:class:`SeaPlant`'s equations carried by Drake's C++ systems.
 
@@ -850,7 +922,7 @@ class CompiledSeaPlant(Diagram):
         if damper.can_stick:
             raise ValueError(f"{type(damper).__name__} can stick: it needs SeaPlant's modes")
         args = (damper, Jl, k, Jm, bm, energy_accounting, energy_unit)
-        model = SeaPlant_[Expression](_with_realized_command(damper), *args[1:])
+        x, inputs, dynamics, dynamics_reads, plan, model = _derive(args)
         self.damper = damper
         self.Jl, self.k, self.Jm, self.bm = model.Jl, model.k, model.Jm, model.bm
         self.prescribed = model.prescribed
@@ -858,20 +930,6 @@ class CompiledSeaPlant(Diagram):
         self.energy_unit = model.energy_unit
         self.num_physical_states = model.num_physical_states
         self.num_damper_states = model.num_damper_states
-
-        context = model.CreateDefaultContext()
-        x = MakeVectorVariable(model.num_continuous_states(), "x")
-        context.SetContinuousState([Expression(v) for v in x])
-        inputs = []  # (name, variables), in the plant's order
-        for i in range(model.num_input_ports()):
-            port = model.get_input_port(i)
-            u = MakeVectorVariable(port.size(), port.get_name())
-            port.FixValue(context, [Expression(v) for v in u])
-            inputs.append((port.get_name(), u))
-        dynamics = model.EvalTimeDerivatives(context).CopyToVector()
-        if not all(f.is_polynomial() for f in dynamics):
-            # abs, min, max, pow of a state: a symbolic Jacobian NaN at a kink
-            raise ValueError(f"{type(damper).__name__}'s equations are not polynomial")
 
         builder = DiagramBuilder()
         sources = {}  # input name -> the output port that carries it inside
@@ -887,10 +945,6 @@ class CompiledSeaPlant(Diagram):
                 sources[name] = gate.get_output_port(0)
             builder.ExportInput(gate.get_input_port(0), name)
 
-        def reads_of(values) -> list:
-            used = _variable_ids(values)
-            return [(n, u) for n, u in inputs if any(v.get_id() in used for v in u)]
-
         def mux_into(target, parts: list, name: str) -> None:
             """Connect the concatenation of ``parts`` (ports) to ``target``."""
             mux = builder.AddNamedSystem(name, Multiplexer([p.size() for p in parts]))
@@ -898,55 +952,38 @@ class CompiledSeaPlant(Diagram):
                 builder.Connect(part, mux.get_input_port(i))
             builder.Connect(mux.get_output_port(), target)
 
-        reads = reads_of(dynamics)
         core = builder.AddNamedSystem(
             "dynamics",
             SymbolicVectorSystem(
                 state=x,
-                input=np.concatenate([u for _, u in reads]) if reads else [],
+                input=np.concatenate([u for _, u in dynamics_reads]) if dynamics_reads else [],
                 dynamics=dynamics,
                 output=x,
             ),
         )
-        if reads:
-            mux_into(core.get_input_port(), [sources[n] for n, _ in reads], "dynamics_inputs")
+        if dynamics_reads:
+            mux_into(
+                core.get_input_port(), [sources[n] for n, _ in dynamics_reads], "dynamics_inputs"
+            )
         state = core.get_output_port()
-        # Each output: the state itself, a gain of what it reads, or the
-        # Python plant's own function; exported in the plant's order.
-        plan = []
-        for i in range(model.num_output_ports()):
-            name = model.get_output_port(i).get_name()
-            if name == "state":
-                plan.append((name, None))
-                continue
-            values = model.get_output_port(i).Eval(context)
-            reads = reads_of(values)
-            try:
-                gain, offset = DecomposeAffineExpressions(
-                    values, np.concatenate([x] + [u for _, u in reads])
-                )
-                affine = not np.any(offset != 0.0)
-            except RuntimeError:  # a product, a min or max: not affine
-                affine = False
-            plan.append((name, (gain, reads) if affine else ()))
-        nonlinear = tuple(name for name, how in plan if how == ())
-        if nonlinear:
-            rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, nonlinear))
+        python = tuple(
+            (name, how[1]) for name, how in plan if how is not None and how[0] == "python"
+        )
+        if python:
+            rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, python))
             builder.Connect(state, rest.GetInputPort("state"))
             for name, _ in inputs:
                 builder.Connect(sources[name], rest.GetInputPort(name))
-        for name, how in plan:
+        for name, how in plan:  # exported in the plant's order
             if how is None:
                 builder.ExportOutput(state, name)
-            elif how == ():
+            elif how[0] == "python":
                 builder.ExportOutput(rest.GetOutputPort(name), name)
             else:
-                gain, reads = how
+                _, gain, reads = how
                 system = builder.AddNamedSystem(name, MatrixGain(gain))
                 mux_into(
-                    system.get_input_port(),
-                    [state] + [sources[n] for n, _ in reads],
-                    f"{name}_inputs",
+                    system.get_input_port(), [state] + [sources[n] for n in reads], f"{name}_inputs"
                 )
                 builder.ExportOutput(system.get_output_port(), name)
         builder.BuildInto(self)
