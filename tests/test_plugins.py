@@ -298,10 +298,14 @@ def test_eddy_scenario_is_the_ideal_one_with_the_same_coefficient(example, strat
         if damper_laws.DAMPER_LAWS.get("eddy-current") is EddyCurrentDamper:
             del damper_laws.DAMPER_LAWS["eddy-current"]
     assert a.pop("scenario") == "eddy" and b.pop("scenario") == "ideal"
+    # The balance error is the residual of energies of ~1e4 J (damper): the
+    # two laws' formulas round differently, so it agrees to their round-off.
+    residual = 1e-14 * abs(b["damper_energy_j"])
     for key in a.keys() | b.keys():
         x, y = a.get(key), b.get(key)
         if isinstance(x, float) and isinstance(y, float) and not key.startswith("command"):
-            assert math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12), key
+            floor = residual if key == "energy_balance_error_j" else 1e-12
+            assert math.isclose(x, y, rel_tol=1e-9, abs_tol=floor), key
         elif not key.startswith("command"):
             assert x == y, key
 
