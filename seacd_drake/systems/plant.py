@@ -732,69 +732,77 @@ DamperCommandCheck = DamperCommandCheck_[None]
 def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
     class Impl(LeafSystem_[T]):
         """Damper torque, power and stored energy of ``SeaPlant_[T](*plant_args)``
-        (a law that cannot stick) from its state and inputs, given as inputs:
-        the outputs of :class:`CompiledSeaPlant` that are not affine. The
-        Python plant's own functions, evaluated only where something reads
-        them (a recorder, once a step), never inside a derivative."""
+        (a law that cannot stick): the outputs of :class:`CompiledSeaPlant`
+        that are not affine. The Python plant's own functions, evaluated only
+        where something reads them (a recorder, once a step), never inside a
+        derivative. Each output ``name`` has one input ``name_inputs``: the
+        state, then the plant inputs it reads (one read a call, and Drake's
+        feedthrough is exact without a symbolic analysis)."""
 
         def _construct(self, plant_args: tuple, outputs: tuple, converter=None) -> None:
-            """``outputs``: ``(name, names of the inputs it reads)`` pairs; the
-            state input is read by all (declared, so Drake's feedthrough needs
-            no symbolic analysis)."""
+            """``outputs``: ``(name, names of the plant inputs it reads)`` pairs."""
             LeafSystem_[T].__init__(self, converter=converter)
             self._args, self._outputs = plant_args, outputs
             model = SeaPlant_[T](*plant_args)
             self._model = model
-            self._state = self.DeclareVectorInputPort(
-                "state", BasicVector_[T](model.num_continuous_states())
-            )
-            self._inputs = [
-                self.DeclareVectorInputPort(p.get_name(), BasicVector_[T](p.size()))
+            n = model.num_continuous_states()
+            sizes = {
+                p.get_name(): p.size()
                 for p in (model.get_input_port(i) for i in range(model.num_input_ports()))
-            ]
+            }
             calcs = {
                 "damper_torque": self._calc_damper_torque,
                 "power": self._calc_power,
                 "stored_energy": self._calc_stored_energy,
             }
-            tickets = {p.get_name(): self.input_port_ticket(p.get_index()) for p in self._inputs}
             for name, reads in outputs:
+                port = self.DeclareVectorInputPort(
+                    f"{name}_inputs", BasicVector_[T](n + sum(sizes[r] for r in reads))
+                )
+                # (start, end) of each read input in that vector
+                spans, start = {}, n
+                for r in reads:
+                    spans[r] = (start, start + sizes[r])
+                    start += sizes[r]
                 self.DeclareVectorOutputPort(
                     name,
                     BasicVector_[T](model.GetOutputPort(name).size()),
-                    calcs[name],
-                    prerequisites_of_calc={
-                        self.input_port_ticket(self._state.get_index()),
-                        *(tickets[n] for n in reads),
-                    },
+                    lambda context, output, calc=calcs[name], port=port, spans=spans: calc(
+                        self._read(context, port, spans), output
+                    ),
+                    prerequisites_of_calc={self.input_port_ticket(port.get_index())},
                 )
 
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, other._args, other._outputs, converter=converter)
 
-        def _read(self, context):
-            """(x, wm, tau_m, tau_ext, edot, tau_d) in slip."""
-            x = self._state.Eval(context).tolist()
-            command_port, external_port, motor_port = self._inputs
-            command = command_port.Eval(context).item(0)
-            tau_ext = external_port.Eval(context).item(0)
-            if self._model.prescribed:
-                wm, tau_m = motor_port.Eval(context).item(1), None
+        def _read(self, context, port, spans: dict):
+            """(x, wm, tau_m, tau_ext, edot, tau_d) in slip; an input the
+            output does not read is 0 (it does not enter)."""
+            values = port.Eval(context).tolist()
+            model = self._model
+            x = values[: model.num_continuous_states()]
+
+            def part(name, index=0):
+                span = spans.get(name)
+                return values[span[0] + index] if span is not None else 0.0
+
+            command, tau_ext = part("damper_command"), part("external_torque")
+            if model.prescribed:
+                wm, tau_m = part("motor_motion", 1), None
             else:
-                wm, tau_m = x[3], motor_port.Eval(context).item(0)
-            edot, tau_d, _, _ = self._model._slip(x, wm, tau_m, tau_ext, command, 0.0)
+                wm, tau_m = x[3], part("motor_torque")
+            edot, tau_d, _, _ = model._slip(x, wm, tau_m, tau_ext, command, 0.0)
             return x, wm, tau_m, tau_ext, edot, tau_d
 
-        def _calc_damper_torque(self, context, output) -> None:
-            output.SetAtIndex(0, self._read(context)[5])
+        def _calc_damper_torque(self, values, output) -> None:
+            output.SetAtIndex(0, values[5])
 
-        def _calc_power(self, context, output) -> None:
-            output.SetFromVector(self._model._power_flows(*self._read(context)))
+        def _calc_power(self, values, output) -> None:
+            output.SetFromVector(self._model._power_flows(*values))
 
-        def _calc_stored_energy(self, context, output) -> None:
-            x = self._state.Eval(context).tolist()
-            wm = self._inputs[2].Eval(context).item(1) if self._model.prescribed else x[3]
-            output.SetFromVector(self._model._stored(x, wm))
+        def _calc_stored_energy(self, values, output) -> None:
+            output.SetFromVector(self._model._stored(values[0], values[1]))
 
     return Impl
 
@@ -971,9 +979,12 @@ class CompiledSeaPlant(Diagram):
         )
         if python:
             rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, python))
-            builder.Connect(state, rest.GetInputPort("state"))
-            for name, _ in inputs:
-                builder.Connect(sources[name], rest.GetInputPort(name))
+            for name, reads in python:
+                mux_into(
+                    rest.GetInputPort(f"{name}_inputs"),
+                    [state] + [sources[n] for n in reads],
+                    f"{name}_inputs",
+                )
         for name, how in plan:  # exported in the plant's order
             if how is None:
                 builder.ExportOutput(state, name)
