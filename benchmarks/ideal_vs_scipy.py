@@ -18,9 +18,10 @@ solution's accuracy against the exact solution
 peer *at the same accuracy*: the loosest tolerance of the ladder whose
 errors (max e error and max crossing-time error) are no larger than
 Drake's. ``--integrators`` adds Drake's other schemes at the same accuracy
-(the measurement behind the scenario's choice), ``--profile N`` the N
-heaviest cProfile lines of one run of each plant, and the last line the
-wall time of ``seacd run`` of one case, import included (subprocess).
+(the measurement behind the scenario's choice), ``--profile N`` a cProfile
+of one ``AdvanceTo`` of each plant (its own time and the N heaviest
+callbacks), and the last line the wall time of ``seacd run`` of one case,
+import included (subprocess).
 
     python benchmarks/ideal_vs_scipy.py [--repeats 7] [--integrators] [--profile 12]
 """
@@ -29,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import io
 import json
 import math
 import os
@@ -46,8 +46,9 @@ from scipy.integrate import solve_ivp
 
 import seacd_drake.systems.plant as plant_module
 from seacd_drake.analysis.closed_form import solve_scenario
+from seacd_drake.diagrams import build
 from seacd_drake.scenarios import make_scenario
-from seacd_drake.simulation.experiment import simulate
+from seacd_drake.simulation.experiment import make_simulator, simulate
 
 
 def scipy_bang_bang(scenario, rtol: float, atol: float):
@@ -163,16 +164,41 @@ def drake_run(scenario, compiled: bool):
         plant_module.COMPILE_SMOOTH_PLANTS = saved
 
 
-def profile_lines(scenario, compiled: bool, count: int) -> str:
-    """The ``count`` heaviest lines (own time) of one profiled run."""
-    drake_run(scenario, compiled)  # warm
+def profile_lines(scenario, compiled: bool, count: int, runs: int = 3) -> str:
+    """cProfile of ``AdvanceTo`` (the simulation alone, no metrics), per run
+    over ``runs``: its own time (C++, and the Python/C++ crossings), then
+    the ``count`` heaviest Python callbacks Drake calls, by cumulative time."""
+    saved = plant_module.COMPILE_SMOOTH_PLANTS
+    plant_module.COMPILE_SMOOTH_PLANTS = compiled
     profiler = cProfile.Profile()
-    profiler.enable()
-    drake_run(scenario, compiled)
-    profiler.disable()
-    out = io.StringIO()
-    pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(count)
-    return out.getvalue()
+    try:
+        for _ in range(runs):
+            built = build(scenario, "bang-bang")
+            simulator = make_simulator(built, scenario)
+            simulator.Initialize()
+            profiler.enable()
+            simulator.AdvanceTo(scenario.simulation.duration)
+            profiler.disable()
+            simulator.clear_monitor()
+    finally:
+        plant_module.COMPILE_SMOOTH_PLANTS = saved
+    advance = "<built-in method pydrake.systems.analysis.AdvanceTo>"
+    total = own = 0.0
+    callbacks = []
+    for func, (_, _, tottime, cumtime, callers) in pstats.Stats(profiler).stats.items():
+        if func[2] == advance:
+            total, own = cumtime / runs, tottime / runs
+        for caller, (_, calls, _, cum) in callers.items():
+            if caller[2] == advance:
+                name = f"{Path(func[0]).name}:{func[2]}"
+                callbacks.append((cum / runs, calls // runs, name))
+    lines = [
+        f"AdvanceTo under cProfile {total * 1e3:.1f} ms a run (mean of {runs}); its own "
+        f"time (C++ and the Python/C++ crossings) {own * 1e3:.1f} ms; Python callbacks:"
+    ]
+    for cum, calls, name in sorted(callbacks, reverse=True)[:count]:
+        lines.append(f"  {cum * 1e3:7.2f} ms  {calls:5d} calls  {name}")
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
@@ -277,7 +303,7 @@ def main(argv=None) -> int:
     if args.profile:
         for compiled in (True, False):
             print()
-            print(f"cProfile, one run, {labels[compiled]}:")
+            print(f"cProfile, one AdvanceTo, {labels[compiled]}:")
             print(profile_lines(scenario, compiled, args.profile))
     wall = seacd_run_wall(max(3, args.repeats // 2), args.overrides)
     print(
