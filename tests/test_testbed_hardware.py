@@ -26,8 +26,10 @@ from seacd_drake.simulation.experiment import simulate
 from seacd_drake.systems.gearmotor import (
     LOCKED,
     DcGearmotor,
+    LinearDcGearmotor,
     SelfLockingGearmotor,
     WormGearParameters,
+    make_gearmotor,
 )
 
 PARAMS = GearmotorConfig().parameters()
@@ -52,6 +54,58 @@ def _drive(motor, duty: float, load: float, duration: float, angle: float = 0.3)
     groups = context.num_discrete_state_groups()
     mode = context.get_discrete_state(0).value().copy() if groups else None
     return x, mode
+
+
+def _current(motor, duty: float, angle: float, velocity: float) -> float:
+    """The ``current`` output of ``motor`` alone at a state and a duty."""
+    builder = DiagramBuilder()
+    builder.AddSystem(motor)
+    d = builder.AddSystem(ConstantVectorSource([duty]))
+    tau = builder.AddSystem(ConstantVectorSource([0.0]))
+    builder.Connect(d.get_output_port(), motor.get_duty_input_port())
+    builder.Connect(tau.get_output_port(), motor.get_load_torque_input_port())
+    diagram = builder.Build()
+    root = diagram.CreateDefaultContext()
+    context = motor.GetMyMutableContextFromRoot(root)
+    motor.set_initial_state(context, angle, velocity)
+    return float(motor.get_current_output_port().Eval(context)[0])
+
+
+@pytest.mark.parametrize("duty, load", [(60.0, 0.4), (-35.0, -1.0), (150.0, 0.0), (0.0, 0.7)])
+@pytest.mark.parametrize("make", [DcGearmotor, LinearDcGearmotor])
+def test_back_drivable_gearmotor_follows_its_first_order_closed_form(make, duty, load):
+    """Without Coulomb friction, from rest at a constant duty (clipped to
+    ±100 %) and load: omega(t) = w (1 - exp(-t / tau)), w = (stall * duty/100 -
+    load) / (b_emf + b), tau = J / (b_emf + b); the angle is its integral."""
+    p = PARAMS
+    assert p.coulomb_friction == 0.0
+    damping = p.back_emf_damping + p.viscous
+    w = (p.stall_torque * max(-1.0, min(1.0, duty / 100.0)) - load) / damping
+    tau = p.inertia / damping
+    t = 0.05
+    x, _ = _drive(make(p), duty, load, t, angle=0.3)
+    omega = w * (1.0 - math.exp(-t / tau))
+    angle = 0.3 + w * (t - tau * (1.0 - math.exp(-t / tau)))
+    assert x[1] == pytest.approx(omega, rel=1e-6, abs=1e-9)
+    assert x[0] == pytest.approx(angle, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("duty, velocity", [(60.0, 2.0), (-100.0, -5.0), (130.0, 0.5)])
+@pytest.mark.parametrize("make", [DcGearmotor, LinearDcGearmotor])
+def test_gearmotor_current_is_the_armature_law(make, duty, velocity):
+    """i = (duty/100 * V - N ke omega) / R, the duty clipped to ±100 %."""
+    p = PARAMS
+    volts = max(-1.0, min(1.0, duty / 100.0)) * p.supply_voltage
+    expected = (volts - p.gear_ratio * p.torque_constant * velocity) / p.resistance
+    assert _current(make(p), duty, 0.1, velocity) == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_test_bed_gearmotor_is_the_linear_one_without_coulomb_friction():
+    assert isinstance(make_gearmotor(PARAMS), LinearDcGearmotor)
+    rough = GearmotorConfig(gear_coulomb_friction=0.02).parameters()
+    assert type(make_gearmotor(rough)) is DcGearmotor
+    with pytest.raises(ValueError, match="coulomb_friction = 0.02 is out of range"):
+        LinearDcGearmotor(rough)
 
 
 @pytest.mark.parametrize("load", [1.5, -1.5, 9.9, -0.01])

@@ -41,11 +41,14 @@ import numpy as np
 from pydrake.systems.framework import (
     BasicVector,
     Context,
+    Diagram,
+    DiagramBuilder,
     EventStatus,
     LeafSystem,
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+from pydrake.systems.primitives import LinearSystem, MatrixGain, Multiplexer, Saturation
 
 
 @dataclass(frozen=True)
@@ -186,6 +189,89 @@ class DcGearmotor(LeafSystem):
     def _calc_current(self, context: Context, output) -> None:
         omega = context.get_continuous_state_vector().GetAtIndex(1)
         output.SetAtIndex(0, self._armature_current(context, omega))
+
+
+class LinearDcGearmotor(Diagram):
+    """:class:`DcGearmotor` without Coulomb friction, carried by Drake's C++
+    primitives: nothing of it runs in Python during a simulation.
+
+    Without the ``tanh`` term the gearmotor is linear in its state and its
+    inputs once the duty is clipped: ``Saturation`` (the ±100 % clip), a
+    ``LinearSystem`` with state ``[angle, velocity]`` and input ``[duty,
+    load_torque]``, and a ``MatrixGain`` for the armature current::
+
+        d/dt [angle, omega] = [omega, (N kt (V - N ke omega) / R - b omega - tau_load) / J]
+        i = (duty/100 * V_supply - N ke omega) / R
+
+    Same ports and ``set_initial_state`` as :class:`DcGearmotor` (the test
+    bed's Python system was a fifth of every derivative evaluation).
+    ``output_state`` is the state itself (``C = I``, ``D = 0``: no
+    feedthrough, as a state port).
+    """
+
+    DUTY_LIMIT = DcGearmotor.DUTY_LIMIT
+
+    def __init__(self, params: GearmotorParameters) -> None:
+        super().__init__()
+        if params.coulomb_friction != 0.0:
+            raise ValueError(
+                f"coulomb_friction = {params.coulomb_friction} is out of range for the "
+                "linear gearmotor: accepted 0 (use DcGearmotor)"
+            )
+        self.params = p = params
+        emf = p.gear_ratio * p.torque_constant  # V·s/rad = N·m/A at the output
+        volts_per_percent = p.supply_voltage / self.DUTY_LIMIT
+        inv_r, inv_j = 1.0 / p.resistance, 1.0 / p.inertia
+        builder = DiagramBuilder()
+        clip = builder.AddNamedSystem(
+            "duty_clip", Saturation([-self.DUTY_LIMIT], [self.DUTY_LIMIT])
+        )
+        inputs = builder.AddNamedSystem("inputs", Multiplexer([1, 1]))
+        a = np.array([[0.0, 1.0], [0.0, -(emf * emf * inv_r + p.viscous) * inv_j]])
+        b = np.array([[0.0, 0.0], [emf * volts_per_percent * inv_r * inv_j, -inv_j]])
+        dynamics = builder.AddNamedSystem(
+            "dynamics", LinearSystem(a, b, np.eye(2), np.zeros((2, 2)))
+        )
+        armature = builder.AddNamedSystem("armature_inputs", Multiplexer([1, 2]))
+        current = builder.AddNamedSystem(
+            "armature_current",
+            MatrixGain(np.array([[volts_per_percent * inv_r, 0.0, -emf * inv_r]])),
+        )
+        builder.Connect(clip.get_output_port(), inputs.get_input_port(0))
+        builder.Connect(inputs.get_output_port(), dynamics.get_input_port())
+        builder.Connect(clip.get_output_port(), armature.get_input_port(0))
+        builder.Connect(dynamics.get_output_port(), armature.get_input_port(1))
+        builder.Connect(armature.get_output_port(), current.get_input_port())
+        self._duty_port_index = builder.ExportInput(clip.get_input_port(), "duty")
+        self._load_port_index = builder.ExportInput(inputs.get_input_port(1), "load_torque")
+        self._state_port_index = builder.ExportOutput(dynamics.get_output_port(), "output_state")
+        self._current_port_index = builder.ExportOutput(current.get_output_port(), "current")
+        builder.BuildInto(self)
+
+    def get_duty_input_port(self):
+        return self.get_input_port(self._duty_port_index)
+
+    def get_load_torque_input_port(self):
+        return self.get_input_port(self._load_port_index)
+
+    def get_output_state_output_port(self):
+        return self.get_output_port(self._state_port_index)
+
+    def get_current_output_port(self):
+        return self.get_output_port(self._current_port_index)
+
+    def set_initial_state(
+        self, context: Context, angle: float = 0.0, velocity: float = 0.0
+    ) -> None:
+        context.SetContinuousState([angle, velocity])
+
+
+def make_gearmotor(params: GearmotorParameters) -> DcGearmotor | LinearDcGearmotor:
+    """The back-drivable gearmotor: all C++ (:class:`LinearDcGearmotor`)
+    without Coulomb friction, else the Python :class:`DcGearmotor`."""
+    if params.coulomb_friction == 0.0:
+        return LinearDcGearmotor(params)
+    return DcGearmotor(params)
 
 
 # ---------------------------------------------------------------- self-locking
