@@ -25,7 +25,7 @@ from seacd_drake.systems.encoders import QuantizedEncoder, quantize
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 from seacd_drake.systems.plant import SeaPlant
 from seacd_drake.systems.servo import CaliperServo, LeverForceMap
-from seacd_drake.systems.slack import SlackCoupling
+from seacd_drake.systems.slack import CompiledSlackCoupling, SlackCoupling
 
 T = 0.005
 D = math.radians
@@ -155,6 +155,25 @@ def test_lever_force_map():
     assert force_map(D(90.0)) == pytest.approx(400.0)
 
 
+@pytest.mark.parametrize("exponent", [2.0, 1.75])
+def test_compiled_lever_force_map_is_the_map(exponent):
+    """The C++ force map the test bed wires: the closed forms of the map
+    (clipped below 0 and above full travel), and the Python map at 301 angles."""
+    force_map = LeverForceMap(D(60.0), 400.0, exponent)
+    system = force_map.compiled_system()
+    context = system.CreateDefaultContext()
+
+    def force(angle: float) -> float:
+        system.get_input_port().FixValue(context, [angle])
+        return float(system.get_output_port().Eval(context)[0])
+
+    assert force(D(-5.0)) == 0.0 and force(0.0) == 0.0
+    assert force(D(30.0)) == pytest.approx(400.0 * 0.5**exponent, rel=1e-14)
+    assert force(D(60.0)) == pytest.approx(400.0) and force(D(90.0)) == pytest.approx(400.0)
+    for angle in np.linspace(D(-10.0), D(80.0), 301):
+        assert force(angle) == pytest.approx(force_map(angle), rel=1e-12, abs=1e-12)
+
+
 def test_quantization():
     res = D(0.25)
     rng = np.random.default_rng(3)
@@ -196,6 +215,43 @@ def test_slack_dead_zone():
     assert slack.torque(h + 0.01, 2.0) == pytest.approx(0.5 * (1 + 0.05 * 2.0))
     assert slack.torque(h + 0.01, -1000.0) == 0.0
     assert slack.torque(-h - 0.01, 1000.0) == 0.0
+
+
+def _compiled_torque(slack: CompiledSlackCoupling, drive, driven) -> float:
+    context = slack.CreateDefaultContext()
+    slack.get_drive_state_input_port().FixValue(context, drive)
+    slack.get_driven_state_input_port().FixValue(context, driven)
+    return float(slack.get_torque_output_port().Eval(context)[0])
+
+
+def test_compiled_slack_is_the_slack_law_in_every_region():
+    """The C++ expression against the Python law: inside the gap, on each
+    flank closing and opening, and where the dissipation would pull."""
+    h = D(1.0)
+    python = SlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.05)
+    compiled = CompiledSlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.05)
+    assert compiled.half_gap == python.half_gap
+    rng = np.random.default_rng(7)
+    deltas = np.concatenate([np.linspace(-3 * h, 3 * h, 61), rng.normal(0.0, 2 * h, 200)])
+    rates = np.concatenate([[0.0, 2.0, -2.0, 1000.0, -1000.0], rng.normal(0.0, 30.0, 40)])
+    nonzero = 0
+    for delta in deltas:
+        for rate in rates:
+            theta_s, omega_s = 0.3, -1.5
+            expected = python.torque(delta, rate)
+            actual = _compiled_torque(
+                compiled, [theta_s + delta, omega_s + rate], [theta_s, omega_s]
+            )
+            assert actual == pytest.approx(expected, rel=1e-9, abs=1e-12)
+            nonzero += expected != 0.0
+    assert nonzero > 1000  # the contact branches were exercised, not only the gap
+    # the closed forms of test_slack_dead_zone, through the compiled system
+    assert _compiled_torque(compiled, [h + 0.01, 2.0], [0.0, 0.0]) == pytest.approx(
+        0.5 * (1 + 0.05 * 2.0)
+    )
+    assert _compiled_torque(compiled, [-h - 0.01, 1000.0], [0.0, 0.0]) == 0.0
+    with pytest.raises(ValueError, match="contact_stiffness = 0.0 is out of range"):
+        CompiledSlackCoupling(D(2.0), contact_stiffness=0.0, contact_dissipation=0.05)
 
 
 def test_slack_dead_zone_in_a_diagram():

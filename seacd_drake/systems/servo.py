@@ -26,6 +26,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.symbolic import Variable
+from pydrake.symbolic import max as symbolic_max
+from pydrake.symbolic import min as symbolic_min
+from pydrake.symbolic import pow as symbolic_pow
 from pydrake.systems.framework import (
     BasicVector,
     Context,
@@ -34,6 +38,7 @@ from pydrake.systems.framework import (
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+from pydrake.systems.primitives import SymbolicVectorSystem
 
 from seacd_drake.systems.plant import DamperCommandError
 
@@ -62,6 +67,17 @@ class LeverForceMap:
     def __call__(self, angle: float) -> float:
         s = min(max(angle / self.full_angle, 0.0), 1.0)
         return self.max_force * s**self.exponent
+
+    def compiled_system(self) -> SymbolicVectorSystem:
+        """The map as a C++ ``SymbolicVectorSystem``: input lever angle (rad),
+        output normal force (N); no Python runs when it is evaluated (the
+        plant reads the force at every derivative evaluation). It carries
+        one constant state (``dz/dt = 0``): Drake's ``SymbolicVectorSystem``
+        cannot be stateless in a diagram with continuous state."""
+        angle, z = Variable("lever_angle"), Variable("z")
+        s = symbolic_min(symbolic_max(angle / self.full_angle, 0.0), 1.0)
+        force = self.max_force * symbolic_pow(s, self.exponent)
+        return SymbolicVectorSystem(state=[z], dynamics=[0.0 * z], input=[angle], output=[force])
 
 
 class CaliperServo(LeafSystem):

@@ -41,13 +41,18 @@ from __future__ import annotations
 
 import math
 
+from pydrake.symbolic import Variable, if_then_else
+from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.framework import (
     BasicVector,
     Context,
+    Diagram,
+    DiagramBuilder,
     LeafSystem,
     PublishEvent,
     WitnessFunctionDirection,
 )
+from pydrake.systems.primitives import Multiplexer, SymbolicVectorSystem
 
 
 class SlackCoupling(LeafSystem):
@@ -136,3 +141,56 @@ class SlackCoupling(LeafSystem):
 
     def _on_flank(self, context: Context, event) -> None:
         """Nothing to change: the witness only makes the step end at the kink."""
+
+
+class CompiledSlackCoupling(Diagram):
+    """:class:`SlackCoupling` (without contact witnesses) evaluated by Drake's
+    C++ ``SymbolicVectorSystem``: the same law as an expression tree, so no
+    Python runs when the plant and the gearmotor read the torque (the Python
+    system's callback was a tenth of every derivative evaluation).
+
+    Same ports and law; the torque agrees with :meth:`SlackCoupling.torque`
+    to round-off (the expression's products may be evaluated in another
+    order). Drake's ``SymbolicVectorSystem`` cannot be stateless in a diagram
+    with continuous state (its derivative callback requires dynamics), so it
+    carries one constant state, ``dz/dt = 0`` from ``z = 0``: it never
+    changes, so it adds nothing to the error estimate.
+    """
+
+    def __init__(self, slack: float, contact_stiffness: float, contact_dissipation: float) -> None:
+        super().__init__()
+        law = SlackCoupling(slack, contact_stiffness, contact_dissipation)  # validates
+        self.slack, self.half_gap = law.slack, law.half_gap
+        self.contact_stiffness = law.contact_stiffness
+        self.contact_dissipation = law.contact_dissipation
+        u = [Variable(name) for name in ("theta_g", "omega_g", "theta_s", "omega_s")]
+        z = Variable("z")
+        delta, rate = u[0] - u[2], u[1] - u[3]
+        h, k, alpha = self.half_gap, self.contact_stiffness, self.contact_dissipation
+        positive = k * (delta - h) * (1.0 + alpha * rate)
+        negative = k * (-delta - h) * (1.0 - alpha * rate)
+        torque = if_then_else(
+            delta > h,
+            symbolic_max(positive, 0.0),
+            if_then_else(delta < -h, -symbolic_max(negative, 0.0), 0.0),
+        )
+        builder = DiagramBuilder()
+        states = builder.AddNamedSystem("states", Multiplexer([2, 2]))
+        contact = builder.AddNamedSystem(
+            "contact",
+            SymbolicVectorSystem(state=[z], dynamics=[0.0 * z], input=u, output=[torque]),
+        )
+        builder.Connect(states.get_output_port(), contact.get_input_port())
+        self._drive_index = builder.ExportInput(states.get_input_port(0), "drive_state")
+        self._driven_index = builder.ExportInput(states.get_input_port(1), "driven_state")
+        self._torque_index = builder.ExportOutput(contact.get_output_port(), "torque")
+        builder.BuildInto(self)
+
+    def get_drive_state_input_port(self):
+        return self.get_input_port(self._drive_index)
+
+    def get_driven_state_input_port(self):
+        return self.get_input_port(self._driven_index)
+
+    def get_torque_output_port(self):
+        return self.get_output_port(self._torque_index)
