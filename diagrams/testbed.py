@@ -28,6 +28,12 @@ instead of the servo. The test-bed MPC plans the caliper's lever, or with
 the MR damper the yield stress through the coil driver's lag. Systems that
 feed back (gearmotor, plant, servo, PID, strategy) output only state, so
 there is no algebraic loop.
+
+What the plant reads at every derivative evaluation runs in C++: the
+gearmotor without Coulomb friction (:class:`~seacd_drake.systems.gearmotor.LinearDcGearmotor`),
+the slack (:class:`~seacd_drake.systems.slack.CompiledSlackCoupling`) and the
+servo's lever-to-force map (``LeverForceMap.compiled_system``), so the
+Python left per evaluation is the plant's and the servo's slew.
 """
 
 from __future__ import annotations
@@ -52,12 +58,12 @@ from seacd_drake.systems.faults import (
     insert_driver_fault,
     insert_sensor_fault,
 )
-from seacd_drake.systems.gearmotor import DcGearmotor, SelfLockingGearmotor
+from seacd_drake.systems.gearmotor import SelfLockingGearmotor, make_gearmotor
 from seacd_drake.systems.motion import MotionReference
 from seacd_drake.systems.plant import SeaPlant
 from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
 from seacd_drake.systems.servo import CaliperServo, LeverForceMap
-from seacd_drake.systems.slack import SlackCoupling
+from seacd_drake.systems.slack import CompiledSlackCoupling
 
 #: recorded columns of the plant's state port (two-inertia, energy accounting)
 STATE_COLUMNS = [
@@ -124,14 +130,14 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     gearmotor = builder.AddNamedSystem(
         "gearmotor",
         (
-            DcGearmotor(gear_cfg.parameters())
+            make_gearmotor(gear_cfg.parameters())
             if gear_cfg.motor_backdrivable
             else SelfLockingGearmotor(gear_cfg.parameters(), gear_cfg.worm())
         ),
     )
     slack = builder.AddNamedSystem(
         "slack",
-        SlackCoupling(
+        CompiledSlackCoupling(
             math.radians(scenario.slack.slack_deg),
             scenario.slack.contact_stiffness,
             scenario.slack.contact_dissipation,
@@ -164,7 +170,10 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
             ),
         )
         actuator_in = actuator.get_lever_command_input_port()
-        actuator_out = actuator.get_normal_force_output_port()
+        # the servo's force map, in C++ (the plant reads it at every evaluation)
+        force_map = builder.AddNamedSystem("lever_force_map", actuator.force_map.compiled_system())
+        builder.Connect(actuator.get_lever_angle_output_port(), force_map.get_input_port())
+        actuator_out = force_map.get_output_port()
         actuator_groups = [
             (actuator.get_lever_angle_output_port(), ["lever_angle"]),
             (actuator_out, ["normal_force"]),
