@@ -42,7 +42,8 @@ import math
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.controllers.pid import DiscretePid
@@ -59,7 +60,7 @@ from seacd_drake.systems.faults import (
     insert_sensor_fault,
 )
 from seacd_drake.systems.gearmotor import SelfLockingGearmotor, make_gearmotor
-from seacd_drake.systems.motion import MotionReference
+from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 from seacd_drake.systems.plant import SeaPlant
 from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
 from seacd_drake.systems.servo import CaliperServo, LeverForceMap
@@ -78,6 +79,26 @@ STATE_COLUMNS = [
 ]
 #: what the 5 ms logger records (what the bench's PC saw and sent)
 SAMPLE_COLUMNS = ["reference", "arm_reading", "motor_reading", "measured_error", "duty", "command"]
+
+
+def reference_source(motion: PiecewiseLinearMotion):
+    """The commanded arm angle as a system of time: for a move made of steps
+    (the test bed's), Drake's C++ ``TrajectorySource`` of a zero-order hold
+    with the same right-continuous values (the recorder reads it at every
+    step, where the Python :class:`MotionReference` cost a callback); for a
+    move with a ramp, :class:`MotionReference` itself."""
+    times, angles = motion.times, motion.angles
+    flat = all(
+        t1 == t0 or a1 == a0
+        for t0, t1, a0, a1 in zip(times, times[1:], angles, angles[1:], strict=False)
+    )
+    if not flat:
+        return MotionReference(motion)
+    # a hold takes the value of its segment's start and ignores its last
+    # sample: one segment before the first break, one after the last
+    breaks = [motion.breaks[0] - 1.0, *motion.breaks, motion.breaks[-1] + 1.0]
+    values = [motion.evaluate(t)[0] for t in breaks]
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, np.array([values])))
 
 
 def derive_columns(columns: dict, scenario: Scenario) -> None:
@@ -180,7 +201,8 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
         ]
     pid = builder.AddNamedSystem("pid", DiscretePid.of_config(scenario.pid))
     motion = scenario.move.motion()
-    reference = builder.AddNamedSystem("commanded_arm_angle", MotionReference(motion))
+    reference = builder.AddNamedSystem("commanded_arm_angle", reference_source(motion))
+    reference_port = reference.get_output_port()
     enc = scenario.encoders
     noise = math.radians(enc.encoder_noise_deg)
     arm_encoder = builder.AddNamedSystem(
@@ -241,7 +263,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     # Sensors and the PID.
     builder.Connect(arm_angle_gain.get_output_port(), arm_encoder.get_angle_input_port())
     builder.Connect(gear_angle.get_output_port(), motor_encoder.get_angle_input_port())
-    builder.Connect(reference.get_reference_output_port(), pid.get_reference_input_port())
+    builder.Connect(reference_port, pid.get_reference_input_port())
     builder.Connect(arm_reading, pid.get_measured_input_port())
     readings = builder.AddNamedSystem("readings", Multiplexer([1, 1]))
     builder.Connect(arm_reading, readings.get_input_port(0))
@@ -295,7 +317,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
         (command_port, ["command"]),
         (plant.get_damper_torque_output_port(), ["damper_torque"]),
         (plant.get_damper_mode_output_port(), ["slipping", "direction"]),
-        (reference.get_reference_output_port(), ["reference"]),
+        (reference_port, ["reference"]),
     ]
     assert len(STATE_COLUMNS) == n
     mux = builder.AddNamedSystem("signals", Multiplexer([len(c) for _, c in groups]))
@@ -312,7 +334,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
     )
 
     sample_groups = [
-        reference.get_reference_output_port(),
+        reference_port,
         arm_reading,
         motor_reading,
         measured_error.get_output_port(),

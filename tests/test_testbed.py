@@ -19,6 +19,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
+from seacd_drake.diagrams.testbed import reference_source
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.scenarios import ConfigError, make_scenario
 from seacd_drake.systems.encoders import QuantizedEncoder, quantize
@@ -172,6 +173,29 @@ def test_compiled_lever_force_map_is_the_map(exponent):
     assert force(D(60.0)) == pytest.approx(400.0) and force(D(90.0)) == pytest.approx(400.0)
     for angle in np.linspace(D(-10.0), D(80.0), 301):
         assert force(angle) == pytest.approx(force_map(angle), rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "motion, compiled",
+    [
+        (PiecewiseLinearMotion(times=(1.0, 1.0), angles=(0.0, D(120.0))), True),
+        (PiecewiseLinearMotion(times=(0.0, 0.0), angles=(0.0, 2.0)), True),
+        (PiecewiseLinearMotion(times=(0.5, 0.5, 2.0, 2.0), angles=(0.0, 1.0, 1.0, -3.0)), True),
+        (PiecewiseLinearMotion(times=(0.3,), angles=(1.5,)), True),
+        (PiecewiseLinearMotion(times=(1.0, 1.5), angles=(0.0, 1.0)), False),
+    ],
+)
+def test_reference_source_is_the_motion_right_continuous(motion, compiled):
+    """The test bed's C++ reference of a move of steps reads exactly what
+    MotionReference reads, at the steps (the new angle) and between them; a
+    ramp keeps MotionReference."""
+    source = reference_source(motion)
+    assert isinstance(source, MotionReference) != compiled
+    context = source.CreateDefaultContext()
+    times = [-3.0, 0.0, 0.3, 0.5 - 1e-12, 0.5, 0.7, 1.0 - 1e-15, 1.0, 1.2, 1.5, 2.0, 5.0]
+    for t in times:
+        context.SetTime(t)
+        assert source.get_output_port().Eval(context)[0] == motion.evaluate(t)[0], t
 
 
 def test_quantization():
