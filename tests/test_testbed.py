@@ -9,6 +9,7 @@ whole diagram. All simulations are short.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -25,7 +26,7 @@ from seacd_drake.scenarios import ConfigError, make_scenario
 from seacd_drake.systems.encoders import QuantizedEncoder, quantize
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 from seacd_drake.systems.plant import SeaPlant
-from seacd_drake.systems.servo import CaliperServo, LeverForceMap
+from seacd_drake.systems.servo import CaliperServo, CompiledCaliperServo, LeverForceMap
 from seacd_drake.systems.slack import CompiledSlackCoupling, SlackCoupling
 
 T = 0.005
@@ -92,11 +93,17 @@ def test_pid_one_encoder_line_is_full_duty():
     assert duty == 100.0
 
 
-def _servo_run(
-    dead_time: float, times: list[float], clock: float | None = None, phase: int = 0
+def _servo_run_of(
+    dead_time: float,
+    times: list[float],
+    clock: float | None = None,
+    phase: int = 0,
+    make=CaliperServo,
+    command_motion: PiecewiseLinearMotion | None = None,
+    force: bool = False,
 ) -> list[float]:
     force_map = LeverForceMap(D(60.0), 400.0, 2.0)
-    servo = CaliperServo(
+    servo = make(
         D(60.0) / 0.2,
         force_map,
         frame_period=0.02,
@@ -106,9 +113,9 @@ def _servo_run(
     )
     builder = DiagramBuilder()
     builder.AddSystem(servo)
-    command = builder.AddSystem(
-        MotionReference(PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0))))
-    )
+    if command_motion is None:
+        command_motion = PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0)))
+    command = builder.AddSystem(MotionReference(command_motion))
     builder.Connect(command.get_reference_output_port(), servo.get_lever_command_input_port())
     simulator = Simulator(builder.Build())
     simulator.get_mutable_context().SetAccuracy(1e-8)
@@ -119,12 +126,16 @@ def _servo_run(
     for t in times:
         simulator.AdvanceTo(t)
         angles.append(math.degrees(servo.get_lever_angle_output_port().Eval(context)[0]))
+        if force:
+            angles[-1] = (angles[-1], servo.get_normal_force_output_port().Eval(context)[0])
     return angles
 
 
-def test_servo_rate_limit_timing():
+@pytest.mark.parametrize("make", [CaliperServo, CompiledCaliperServo])
+def test_servo_rate_limit_timing(make):
     # Command at 0.013 s; the servo takes it at its next frame (0.02 s) and
     # slews 60 deg in 0.2 s: 30 deg at 0.12 s, arrival at exactly 0.22 s.
+    _servo_run = functools.partial(_servo_run_of, make=make)
     angles = _servo_run(0.0, [0.019, 0.07, 0.12, 0.2199, 0.2201, 0.5])
     assert angles[0] == 0.0
     assert angles[1] == pytest.approx(15.0, abs=1e-6)
@@ -145,6 +156,27 @@ def test_servo_rate_limit_timing():
     assert clocked[1] == pytest.approx(30.0, abs=1e-6)
     assert clocked[2] == pytest.approx(60.0 - 300.0 * 1e-4, abs=1e-5)
     assert clocked[3] == pytest.approx(60.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("dead_time, clock, phase", [(0.0, None, 0), (0.04, 0.005, 1)])
+def test_compiled_servo_is_the_servo_through_reversals(dead_time, clock, phase):
+    """Commands that reverse the slew mid-way and stop it: the compiled servo
+    (a straight line between events, in C++) against the integrated one."""
+    commands = PiecewiseLinearMotion(
+        times=(0.013, 0.013, 0.1, 0.1, 0.15, 0.15, 0.31, 0.31, 0.4, 0.4),
+        angles=(0.0, D(60.0), D(60.0), D(20.0), D(20.0), D(45.0), D(45.0), D(-5.0), D(-5.0), 0.0),
+    )
+    times = list(np.linspace(0.0, 0.7, 141)[1:])
+    runs = [
+        _servo_run_of(dead_time, times, clock, phase, make, commands, force=True)
+        for make in (CaliperServo, CompiledCaliperServo)
+    ]
+    moving = 0
+    for (angle, force), (compiled_angle, compiled_force) in zip(*runs, strict=True):
+        assert compiled_angle == pytest.approx(angle, abs=1e-9)
+        assert compiled_force == pytest.approx(force, rel=1e-9, abs=1e-9)
+        moving += 0.0 < angle < 60.0
+    assert moving > 40  # mostly mid-slew, not only at rest
 
 
 def test_lever_force_map():

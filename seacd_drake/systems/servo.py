@@ -19,6 +19,10 @@ dead-time register. The servo's frame is a periodic unrestricted update
 (project convention); a witness stops the slew exactly at the target.
 Outputs read only state: ``lever_angle`` (a state port) and
 ``normal_force``.
+
+:class:`CompiledCaliperServo` (the test bed's) is the same servo with the
+slew as a straight line between events instead of a continuous state, and
+the angle and the force evaluated in C++ (see its docstring).
 """
 
 from __future__ import annotations
@@ -26,19 +30,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.symbolic import Variable
+from pydrake.symbolic import Expression, Variable
 from pydrake.symbolic import max as symbolic_max
 from pydrake.symbolic import min as symbolic_min
 from pydrake.symbolic import pow as symbolic_pow
 from pydrake.systems.framework import (
     BasicVector,
     Context,
+    Diagram,
+    DiagramBuilder,
     LeafSystem,
     State,
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
-from pydrake.systems.primitives import SymbolicVectorSystem
+from pydrake.systems.primitives import Demultiplexer, SymbolicVectorSystem
 
 from seacd_drake.systems.plant import DamperCommandError
 
@@ -68,6 +74,11 @@ class LeverForceMap:
         s = min(max(angle / self.full_angle, 0.0), 1.0)
         return self.max_force * s**self.exponent
 
+    def expression(self, angle: Expression) -> Expression:
+        """The map of a symbolic lever angle (what the C++ systems evaluate)."""
+        s = symbolic_min(symbolic_max(angle / self.full_angle, 0.0), 1.0)
+        return self.max_force * symbolic_pow(s, self.exponent)
+
     def compiled_system(self) -> SymbolicVectorSystem:
         """The map as a C++ ``SymbolicVectorSystem``: input lever angle (rad),
         output normal force (N); no Python runs when it is evaluated (the
@@ -75,13 +86,15 @@ class LeverForceMap:
         one constant state (``dz/dt = 0``): Drake's ``SymbolicVectorSystem``
         cannot be stateless in a diagram with continuous state."""
         angle, z = Variable("lever_angle"), Variable("z")
-        s = symbolic_min(symbolic_max(angle / self.full_angle, 0.0), 1.0)
-        force = self.max_force * symbolic_pow(s, self.exponent)
-        return SymbolicVectorSystem(state=[z], dynamics=[0.0 * z], input=[angle], output=[force])
+        return SymbolicVectorSystem(
+            state=[z], dynamics=[0.0 * z], input=[angle], output=[self.expression(angle)]
+        )
 
 
-class CaliperServo(LeafSystem):
-    """Input ``lever_command`` (rad); outputs ``lever_angle`` and ``normal_force``."""
+class _ServoFrames(LeafSystem):
+    """The servo's PWM frames, dead-time register and arrival witness; the
+    subclasses say how the lever angle is integrated (``_angle``,
+    ``_set_angle``). Input ``lever_command`` (rad)."""
 
     def __init__(
         self,
@@ -116,19 +129,11 @@ class CaliperServo(LeafSystem):
         #: whole frames of dead time (rounded: the servo acts only at frames)
         self.delay_frames = int(round(dead_time / frame_period))
         self._command_port = self.DeclareVectorInputPort("lever_command", BasicVector(1))
-        self._angle_index = self.DeclareContinuousState(1)
         #: [target angle, slew direction (+1, -1, 0 at rest)]
         self._motion_index = self.DeclareDiscreteState(2)
         self._register_index = None
         if self.delay_frames > 0:
             self._register_index = self.DeclareDiscreteState(self.delay_frames)
-        self._angle_port = self.DeclareStateOutputPort("lever_angle", self._angle_index)
-        self._force_port = self.DeclareVectorOutputPort(
-            "normal_force",
-            BasicVector(1),
-            self._calc_normal_force,
-            prerequisites_of_calc={self.all_state_ticket()},
-        )
         # The servo runs on the controller's clock (same period, offset 0), so
         # its frames fall on exactly the same floating-point times as the
         # controller's ticks: two event grids that agree only up to round-off
@@ -143,34 +148,24 @@ class CaliperServo(LeafSystem):
             UnrestrictedUpdateEvent(self._on_arrival),
         )
 
-    # ---- ports ----
     def get_lever_command_input_port(self):
         return self._command_port
 
-    def get_lever_angle_output_port(self):
-        return self._angle_port
-
-    def get_normal_force_output_port(self):
-        return self._force_port
-
     def set_initial_state(self, context: Context, angle: float) -> None:
         """At rest at ``angle``, with every queued command equal to it."""
-        context.SetContinuousState([angle])
         context.SetDiscreteState(self._motion_index, [angle, 0.0])
         if self._register_index is not None:
             context.SetDiscreteState(self._register_index, np.full(self.delay_frames, angle))
 
-    # ---- dynamics ----
+    # ---- the lever angle (subclasses) ----
     def _angle(self, context: Context) -> float:
-        return context.get_continuous_state_vector().GetAtIndex(0)
+        raise NotImplementedError
 
-    def DoCalcTimeDerivatives(self, context: Context, derivatives) -> None:
-        direction = context.get_discrete_state(self._motion_index).GetAtIndex(1)
-        derivatives.get_mutable_vector().SetAtIndex(0, self.rate * direction)
+    def _set_angle(self, context: Context, state: State, angle: float, direction: float) -> None:
+        """At an event: the lever is at ``angle`` and slews in ``direction`` from now."""
+        raise NotImplementedError
 
-    def _calc_normal_force(self, context: Context, output) -> None:
-        output.SetAtIndex(0, self.force_map(self._angle(context)))
-
+    # ---- frames and arrival ----
     def DoGetWitnessFunctions(self, context: Context):
         if context.get_discrete_state(self._motion_index).GetAtIndex(1) != 0.0:
             return [self._arrival_witness]
@@ -201,13 +196,162 @@ class CaliperServo(LeafSystem):
             )
         else:
             target = command
-        gap = target - self._angle(context)
+        angle = self._angle(context)
+        gap = target - angle
         direction = 0.0 if abs(gap) <= ARRIVAL_MARGIN else math.copysign(1.0, gap)
-        if direction == 0.0:
-            state.get_mutable_continuous_state().get_mutable_vector().SetAtIndex(0, target)
+        self._set_angle(context, state, target if direction == 0.0 else angle, direction)
         state.get_mutable_discrete_state(self._motion_index).SetFromVector([target, direction])
 
     def _on_arrival(self, context: Context, event, state: State) -> None:
         target = context.get_discrete_state(self._motion_index).GetAtIndex(0)
-        state.get_mutable_continuous_state().get_mutable_vector().SetAtIndex(0, target)
+        self._set_angle(context, state, target, 0.0)
         state.get_mutable_discrete_state(self._motion_index).SetAtIndex(1, 0.0)
+
+
+class CaliperServo(_ServoFrames):
+    """Input ``lever_command`` (rad); outputs ``lever_angle`` and ``normal_force``.
+
+    The lever angle is a continuous state, integrated with the rest."""
+
+    def __init__(
+        self,
+        rate: float,
+        force_map: LeverForceMap,
+        frame_period: float = 0.02,
+        dead_time: float = 0.0,
+        clock_period: float | None = None,
+        frame_phase: int = 0,
+    ) -> None:
+        super().__init__(rate, force_map, frame_period, dead_time, clock_period, frame_phase)
+        self._angle_index = self.DeclareContinuousState(1)
+        self._angle_port = self.DeclareStateOutputPort("lever_angle", self._angle_index)
+        self._force_port = self.DeclareVectorOutputPort(
+            "normal_force",
+            BasicVector(1),
+            self._calc_normal_force,
+            prerequisites_of_calc={self.all_state_ticket()},
+        )
+
+    # ---- ports ----
+    def get_lever_angle_output_port(self):
+        return self._angle_port
+
+    def get_normal_force_output_port(self):
+        return self._force_port
+
+    def set_initial_state(self, context: Context, angle: float) -> None:
+        """At rest at ``angle``, with every queued command equal to it."""
+        context.SetContinuousState([angle])
+        super().set_initial_state(context, angle)
+
+    # ---- dynamics ----
+    def _angle(self, context: Context) -> float:
+        return context.get_continuous_state_vector().GetAtIndex(0)
+
+    def _set_angle(self, context: Context, state: State, angle: float, direction: float) -> None:
+        if direction == 0.0:
+            state.get_mutable_continuous_state().get_mutable_vector().SetAtIndex(0, angle)
+
+    def DoCalcTimeDerivatives(self, context: Context, derivatives) -> None:
+        direction = context.get_discrete_state(self._motion_index).GetAtIndex(1)
+        derivatives.get_mutable_vector().SetAtIndex(0, self.rate * direction)
+
+    def _calc_normal_force(self, context: Context, output) -> None:
+        output.SetAtIndex(0, self.force_map(self._angle(context)))
+
+
+class _SlewSchedule(_ServoFrames):
+    """The frames of :class:`CompiledCaliperServo`: no continuous state; the
+    slew in force, ``[start angle, slope, start time]``, is a discrete state
+    (output ``slew``), and the angle ``start + slope * (t - start time)``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._slew_index = self.DeclareDiscreteState(3)
+        self._slew_port = self.DeclareStateOutputPort("slew", self._slew_index)
+
+    def get_slew_output_port(self):
+        return self._slew_port
+
+    def set_initial_state(self, context: Context, angle: float) -> None:
+        context.SetDiscreteState(self._slew_index, [angle, 0.0, context.get_time()])
+        super().set_initial_state(context, angle)
+
+    def _angle(self, context: Context) -> float:
+        start, slope, t0 = context.get_discrete_state(self._slew_index).value().tolist()
+        return start + slope * (context.get_time() - t0)
+
+    def _set_angle(self, context: Context, state: State, angle: float, direction: float) -> None:
+        state.get_mutable_discrete_state(self._slew_index).SetFromVector(
+            [angle, self.rate * direction, context.get_time()]
+        )
+
+
+class CompiledCaliperServo(Diagram):
+    """:class:`CaliperServo` whose lever angle and normal force are computed
+    in C++: the slew is a straight line between events (constant rate), so
+    nothing needs integrating. The frames, the dead time and the arrival
+    witness are :class:`CaliperServo`'s (a Python system that acts only at
+    events); a ``SymbolicVectorSystem`` of time makes ``lever_angle = start
+    + slope * (t - start time)`` and the force map of it, which the plant
+    reads at every derivative evaluation without calling Python (the Python
+    servo's derivative and force callbacks were one evaluation callback in
+    five). Same ports, ``set_initial_state`` and attributes.
+    """
+
+    def __init__(
+        self,
+        rate: float,
+        force_map: LeverForceMap,
+        frame_period: float = 0.02,
+        dead_time: float = 0.0,
+        clock_period: float | None = None,
+        frame_phase: int = 0,
+    ) -> None:
+        super().__init__()
+        frames = _SlewSchedule(rate, force_map, frame_period, dead_time, clock_period, frame_phase)
+        for name in ("rate", "force_map", "frame_period", "clock_period", "frame_ticks"):
+            setattr(self, name, getattr(frames, name))
+        self.frame_phase, self.delay_frames = frames.frame_phase, frames.delay_frames
+        self._frames = frames
+        t, z = Variable("t"), Variable("z")
+        start, slope, t0 = (Variable(name) for name in ("start", "slope", "t0"))
+        angle = start + slope * (t - t0)
+        force = force_map.expression(angle)
+        builder = DiagramBuilder()
+        builder.AddNamedSystem("frames", frames)
+        lever = builder.AddNamedSystem(
+            "lever",
+            SymbolicVectorSystem(
+                time=t,
+                state=[z],
+                dynamics=[0.0 * z],
+                input=[start, slope, t0],
+                output=[angle, force],
+            ),
+        )
+        split = builder.AddNamedSystem("lever_outputs", Demultiplexer([1, 1]))
+        builder.Connect(frames.get_slew_output_port(), lever.get_input_port())
+        builder.Connect(lever.get_output_port(), split.get_input_port())
+        self._command_index = builder.ExportInput(
+            frames.get_lever_command_input_port(), "lever_command"
+        )
+        self._angle_index = builder.ExportOutput(split.get_output_port(0), "lever_angle")
+        self._force_index = builder.ExportOutput(split.get_output_port(1), "normal_force")
+        builder.BuildInto(self)
+
+    def get_lever_command_input_port(self):
+        return self.get_input_port(self._command_index)
+
+    def get_lever_angle_output_port(self):
+        return self.get_output_port(self._angle_index)
+
+    def get_normal_force_output_port(self):
+        return self.get_output_port(self._force_index)
+
+    def set_initial_state(self, context: Context, angle: float) -> None:
+        """At rest at ``angle`` (``context`` is this diagram's), every queued
+        command equal to it."""
+        self._frames.set_initial_state(
+            self.GetMutableSubsystemContext(self._frames, context), angle
+        )
