@@ -32,8 +32,8 @@ there is no algebraic loop.
 What the plant reads at every derivative evaluation runs in C++: the
 gearmotor without Coulomb friction (:class:`~seacd_drake.systems.gearmotor.LinearDcGearmotor`),
 the slack (:class:`~seacd_drake.systems.slack.CompiledSlackCoupling`) and the
-servo's lever-to-force map (``LeverForceMap.compiled_system``), so the
-Python left per evaluation is the plant's and the servo's slew.
+servo's lever angle and force (:class:`~seacd_drake.systems.servo.CompiledCaliperServo`),
+so the only Python left per evaluation is the plant's.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ from seacd_drake.systems.gearmotor import SelfLockingGearmotor, make_gearmotor
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 from seacd_drake.systems.plant import SeaPlant
 from seacd_drake.systems.recording import SampleRecorder, Trace, TraceRecorder
-from seacd_drake.systems.servo import CaliperServo, LeverForceMap
+from seacd_drake.systems.servo import CompiledCaliperServo, LeverForceMap
 from seacd_drake.systems.slack import CompiledSlackCoupling
 
 #: recorded columns of the plant's state port (two-inertia, energy accounting)
@@ -177,7 +177,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
         servo_cfg = scenario.servo
         actuator = builder.AddNamedSystem(
             "servo",
-            CaliperServo(
+            CompiledCaliperServo(
                 servo_cfg.rate,
                 LeverForceMap(
                     math.radians(servo_cfg.lever_full_deg),
@@ -191,10 +191,7 @@ def build_testbed(scenario: Scenario, strategy_name: str) -> BuiltDiagram:
             ),
         )
         actuator_in = actuator.get_lever_command_input_port()
-        # the servo's force map, in C++ (the plant reads it at every evaluation)
-        force_map = builder.AddNamedSystem("lever_force_map", actuator.force_map.compiled_system())
-        builder.Connect(actuator.get_lever_angle_output_port(), force_map.get_input_port())
-        actuator_out = force_map.get_output_port()
+        actuator_out = actuator.get_normal_force_output_port()
         actuator_groups = [
             (actuator.get_lever_angle_output_port(), ["lever_angle"]),
             (actuator_out, ["normal_force"]),
