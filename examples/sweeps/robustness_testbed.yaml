@@ -4,8 +4,8 @@
 # same 100 test beds). Each sample also draws the seed of the test bed's
 # run-to-run variation and of the encoder noise.
 #   seacd sweep examples/sweeps/robustness_testbed.yaml --plot results/robust_testbed.png
-# With encoder noise the PID rattles the slack: 8 to 10 s of CPU per 8 s run,
-# about 25 s with the MPC; some 40 min on 2 free cores.
+# With encoder noise the PID rattles the slack: about 2.5 s of CPU per 8 s run,
+# 6.5 s with the MPC; some 10 min on 2 free cores (benchmarks/testbed_study.py).
 description: +-20 % inertia and stiffness, encoder noise, servo lag; test bed
 scenario: testbed
 # locked (the stiff joint) is left out: the caliper clamped from the start
