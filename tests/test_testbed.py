@@ -9,6 +9,7 @@ whole diagram. All simulations are short.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -19,13 +20,14 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from seacd_drake.controllers.pid import DiscretePid
 from seacd_drake.controllers.sampled_switching import SampledBangBangController
+from seacd_drake.diagrams.testbed import reference_source
 from seacd_drake.metrics.sampled import sampled_metrics
 from seacd_drake.scenarios import ConfigError, make_scenario
 from seacd_drake.systems.encoders import QuantizedEncoder, quantize
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 from seacd_drake.systems.plant import SeaPlant
-from seacd_drake.systems.servo import CaliperServo, LeverForceMap
-from seacd_drake.systems.slack import SlackCoupling
+from seacd_drake.systems.servo import CaliperServo, CompiledCaliperServo, LeverForceMap
+from seacd_drake.systems.slack import CompiledSlackCoupling, SlackCoupling
 
 T = 0.005
 D = math.radians
@@ -91,11 +93,17 @@ def test_pid_one_encoder_line_is_full_duty():
     assert duty == 100.0
 
 
-def _servo_run(
-    dead_time: float, times: list[float], clock: float | None = None, phase: int = 0
+def _servo_run_of(
+    dead_time: float,
+    times: list[float],
+    clock: float | None = None,
+    phase: int = 0,
+    make=CaliperServo,
+    command_motion: PiecewiseLinearMotion | None = None,
+    force: bool = False,
 ) -> list[float]:
     force_map = LeverForceMap(D(60.0), 400.0, 2.0)
-    servo = CaliperServo(
+    servo = make(
         D(60.0) / 0.2,
         force_map,
         frame_period=0.02,
@@ -105,9 +113,9 @@ def _servo_run(
     )
     builder = DiagramBuilder()
     builder.AddSystem(servo)
-    command = builder.AddSystem(
-        MotionReference(PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0))))
-    )
+    if command_motion is None:
+        command_motion = PiecewiseLinearMotion(times=(0.013, 0.013), angles=(0.0, D(60.0)))
+    command = builder.AddSystem(MotionReference(command_motion))
     builder.Connect(command.get_reference_output_port(), servo.get_lever_command_input_port())
     simulator = Simulator(builder.Build())
     simulator.get_mutable_context().SetAccuracy(1e-8)
@@ -118,12 +126,16 @@ def _servo_run(
     for t in times:
         simulator.AdvanceTo(t)
         angles.append(math.degrees(servo.get_lever_angle_output_port().Eval(context)[0]))
+        if force:
+            angles[-1] = (angles[-1], servo.get_normal_force_output_port().Eval(context)[0])
     return angles
 
 
-def test_servo_rate_limit_timing():
+@pytest.mark.parametrize("make", [CaliperServo, CompiledCaliperServo])
+def test_servo_rate_limit_timing(make):
     # Command at 0.013 s; the servo takes it at its next frame (0.02 s) and
     # slews 60 deg in 0.2 s: 30 deg at 0.12 s, arrival at exactly 0.22 s.
+    _servo_run = functools.partial(_servo_run_of, make=make)
     angles = _servo_run(0.0, [0.019, 0.07, 0.12, 0.2199, 0.2201, 0.5])
     assert angles[0] == 0.0
     assert angles[1] == pytest.approx(15.0, abs=1e-6)
@@ -146,6 +158,27 @@ def test_servo_rate_limit_timing():
     assert clocked[3] == pytest.approx(60.0, abs=1e-9)
 
 
+@pytest.mark.parametrize("dead_time, clock, phase", [(0.0, None, 0), (0.04, 0.005, 1)])
+def test_compiled_servo_is_the_servo_through_reversals(dead_time, clock, phase):
+    """Commands that reverse the slew mid-way and stop it: the compiled servo
+    (a straight line between events, in C++) against the integrated one."""
+    commands = PiecewiseLinearMotion(
+        times=(0.013, 0.013, 0.1, 0.1, 0.15, 0.15, 0.31, 0.31, 0.4, 0.4),
+        angles=(0.0, D(60.0), D(60.0), D(20.0), D(20.0), D(45.0), D(45.0), D(-5.0), D(-5.0), 0.0),
+    )
+    times = list(np.linspace(0.0, 0.7, 141)[1:])
+    runs = [
+        _servo_run_of(dead_time, times, clock, phase, make, commands, force=True)
+        for make in (CaliperServo, CompiledCaliperServo)
+    ]
+    moving = 0
+    for (angle, force), (compiled_angle, compiled_force) in zip(*runs, strict=True):
+        assert compiled_angle == pytest.approx(angle, abs=1e-9)
+        assert compiled_force == pytest.approx(force, rel=1e-9, abs=1e-9)
+        moving += 0.0 < angle < 60.0
+    assert moving > 40  # mostly mid-slew, not only at rest
+
+
 def test_lever_force_map():
     force_map = LeverForceMap(D(60.0), 400.0, 2.0)
     assert force_map(D(-5.0)) == 0.0
@@ -153,6 +186,48 @@ def test_lever_force_map():
     assert force_map(D(30.0)) == pytest.approx(100.0)
     assert force_map(D(60.0)) == pytest.approx(400.0)
     assert force_map(D(90.0)) == pytest.approx(400.0)
+
+
+@pytest.mark.parametrize("exponent", [2.0, 1.75])
+def test_compiled_lever_force_map_is_the_map(exponent):
+    """The C++ force map the test bed wires: the closed forms of the map
+    (clipped below 0 and above full travel), and the Python map at 301 angles."""
+    force_map = LeverForceMap(D(60.0), 400.0, exponent)
+    system = force_map.compiled_system()
+    context = system.CreateDefaultContext()
+
+    def force(angle: float) -> float:
+        system.get_input_port().FixValue(context, [angle])
+        return float(system.get_output_port().Eval(context)[0])
+
+    assert force(D(-5.0)) == 0.0 and force(0.0) == 0.0
+    assert force(D(30.0)) == pytest.approx(400.0 * 0.5**exponent, rel=1e-14)
+    assert force(D(60.0)) == pytest.approx(400.0) and force(D(90.0)) == pytest.approx(400.0)
+    for angle in np.linspace(D(-10.0), D(80.0), 301):
+        assert force(angle) == pytest.approx(force_map(angle), rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "motion, compiled",
+    [
+        (PiecewiseLinearMotion(times=(1.0, 1.0), angles=(0.0, D(120.0))), True),
+        (PiecewiseLinearMotion(times=(0.0, 0.0), angles=(0.0, 2.0)), True),
+        (PiecewiseLinearMotion(times=(0.5, 0.5, 2.0, 2.0), angles=(0.0, 1.0, 1.0, -3.0)), True),
+        (PiecewiseLinearMotion(times=(0.3,), angles=(1.5,)), True),
+        (PiecewiseLinearMotion(times=(1.0, 1.5), angles=(0.0, 1.0)), False),
+    ],
+)
+def test_reference_source_is_the_motion_right_continuous(motion, compiled):
+    """The test bed's C++ reference of a move of steps reads exactly what
+    MotionReference reads, at the steps (the new angle) and between them; a
+    ramp keeps MotionReference."""
+    source = reference_source(motion)
+    assert isinstance(source, MotionReference) != compiled
+    context = source.CreateDefaultContext()
+    times = [-3.0, 0.0, 0.3, 0.5 - 1e-12, 0.5, 0.7, 1.0 - 1e-15, 1.0, 1.2, 1.5, 2.0, 5.0]
+    for t in times:
+        context.SetTime(t)
+        assert source.get_output_port().Eval(context)[0] == motion.evaluate(t)[0], t
 
 
 def test_quantization():
@@ -196,6 +271,43 @@ def test_slack_dead_zone():
     assert slack.torque(h + 0.01, 2.0) == pytest.approx(0.5 * (1 + 0.05 * 2.0))
     assert slack.torque(h + 0.01, -1000.0) == 0.0
     assert slack.torque(-h - 0.01, 1000.0) == 0.0
+
+
+def _compiled_torque(slack: CompiledSlackCoupling, drive, driven) -> float:
+    context = slack.CreateDefaultContext()
+    slack.get_drive_state_input_port().FixValue(context, drive)
+    slack.get_driven_state_input_port().FixValue(context, driven)
+    return float(slack.get_torque_output_port().Eval(context)[0])
+
+
+def test_compiled_slack_is_the_slack_law_in_every_region():
+    """The C++ expression against the Python law: inside the gap, on each
+    flank closing and opening, and where the dissipation would pull."""
+    h = D(1.0)
+    python = SlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.05)
+    compiled = CompiledSlackCoupling(D(2.0), contact_stiffness=50.0, contact_dissipation=0.05)
+    assert compiled.half_gap == python.half_gap
+    rng = np.random.default_rng(7)
+    deltas = np.concatenate([np.linspace(-3 * h, 3 * h, 61), rng.normal(0.0, 2 * h, 200)])
+    rates = np.concatenate([[0.0, 2.0, -2.0, 1000.0, -1000.0], rng.normal(0.0, 30.0, 40)])
+    nonzero = 0
+    for delta in deltas:
+        for rate in rates:
+            theta_s, omega_s = 0.3, -1.5
+            expected = python.torque(delta, rate)
+            actual = _compiled_torque(
+                compiled, [theta_s + delta, omega_s + rate], [theta_s, omega_s]
+            )
+            assert actual == pytest.approx(expected, rel=1e-9, abs=1e-12)
+            nonzero += expected != 0.0
+    assert nonzero > 1000  # the contact branches were exercised, not only the gap
+    # the closed forms of test_slack_dead_zone, through the compiled system
+    assert _compiled_torque(compiled, [h + 0.01, 2.0], [0.0, 0.0]) == pytest.approx(
+        0.5 * (1 + 0.05 * 2.0)
+    )
+    assert _compiled_torque(compiled, [-h - 0.01, 1000.0], [0.0, 0.0]) == 0.0
+    with pytest.raises(ValueError, match="contact_stiffness = 0.0 is out of range"):
+        CompiledSlackCoupling(D(2.0), contact_stiffness=0.0, contact_dissipation=0.05)
 
 
 def test_slack_dead_zone_in_a_diagram():
