@@ -1,22 +1,30 @@
 """Mutation score of the core modules: how many small code changes the tests catch.
 
-Runs mutmut (configured in pyproject.toml ``[tool.mutmut]``: the modules in
-``only_mutate``, the fast test files in ``pytest_add_cli_args_test_selection``;
-mutmut maps each function to the tests that execute it, so each mutant runs
-only those) and prints, per module, killed / total and the survivors. A
-mutant no test executes counts as not killed. Not part of CI: minutes.
+Runs mutmut (3.10) once per *part* of ``[tool.mutmut]`` in pyproject.toml:
+the top-level keys are part ``core`` (metrics, damper laws, crossings); each
+``[tool.mutmut.parts.NAME]`` table overrides ``only_mutate``, ``source_paths``
+and the test selection (``tests``) for its modules, and may narrow the
+mutants it counts to some functions (``mutants``, globs of mutant names such
+as ``'seacd_drake.studies.sweep.x_read_rows*'``). Each part has its own
+``mutants/NAME`` folder and its own fast tests; mutmut maps each function to
+the tests of the selection that execute it and runs each mutant against
+those only. A mutant no test executes counts as not killed. Prints, per
+module, killed / total and the survivors. Not part of CI: minutes.
 
     pip install mutmut
-    python benchmarks/mutation.py [--keep] [--survivors] [GLOB ...]
+    python benchmarks/mutation.py [--part NAME ...] [--keep] [--survivors] [GLOB ...]
 
-GLOB selects mutants by name (e.g. ``'seacd_drake.metrics.trace*'``);
-``--keep`` reuses the results of an earlier run in ``mutants/`` (mutmut
-reruns only what changed), else they are cleared first.
+GLOB selects mutants by name within the parts' own (e.g.
+``'seacd_drake.metrics.trace*'``); ``--keep`` reuses the results of an
+earlier run in ``mutants/NAME`` (mutmut reruns only what changed), else they
+are cleared first.
 """
 
 from __future__ import annotations
 
 import argparse
+import fnmatch
+import json
 import re
 import shutil
 import subprocess
@@ -24,15 +32,48 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parent.parent
 _LINE = re.compile(r"^\s*(?P<name>\S+?)__mutmut_(?P<n>\d+):\s*(?P<status>.+?)\s*$")
 #: statuses that count as a test catching the mutant
 _CAUGHT = {"killed", "timeout", "segfault"}
+#: mutmut with some of its configuration replaced (argv[1], JSON): mutmut
+#: reads [tool.mutmut] only, so a part's keys are laid over it here
+_BOOT = """
+import json, sys
+import mutmut.configuration as configuration
+overlay = json.loads(sys.argv[1])
+read = configuration._config_reader
+def reader():
+    base = read()
+    return lambda key, default: overlay[key] if key in overlay else base(key, default)
+configuration._config_reader = reader
+from mutmut.__main__ import cli
+sys.argv = ["mutmut", *sys.argv[2:]]
+cli()
+"""
 
 
-def _mutmut() -> list[str]:
-    exe = Path(sys.executable).with_name("mutmut")
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "mutmut"]
+def parts() -> dict[str, dict]:
+    """``name -> {"overlay": mutmut keys, "mutants": globs}`` from pyproject.toml."""
+    table = tomllib.loads((ROOT / "pyproject.toml").read_text("utf-8"))["tool"]["mutmut"]
+    found = {"core": {"overlay": {}, "mutants": ["*"]}}
+    for name, part in table.get("parts", {}).items():
+        overlay = {k: v for k, v in part.items() if k not in ("tests", "mutants")}
+        if "tests" in part:
+            overlay["pytest_add_cli_args_test_selection"] = part["tests"]
+        found[name] = {"overlay": overlay, "mutants": part.get("mutants", ["*"])}
+    for name, part in found.items():
+        part["overlay"]["mutants_dir"] = f"mutants/{name}"
+    return found
+
+
+def _mutmut(overlay: dict, *args: str) -> list[str]:
+    return [sys.executable, "-c", _BOOT, json.dumps(overlay), *args]
 
 
 def parse_results(text: str) -> dict[str, list[tuple[str, str]]]:
@@ -49,28 +90,56 @@ def parse_results(text: str) -> dict[str, list[tuple[str, str]]]:
     return dict(by_module)
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("globs", nargs="*", help="mutant names to run (globs)")
-    ap.add_argument("--keep", action="store_true", help="reuse mutants/ of an earlier run")
-    ap.add_argument("--survivors", action="store_true", help="list every survivor")
-    args = ap.parse_args()
-    if not args.keep:
-        shutil.rmtree(ROOT / "mutants", ignore_errors=True)
+def _selected(name: str, globs: list[str]) -> bool:
+    return any(fnmatch.fnmatchcase(name, g) for g in globs)
+
+
+def run_part(name: str, part: dict, globs: list[str], keep: bool) -> dict | int:
+    """Run one part; its results by module (only the part's mutants), or
+    mutmut's exit status if it failed."""
+    overlay = part["overlay"]
+    if not keep:
+        shutil.rmtree(ROOT / overlay["mutants_dir"], ignore_errors=True)
+    wanted = [g for g in globs if _selected(g, part["mutants"])] if globs else part["mutants"]
+    if not wanted:
+        return {}
     run = subprocess.run(
-        [*_mutmut(), "run", *args.globs], cwd=ROOT, stdout=subprocess.DEVNULL, check=False
+        _mutmut(overlay, "run", *wanted), cwd=ROOT, stdout=subprocess.DEVNULL, check=False
     )
     if run.returncode not in (0, 1):
-        print(f"mutmut run exited {run.returncode}", file=sys.stderr)
+        print(f"part {name}: mutmut run exited {run.returncode}", file=sys.stderr)
         return run.returncode
     out = subprocess.run(
-        [*_mutmut(), "results", "--all", "true"],
+        _mutmut(overlay, "results", "--all", "true"),
         cwd=ROOT,
         capture_output=True,
         text=True,
         check=True,
     ).stdout
-    results = parse_results(out)
+    results = {}
+    for module, rows in parse_results(out).items():
+        rows = [(m, s) for m, s in rows if _selected(m, part["mutants"])]
+        if rows:
+            results[module] = rows
+    return results
+
+
+def main() -> int:
+    known = parts()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("globs", nargs="*", help="mutant names to run (globs)")
+    ap.add_argument(
+        "--part", action="append", choices=sorted(known), help="parts to run (default: all)"
+    )
+    ap.add_argument("--keep", action="store_true", help="reuse mutants/ of an earlier run")
+    ap.add_argument("--survivors", action="store_true", help="list every survivor")
+    args = ap.parse_args()
+    results: dict[str, list[tuple[str, str]]] = {}
+    for name in args.part or list(known):
+        got = run_part(name, known[name], args.globs, args.keep)
+        if isinstance(got, int):
+            return got
+        results.update(got)
     total_k = total_n = 0
     print(f"{'module':45s} {'killed':>7s} {'total':>6s} {'score':>6s}  survived  no-tests")
     for module in sorted(results):
