@@ -12,7 +12,8 @@ those only. A mutant no test executes counts as not killed. Prints, per
 module, killed / total and the survivors. Not part of CI: minutes.
 
     pip install mutmut
-    python benchmarks/mutation.py [--part NAME ...] [--keep] [--survivors] [GLOB ...]
+    python benchmarks/mutation.py [--part NAME ...] [--keep] [--survivors [--diff]]
+                                  [--jobs N] [GLOB ...]
 
 GLOB selects mutants by name within the parts' own (e.g.
 ``'seacd_drake.metrics.trace*'``); ``--keep`` reuses the results of an
@@ -94,7 +95,7 @@ def _selected(name: str, globs: list[str]) -> bool:
     return any(fnmatch.fnmatchcase(name, g) for g in globs)
 
 
-def run_part(name: str, part: dict, globs: list[str], keep: bool) -> dict | int:
+def run_part(name: str, part: dict, globs: list[str], keep: bool, jobs: int | None) -> dict | int:
     """Run one part; its results by module (only the part's mutants), or
     mutmut's exit status if it failed."""
     overlay = part["overlay"]
@@ -103,8 +104,12 @@ def run_part(name: str, part: dict, globs: list[str], keep: bool) -> dict | int:
     wanted = [g for g in globs if _selected(g, part["mutants"])] if globs else part["mutants"]
     if not wanted:
         return {}
+    jobs_args = ["--max-children", str(jobs)] if jobs else []
     run = subprocess.run(
-        _mutmut(overlay, "run", *wanted), cwd=ROOT, stdout=subprocess.DEVNULL, check=False
+        _mutmut(overlay, "run", *jobs_args, *wanted),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        check=False,
     )
     if run.returncode not in (0, 1):
         print(f"part {name}: mutmut run exited {run.returncode}", file=sys.stderr)
@@ -133,10 +138,12 @@ def main() -> int:
     )
     ap.add_argument("--keep", action="store_true", help="reuse mutants/ of an earlier run")
     ap.add_argument("--survivors", action="store_true", help="list every survivor")
+    ap.add_argument("--diff", action="store_true", help="with --survivors: each one's diff")
+    ap.add_argument("--jobs", type=int, help="mutants run at once (default: one per CPU)")
     args = ap.parse_args()
     results: dict[str, list[tuple[str, str]]] = {}
     for name in args.part or list(known):
-        got = run_part(name, known[name], args.globs, args.keep)
+        got = run_part(name, known[name], args.globs, args.keep, args.jobs)
         if isinstance(got, int):
             return got
         results.update(got)
@@ -160,7 +167,31 @@ def main() -> int:
             for name, status in results[module]:
                 if status not in _CAUGHT:
                     print(f"  {status:9s} {name}")
+                    if args.diff:
+                        print(_diff(known, name))
     return 0
+
+
+def _diff(known: dict, mutant: str) -> str:
+    """The changed lines of ``mutant`` (``mutmut show``, in its part's folder)."""
+    for part in known.values():
+        if _selected(mutant, part["mutants"]):
+            shown = subprocess.run(
+                _mutmut(part["overlay"], "show", mutant),
+                cwd=ROOT,
+                capture_output=True,
+                text=True,
+                check=False,
+            ).stdout
+            if shown.strip():
+                lines = shown.splitlines()
+                changed = [
+                    f"      {x}"
+                    for x in lines
+                    if x[:1] in "+-" and not x.startswith(("+++", "---"))
+                ]
+                return "\n".join(changed)
+    return "      (no diff found)"
 
 
 if __name__ == "__main__":
