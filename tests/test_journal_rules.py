@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
 import textwrap
@@ -464,7 +465,7 @@ def test_the_lock_file_is_beside_the_output_names_its_holder_and_goes_with_it(tm
     lock.acquire()
     try:
         text = lock.path.read_text()
-        assert text == f"pid {os.getpid()} on host {os.uname().nodename}\n"
+        assert text == f"pid {os.getpid()} on host {socket.gethostname()}\n"
         assert lock.holder() == text.strip()
         umask = os.umask(0)
         os.umask(umask)
@@ -502,7 +503,7 @@ def test_a_second_lock_in_this_process_names_this_process(tmp_path):
             sweep.OutputLock(out).acquire()
     assert str(err.value) == (
         f"--out {str(out)!r} is in use by another sweep (pid {os.getpid()} on host "
-        f"{os.uname().nodename}, this process): wait for it or use another --out"
+        f"{socket.gethostname()}, this process): wait for it or use another --out"
     )
 
 
@@ -632,6 +633,6 @@ def test_a_lock_file_removed_between_open_and_lock_is_made_again(tmp_path, monke
     lock.acquire()
     try:
         assert len(calls) == 2
-        assert lock.path.read_text() == f"pid {os.getpid()} on host {os.uname().nodename}\n"
+        assert lock.path.read_text() == f"pid {os.getpid()} on host {socket.gethostname()}\n"
     finally:
         lock.release()

@@ -19,7 +19,7 @@ from seacd_drake.systems import plant
 
 @pytest.mark.parametrize(
     "value",
-    [2.5, np.float64(2.5), AutoDiffXd(2.5, np.array([1.0, 0.0])), Expression(2.5), 2.5e0],
+    [2.5, np.float64(2.5), AutoDiffXd(2.5, np.array([1.0, 0.0])), Expression(2.5)],
 )
 def test_to_float_gives_a_python_float_of_the_value(value):
     result = plant.to_float(value)
