@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,9 +26,10 @@ from pydrake.systems.primitives import (
 from seacd_drake.controllers import StrategySetup, make_strategy
 from seacd_drake.diagrams.built import BuiltDiagram, connect_by_name, metrics_spec
 from seacd_drake.scenarios.base import Scenario
+from seacd_drake.systems.dampers import DamperLaw
 from seacd_drake.systems.faults import insert_command_faults
 from seacd_drake.systems.motion import PrescribedMotorMotion
-from seacd_drake.systems.plant import make_plant
+from seacd_drake.systems.plant import CompiledSeaPlant, make_plant
 from seacd_drake.systems.recording import TraceRecorder
 from seacd_drake.systems.signals import MotorMotion
 
@@ -46,9 +47,30 @@ def energy_unit(scenario: Scenario) -> float:
     return max(1.0, 0.5 * scenario.k * math.radians(scenario.move.move_deg) ** 2)
 
 
-def derive_columns(columns: dict, Jl: float, k: float, unit: float = 1.0) -> None:
+def derive_columns(
+    columns: dict,
+    Jl: float,
+    k: float,
+    unit: float = 1.0,
+    damper: DamperLaw | None = None,
+    order: Sequence[str] = (),
+) -> None:
     """Angles, rates and stored energy from the recorded state and motion;
-    the energy counters rescaled to J."""
+    the energy counters rescaled to J. With ``damper`` (a law without
+    state), also the damper torque the plant made at each sample, from the
+    command it read (``field``, else ``command``: clipped to the law's range
+    as the plant does) and ``edot``; the recorded columns are then put in
+    ``order``, the derived ones after them."""
+    if damper is not None:
+        low, high = damper.command_range
+        realized = columns["field"] if "field" in columns else columns["command"]
+        realized = np.minimum(np.maximum(realized, low), high)
+        columns["damper_torque"] = damper.slip_torques(columns["wl"] - columns["wm"], realized)
+        recorded = {name: columns.pop(name) for name in order}
+        rest = dict(columns)
+        columns.clear()
+        columns.update(recorded)
+        columns.update(rest)
     for name in ENERGY_COLUMNS:
         columns[name] = columns[name] * unit
     columns["thl"] = columns["thm"] + columns["e"]
@@ -146,6 +168,12 @@ def build_prescribed(
     }
     connect_by_name(builder, strategy, signals, scenario.kind)
 
+    # The compiled plant's damper torque is a Python output (a product of
+    # the command and edot, not a C++ gain): recorded, it costs a Python call
+    # a sample, two a step under a sampled controller. Its law has no state
+    # here, so the torque is rebuilt after the run from the recorded command
+    # the plant reads and edot, by the same law on the same floats.
+    torque_after_run = isinstance(plant, CompiledSeaPlant) and plant.num_damper_states == 0
     # a damper law with its own state (hysteresis) records it after the energies
     state_columns = STATE_COLUMNS + list(damper.state_names)
     groups = [
@@ -153,7 +181,7 @@ def build_prescribed(
         (motor.get_motor_motion_output_port(), MOTION_COLUMNS),
         (command_port, ["command"]),
         *([(field_port, ["field"])] if field_port is not command_port else []),
-        (plant.get_damper_torque_output_port(), ["damper_torque"]),
+        *([] if torque_after_run else [(plant.get_damper_torque_output_port(), ["damper_torque"])]),
         *wiring.groups,
     ]
     if plant.get_damper_mode_output_port() is not None:
@@ -164,6 +192,13 @@ def build_prescribed(
     for i, (port, _) in enumerate(groups):
         builder.Connect(port, mux.get_input_port(i))
     columns = [name for _, cols in groups for name in cols]
+    # the trace's column order, the damper torque where it was recorded
+    order = [name for _, cols in groups for name in cols]
+    if torque_after_run:
+        order.insert(
+            order.index("field" if field_port is not command_port else "command") + 1,
+            "damper_torque",
+        )
     window_end = scenario.move.move_start + scenario.simulation.metrics_window
     threshold = math.radians(scenario.control.crossing_hysteresis_deg)
     # A strategy that detects the crossings of the plant's error (its input of
@@ -193,7 +228,12 @@ def build_prescribed(
         recorder,
         spec,
         derive_columns=lambda columns: derive_columns(
-            columns, scenario.Jl, scenario.k, plant.energy_unit
+            columns,
+            scenario.Jl,
+            scenario.k,
+            plant.energy_unit,
+            damper=damper if torque_after_run else None,
+            order=order,
         ),
         set_initial_state=lambda root: _set_initial_state(root, plant, motor),
         systems={"motor_motion": motor, **wiring.systems},

@@ -132,3 +132,48 @@ def test_ideal_bang_bang_is_the_same_run_with_either_plant(monkeypatch):
     assert runs[True].metrics["energy_balance_error_j"] == pytest.approx(
         runs[False].metrics["energy_balance_error_j"], rel=1e-6
     )
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["damper_fault=field_loss", "damper_fault_time=1.3"]],
+    ids=["healthy", "field-loss"],
+)
+def test_damper_torque_rebuilt_after_the_run_is_the_plants_output(overrides):
+    """The compiled plant's damper torque is not recorded but rebuilt from
+    the recorded command and edot: at every sample it equals, bit for bit,
+    the plant's own output port evaluated at that sample's state and inputs
+    (a damper fault: the plant reads ``field``, not the strategy's command)."""
+    scenario = make_scenario("ideal", overrides=["duration=3", *overrides])
+    run = simulate(scenario, "clipped-lqr")
+    plant = run.built.plant
+    assert isinstance(plant, CompiledSeaPlant)
+    trace = run.trace
+    read = trace["field"] if "field" in trace.columns else trace["command"]
+    if overrides:  # the fault makes the plant read something else
+        assert np.any(trace["field"] != trace["command"])
+    context = plant.CreateDefaultContext()
+    plant.get_external_torque_input_port().FixValue(context, [0.0])
+    rows = np.unique(np.linspace(0, trace.time.size - 1, 400).astype(int))
+    for i in rows:
+        # the energy counters do not enter the torque
+        context.SetContinuousState([trace["e"][i], trace["wl"][i], 0.0, 0.0, 0.0, 0.0])
+        plant.get_damper_command_input_port().FixValue(context, [read[i]])
+        plant.get_motor_motion_input_port().FixValue(
+            context, [trace["thm"][i], trace["wm"][i], trace["am"][i]]
+        )
+        assert plant.get_damper_torque_output_port().Eval(context)[0] == trace["damper_torque"][i]
+
+
+def test_slip_torques_is_slip_torque_element_by_element():
+    """The array form of a law's slip torque (default loop and the viscous
+    law's numpy form) gives each scalar call's float exactly."""
+    rng = np.random.default_rng(5)
+    edot = rng.normal(0.0, 3.0, 200)
+    command = rng.uniform(-5.0, 20.0, 200)  # below, inside and above the range
+    mr = MrDamper()
+    for law, commands in ((LAW, command), (mr, rng.uniform(0.0, mr.command_range[1], 200))):
+        expected = [
+            law.slip_torque(float(e), float(c), 0.0) for e, c in zip(edot, commands, strict=True)
+        ]
+        assert law.slip_torques(edot, commands).tolist() == expected

@@ -25,6 +25,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import pydrake.math as drake_math
 
 Scalar = Any  # float, AutoDiffXd or symbolic Expression
@@ -78,6 +79,23 @@ class DamperLaw(ABC):
     def slip_torque(self, edot: Scalar, command: Scalar, direction: Scalar) -> Scalar:
         """Torque against ``edot`` while slipping in ``direction`` (+1 / -1)."""
         return direction * self.yield_torque(command) + (self.viscous_coefficient(command) * edot)
+
+    def slip_torques(self, edot: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """:meth:`slip_torque` of each ``(edot, command)`` pair of floats with
+        ``direction = 0`` (a law that cannot stick), element by element: the
+        same calls, so the same roundings, as a plant evaluating it once a
+        sample (a recorded column rebuilt after the run)."""
+        return np.array(
+            [
+                float(self.slip_torque(e, c, 0.0))
+                for e, c in zip(
+                    np.asarray(edot, float).tolist(),
+                    np.asarray(command, float).tolist(),
+                    strict=True,
+                )
+            ],
+            dtype=float,
+        ).reshape(np.shape(edot))
 
     # A law with its own continuous state (hysteresis) overrides the four
     # members below; the plant integrates ``num_states`` more states, starting
@@ -150,6 +168,12 @@ class ViscousDamper(DamperLaw):
         if type(command) is float:  # the simulation's hot path: plain floats
             return min(max(command, self.b0), self.b0 + self.b_high) * edot
         return self.clip_command(command) * edot
+
+    def slip_torques(self, edot: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """The float path of :meth:`slip_torque` on arrays: the same IEEE
+        operations (max, min, one product), element by element."""
+        edot, command = np.asarray(edot, float), np.asarray(command, float)
+        return np.minimum(np.maximum(command, self.b0), self.b0 + self.b_high) * edot
 
     def static_limit(self, command: Scalar) -> Scalar:
         return 0.0 * command
