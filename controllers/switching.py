@@ -37,6 +37,7 @@ from seacd_drake.controllers.sampled_switching import SampledBangBangController
 from seacd_drake.controllers.strategy_setup import StrategySetup
 from seacd_drake.systems.crossings import ErrorCrossingDetector
 from seacd_drake.systems.signals import ArmMotorError
+from seacd_drake.systems.status import DID_NOTHING
 
 _NEVER = 1e12
 #: the window-end witness fires this long after the end, s: only when no
@@ -76,8 +77,9 @@ class BangBangDamperController(LeafSystem):
         self._damper_command_port = self.DeclareStateOutputPort(
             "damper_command", self._command_index
         )
+        # its re-arm runs in this system's own per-step update (below)
         self._detector = ErrorCrossingDetector(
-            self, self._error_port, crossing_threshold, self._on_crossing
+            self, self._error_port, crossing_threshold, self._on_crossing, per_step_rearm=False
         )
         self._window_witness = self.MakeWitnessFunction(
             "hold window ends",
@@ -88,8 +90,9 @@ class BangBangDamperController(LeafSystem):
         # A window end is a known time: a simulator that lands a step on
         # next_stop_time() (WitnessStepLimiter) has it closed here, exactly
         # and without witness isolation; the witness, WINDOW_END_SLACK later,
-        # is the fallback for a plain Simulator.
-        self.DeclarePerStepUnrestrictedUpdateEvent(self._on_step_close_window)
+        # is the fallback for a plain Simulator. The detector's re-arm shares
+        # this per-step update: one Python callback a step, not two.
+        self.DeclarePerStepUnrestrictedUpdateEvent(self._on_step)
         for index, (start, _) in enumerate(self._scheduled):
             self.DeclarePeriodicUnrestrictedUpdateEvent(
                 period_sec=_NEVER,
@@ -128,12 +131,21 @@ class BangBangDamperController(LeafSystem):
         end = end if math.isfinite(end) else math.inf
         return min(end, self._detector.next_stop_time(context))
 
-    def _on_step_close_window(self, context: Context, state: State) -> EventStatus:
+    def _on_step(self, context: Context, state: State) -> EventStatus:
+        """Per step: close a window that has ended, re-arm the crossing
+        witness. Both read the context and write different entries of
+        ``state``, as two separate per-step events would."""
+        closed = self._close_window_if_due(context, state)
+        if self._detector.rearm(context, state) or closed:
+            return EventStatus.Succeeded()
+        return DID_NOTHING
+
+    def _close_window_if_due(self, context: Context, state: State) -> bool:
         end = self._window_end(context)
         if math.isfinite(end) and context.get_time() >= end:
             self._on_window_end(context, None, state)
-            return EventStatus.Succeeded()
-        return EventStatus.DidNothing()
+            return True
+        return False
 
     def _open_until(self, context: Context, state: State, end: float) -> None:
         end = max(end, self._window_end(context))

@@ -36,6 +36,8 @@ from collections.abc import Callable, Sequence
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, EventStatus
 
+from seacd_drake.systems.status import DID_NOTHING
+
 #: the capped step is this much longer than the last bisection interval, so
 #: that round-off in the re-integration cannot leave the zero just outside
 CAP_MARGIN = 1.05
@@ -92,7 +94,7 @@ class WitnessStepLimiter:
             self._integrator.set_maximum_step_size(cap)
             self._cap = cap
         self._steps, self._time = steps, t
-        return EventStatus.DidNothing()
+        return DID_NOTHING
 
 
 def stop_sources(diagram) -> list:
@@ -104,12 +106,19 @@ Monitor = Callable[[Context], EventStatus]
 
 
 def chain_monitors(monitors: Sequence[Monitor]) -> Monitor:
-    """One monitor calling each of ``monitors``; the most severe status wins."""
+    """One monitor calling each of ``monitors``; the most severe status wins.
+    A monitor that returns the shared :data:`DID_NOTHING` costs no status
+    object and no merge (the usual case, every step)."""
+    monitors = tuple(monitors)
 
     def monitor(root_context: Context) -> EventStatus:
-        worst = EventStatus.DidNothing()
+        worst = DID_NOTHING
         for m in monitors:
-            worst.KeepMoreSevere(m(root_context))
+            status = m(root_context)
+            if status is not DID_NOTHING:
+                if worst is DID_NOTHING:
+                    worst = EventStatus.DidNothing()
+                worst.KeepMoreSevere(status)
         return worst
 
     return monitor

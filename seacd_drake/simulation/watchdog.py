@@ -15,6 +15,8 @@ import time
 
 from pydrake.systems.framework import Context, EventStatus, System
 
+from seacd_drake.systems.status import DID_NOTHING
+
 
 class WallClockWatchdog:
     """Stop ``system``'s simulation after ``budget`` seconds of wall time."""
@@ -35,7 +37,7 @@ class WallClockWatchdog:
 
     def __call__(self, root_context: Context) -> EventStatus:
         if time.perf_counter() <= self._deadline:
-            return EventStatus.DidNothing()
+            return DID_NOTHING
         self.fired = True
         t = root_context.get_time()
         return EventStatus.ReachedTermination(
@@ -63,7 +65,7 @@ class StepBudget:
     def __call__(self, root_context: Context) -> EventStatus:
         self.steps += 1
         if self.steps <= self._max_steps:
-            return EventStatus.DidNothing()
+            return DID_NOTHING
         return EventStatus.ReachedTermination(
             self._system,
             f"max_steps = {self._max_steps} integration steps reached at "

@@ -35,6 +35,8 @@ from pydrake.systems.framework import (
     WitnessFunctionDirection,
 )
 
+from seacd_drake.systems.status import DID_NOTHING
+
 #: steps approaching a predicted zero land this fraction of the way there
 #: (Newton's estimate is good to O(distance^2); a miss only costs bisection)
 APPROACH = 0.99
@@ -57,7 +59,10 @@ class ErrorCrossingDetector:
         error_port: InputPort,
         threshold: float,
         on_crossing: CrossingCallback,
+        per_step_rearm: bool = True,
     ) -> None:
+        """``per_step_rearm=False``: the owner calls :meth:`rearm` from its own
+        per-step unrestricted update (one Python callback a step, not two)."""
         if not threshold > 0:
             raise ValueError(f"crossing threshold = {threshold} must be > 0 rad")
         self._owner = owner
@@ -73,7 +78,8 @@ class ErrorCrossingDetector:
             self._calc_error,
             UnrestrictedUpdateEvent(self._on_crossing),
         )
-        owner.DeclarePerStepUnrestrictedUpdateEvent(self._on_step_rearm)
+        if per_step_rearm:
+            owner.DeclarePerStepUnrestrictedUpdateEvent(self._on_step_rearm)
 
     @property
     def threshold(self) -> float:
@@ -123,14 +129,19 @@ class ErrorCrossingDetector:
     def _on_initialize(self, context: Context, state: State) -> None:
         self._set_armed(state, abs(self._calc_error(context)) >= self._threshold)
 
-    def _on_step_rearm(self, context: Context, state: State) -> EventStatus:
+    def rearm(self, context: Context, state: State) -> bool:
+        """The per-step re-arm: arms the witness in ``state`` if disarmed and
+        ``|e| >= threshold`` now; True if it did."""
         if (
             context.get_discrete_state(self._armed_index).GetAtIndex(0) < 0.5
             and abs(self._calc_error(context)) >= self._threshold
         ):
             self._set_armed(state, True)
-            return EventStatus.Succeeded()
-        return EventStatus.DidNothing()
+            return True
+        return False
+
+    def _on_step_rearm(self, context: Context, state: State) -> EventStatus:
+        return EventStatus.Succeeded() if self.rearm(context, state) else DID_NOTHING
 
     def _on_crossing(self, context: Context, event, state: State):
         self._set_armed(state, False)

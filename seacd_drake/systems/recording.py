@@ -36,6 +36,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from seacd_drake.systems.crossings import ErrorCrossingDetector
 from seacd_drake.systems.signals import ArmMotorError
+from seacd_drake.systems.status import DID_NOTHING
 from seacd_drake.systems.templates import fast_template_scope
 
 _NEVER = 1e12
@@ -196,7 +197,7 @@ def TraceRecorder_(T):  # noqa: N802 (Drake template naming)
             # It changed no state: reporting so keeps Drake from writing the
             # discrete state back, which would invalidate every cache, including
             # the derivative RK5 computed at the end of the last step (FSAL).
-            return EventStatus.DidNothing()
+            return DID_NOTHING
 
         def _on_step_end(self, context: Context) -> None:
             self._sample(context, STEP_END)
