@@ -940,26 +940,38 @@ class CompiledSeaPlant(Diagram):
         self.num_damper_states = model.num_damper_states
 
         builder = DiagramBuilder()
-        sources = {}  # input name -> the output port that carries it inside
-        for name, u in inputs:
-            if name == "damper_command":
-                gate = builder.AddNamedSystem("damper_command_check", DamperCommandCheck())
-                low, high = damper.command_range
-                clip = builder.AddNamedSystem("realized_command", Saturation([low], [high]))
-                builder.Connect(gate.get_output_port(0), clip.get_input_port())
-                sources[name] = clip.get_output_port()
-            else:
-                gate = builder.AddNamedSystem(f"{name}_input", Multiplexer([u.size]))
-                sources[name] = gate.get_output_port(0)
-            builder.ExportInput(gate.get_input_port(0), name)
+        # An input is exported straight to the ports that read it (no
+        # pass-through system: every system in here is one more to notify at
+        # each state and time change, ~0.25 us an integrator stage each).
+        # ``readers[name]``: the internal input ports fed by plant input
+        # ``name``; wired in the plant's input order at the end.
+        readers: dict[str, list] = {name: [] for name, _ in inputs}
+        low, high = damper.command_range
+        gate = builder.AddNamedSystem("damper_command_check", DamperCommandCheck())
+        clip = builder.AddNamedSystem("realized_command", Saturation([low], [high]))
+        builder.Connect(gate.get_output_port(0), clip.get_input_port())
 
-        def mux_into(target, parts: list, name: str) -> None:
-            """Connect the concatenation of ``parts`` (ports) to ``target``."""
-            mux = builder.AddNamedSystem(name, Multiplexer([p.size() for p in parts]))
+        def feed(part, target) -> None:
+            """``part`` (an inner output port, or a plant input's name) into ``target``."""
+            if not isinstance(part, str):
+                builder.Connect(part, target)
+            elif part == "damper_command":
+                builder.Connect(clip.get_output_port(), target)
+            else:
+                readers[part].append(target)
+
+        def mux_into(target, parts: list, sizes: list, name: str) -> None:
+            """The concatenation of ``parts`` (of ``sizes``) into ``target``;
+            a single part goes straight in."""
+            if len(parts) == 1:
+                feed(parts[0], target)
+                return
+            mux = builder.AddNamedSystem(name, Multiplexer(sizes))
             for i, part in enumerate(parts):
-                builder.Connect(part, mux.get_input_port(i))
+                feed(part, mux.get_input_port(i))
             builder.Connect(mux.get_output_port(), target)
 
+        size = {name: u.size for name, u in inputs}
         core = builder.AddNamedSystem(
             "dynamics",
             SymbolicVectorSystem(
@@ -971,7 +983,10 @@ class CompiledSeaPlant(Diagram):
         )
         if dynamics_reads:
             mux_into(
-                core.get_input_port(), [sources[n] for n, _ in dynamics_reads], "dynamics_inputs"
+                core.get_input_port(),
+                [n for n, _ in dynamics_reads],
+                [size[n] for n, _ in dynamics_reads],
+                "dynamics_inputs",
             )
         state = core.get_output_port()
         python = tuple(
@@ -982,7 +997,8 @@ class CompiledSeaPlant(Diagram):
             for name, reads in python:
                 mux_into(
                     rest.GetInputPort(f"{name}_inputs"),
-                    [state] + [sources[n] for n in reads],
+                    [state, *reads],
+                    [x.size] + [size[n] for n in reads],
                     f"{name}_inputs",
                 )
         for name, how in plan:  # exported in the plant's order
@@ -994,9 +1010,23 @@ class CompiledSeaPlant(Diagram):
                 _, gain, reads = how
                 system = builder.AddNamedSystem(name, MatrixGain(gain))
                 mux_into(
-                    system.get_input_port(), [state] + [sources[n] for n in reads], f"{name}_inputs"
+                    system.get_input_port(),
+                    [state, *reads],
+                    [x.size] + [size[n] for n in reads],
+                    f"{name}_inputs",
                 )
                 builder.ExportOutput(system.get_output_port(), name)
+        for name, u in inputs:  # exported in the plant's order
+            if name == "damper_command":
+                builder.ExportInput(gate.get_input_port(0), name)
+            elif readers[name]:
+                first, *others = readers[name]
+                builder.ExportInput(first, name)
+                for target in others:
+                    builder.ConnectInput(name, target)
+            else:  # read by nothing (it does not enter): a port all the same
+                sink = builder.AddNamedSystem(f"{name}_input", Multiplexer([u.size]))
+                builder.ExportInput(sink.get_input_port(0), name)
         builder.BuildInto(self)
 
     # ---- SeaPlant's port accessors ----
