@@ -734,10 +734,12 @@ def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
         """Damper torque, power and stored energy of ``SeaPlant_[T](*plant_args)``
         (a law that cannot stick): the outputs of :class:`CompiledSeaPlant`
         that are not affine. The Python plant's own functions, evaluated only
-        where something reads them (a recorder, once a step), never inside a
-        derivative. Each output ``name`` has one input ``name_inputs``: the
-        state, then the plant inputs it reads (one read a call, and Drake's
-        feedthrough is exact without a symbolic analysis)."""
+        where something reads them, never inside a derivative. Inputs: the
+        state, then each plant input that some output reads, under its own
+        name; each output depends on the state and the inputs it reads alone
+        (Drake's feedthrough is exact without a symbolic analysis), and no
+        multiplexer sits in front (one system fewer to notify at every
+        integrator stage)."""
 
         def _construct(self, plant_args: tuple, outputs: tuple, converter=None) -> None:
             """``outputs``: ``(name, names of the plant inputs it reads)`` pairs."""
@@ -746,46 +748,41 @@ def SeaPlantOutputs_(T):  # noqa: N802 (Drake template naming)
             model = SeaPlant_[T](*plant_args)
             self._model = model
             n = model.num_continuous_states()
-            sizes = {
-                p.get_name(): p.size()
-                for p in (model.get_input_port(i) for i in range(model.num_input_ports()))
-            }
+            self._state_port = self.DeclareVectorInputPort("state", BasicVector_[T](n))
+            self._ports = {}
+            for i in range(model.num_input_ports()):
+                name = model.get_input_port(i).get_name()
+                if any(name in reads for _, reads in outputs):
+                    self._ports[name] = self.DeclareVectorInputPort(
+                        name, BasicVector_[T](model.get_input_port(i).size())
+                    )
             calcs = {
                 "damper_torque": self._calc_damper_torque,
                 "power": self._calc_power,
                 "stored_energy": self._calc_stored_energy,
             }
             for name, reads in outputs:
-                port = self.DeclareVectorInputPort(
-                    f"{name}_inputs", BasicVector_[T](n + sum(sizes[r] for r in reads))
-                )
-                # (start, end) of each read input in that vector
-                spans, start = {}, n
-                for r in reads:
-                    spans[r] = (start, start + sizes[r])
-                    start += sizes[r]
+                ports = [self._state_port] + [self._ports[r] for r in reads]
                 self.DeclareVectorOutputPort(
                     name,
                     BasicVector_[T](model.GetOutputPort(name).size()),
-                    lambda context, output, calc=calcs[name], port=port, spans=spans: calc(
-                        self._read(context, port, spans), output
+                    lambda context, output, calc=calcs[name], reads=reads: calc(
+                        self._read(context, reads), output
                     ),
-                    prerequisites_of_calc={self.input_port_ticket(port.get_index())},
+                    prerequisites_of_calc={self.input_port_ticket(p.get_index()) for p in ports},
                 )
 
         def _construct_copy(self, other, converter=None) -> None:
             Impl._construct(self, other._args, other._outputs, converter=converter)
 
-        def _read(self, context, port, spans: dict):
+        def _read(self, context, reads: tuple):
             """(x, wm, tau_m, tau_ext, edot, tau_d) in slip; an input the
             output does not read is 0 (it does not enter)."""
-            values = port.Eval(context).tolist()
             model = self._model
-            x = values[: model.num_continuous_states()]
+            x = self._state_port.Eval(context).tolist()
 
             def part(name, index=0):
-                span = spans.get(name)
-                return values[span[0] + index] if span is not None else 0.0
+                return self._ports[name].Eval(context).tolist()[index] if name in reads else 0.0
 
             command, tau_ext = part("damper_command"), part("external_torque")
             if model.prescribed:
@@ -994,13 +991,9 @@ class CompiledSeaPlant(Diagram):
         )
         if python:
             rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, python))
-            for name, reads in python:
-                mux_into(
-                    rest.GetInputPort(f"{name}_inputs"),
-                    [state, *reads],
-                    [x.size] + [size[n] for n in reads],
-                    f"{name}_inputs",
-                )
+            feed(state, rest.GetInputPort("state"))
+            for name in dict.fromkeys(r for _, reads in python for r in reads):
+                feed(name, rest.GetInputPort(name))
         for name, how in plan:  # exported in the plant's order
             if how is None:
                 builder.ExportOutput(state, name)
