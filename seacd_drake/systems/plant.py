@@ -957,16 +957,22 @@ class CompiledSeaPlant(Diagram):
             else:
                 readers[part].append(target)
 
+        muxes: dict[tuple, Any] = {}  # the parts' keys -> the mux that joins them
+
         def mux_into(target, parts: list, sizes: list, name: str) -> None:
             """The concatenation of ``parts`` (of ``sizes``) into ``target``;
-            a single part goes straight in."""
+            a single part goes straight in, and readers of the same parts
+            share one multiplexer (joint state and arm-motor error do)."""
             if len(parts) == 1:
                 feed(parts[0], target)
                 return
-            mux = builder.AddNamedSystem(name, Multiplexer(sizes))
-            for i, part in enumerate(parts):
-                feed(part, mux.get_input_port(i))
-            builder.Connect(mux.get_output_port(), target)
+            key = tuple(p if isinstance(p, str) else id(p) for p in parts)
+            if key not in muxes:
+                mux = builder.AddNamedSystem(name, Multiplexer(sizes))
+                for i, part in enumerate(parts):
+                    feed(part, mux.get_input_port(i))
+                muxes[key] = mux
+            builder.Connect(muxes[key].get_output_port(), target)
 
         size = {name: u.size for name, u in inputs}
         core = builder.AddNamedSystem(
