@@ -15,6 +15,11 @@ module, killed / total and the survivors. Not part of CI: minutes.
     python benchmarks/mutation.py [--part NAME ...] [--keep] [--survivors [--diff]]
                                   [--jobs N] [GLOB ...]
 
+Part ``plant-body`` (only when named) is not mutmut's: ``SeaPlant``'s
+methods sit inside a decorated template function, which mutmut skips, so
+``benchmarks/plant_mutation.py`` mutates them with its own AST mutator
+(``--plant-sample N`` runs N sites drawn with a fixed seed; one at a time).
+
 GLOB selects mutants by name within the parts' own (e.g.
 ``'seacd_drake.metrics.trace*'``); ``--keep`` reuses the results of an
 earlier run in ``mutants/NAME`` (mutmut reruns only what changed), else they
@@ -134,14 +139,27 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("globs", nargs="*", help="mutant names to run (globs)")
     ap.add_argument(
-        "--part", action="append", choices=sorted(known), help="parts to run (default: all)"
+        "--part",
+        action="append",
+        choices=[*sorted(known), "plant-body"],
+        help="parts to run (default: all of [tool.mutmut]; plant-body only when named)",
     )
+    ap.add_argument("--plant-sample", type=int, help="plant-body: run this many sites (seed 0)")
     ap.add_argument("--keep", action="store_true", help="reuse mutants/ of an earlier run")
     ap.add_argument("--survivors", action="store_true", help="list every survivor")
     ap.add_argument("--diff", action="store_true", help="with --survivors: each one's diff")
     ap.add_argument("--jobs", type=int, help="mutants run at once (default: one per CPU)")
     args = ap.parse_args()
     results: dict[str, list[tuple[str, str]]] = {}
+    if args.part and "plant-body" in args.part:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import plant_mutation
+
+        sample = [] if args.plant_sample is None else ["--sample", str(args.plant_sample)]
+        status = plant_mutation.main(sample)
+        args.part = [p for p in args.part if p != "plant-body"]
+        if status or not args.part:
+            return status
     for name in args.part or list(known):
         got = run_part(name, known[name], args.globs, args.keep, args.jobs)
         if isinstance(got, int):
