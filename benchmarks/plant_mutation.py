@@ -239,6 +239,14 @@ def _pytest(copy_root: Path, timeout: float | None, extra: list[str] | None = No
     return ("survived" if run.returncode == 0 else "killed"), run.stdout + run.stderr
 
 
+def _first_failure(out: str) -> str:
+    """`` by TEST``: the first failing test pytest's summary names."""
+    for line in out.splitlines():
+        if line.startswith(("FAILED ", "ERROR ")):
+            return " by " + line.split()[1].split(" - ")[0]
+    return ""
+
+
 def _check_overlay(copy_root: Path, source: str) -> None:
     """The copy's package is the one imported, and a broken plant fails."""
     probe = subprocess.run(
@@ -272,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", type=int, nargs="+", help="run these site numbers")
     ap.add_argument("--sites", action="store_true", help="list the sites and stop")
+    ap.add_argument("--tests", nargs="+", help="pytest arguments instead of the selection")
     ap.add_argument("--timeout-factor", type=float, default=4.0, help="x the clean run's time")
     args = ap.parse_args(argv)
     source = (ROOT / PLANT).read_text("utf-8")
@@ -292,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
         _copy_repo(copy_root)
         _check_overlay(copy_root, source)
         start = time.monotonic()
-        status, out = _pytest(copy_root, None)
+        status, out = _pytest(copy_root, None, args.tests)
         clean = time.monotonic() - start
         if status != "survived":
             print(out[-3000:], file=sys.stderr)
@@ -308,12 +317,13 @@ def main(argv: list[str] | None = None) -> int:
         killed = 0
         for s in chosen:
             (copy_root / PLANT).write_text(mutant(source, s.number), "utf-8")
-            status, _ = _pytest(copy_root, timeout)
+            status, out = _pytest(copy_root, timeout, args.tests)
             if status == "survived":
                 survivors.append(s)
             else:
                 killed += 1
-            print(f"  {s.number:4d} {status:8s} line {s.line}: {s.change}", flush=True)
+            by = _first_failure(out) if status == "killed" else ""
+            print(f"  {s.number:4d} {status:8s} line {s.line}: {s.change}{by}", flush=True)
         total = len(chosen)
         print(f"killed {killed} / {total} ({killed / max(total, 1):.1%})")
         for s in survivors:

@@ -1,0 +1,232 @@
+"""SeaPlant's body where the other plant tests left changes unseen.
+
+Each test pins something ``benchmarks/plant_mutation.py`` found no test
+pinning: the accepted parameter ranges, the initial stick/slip mode, the
+return values of the public helpers, and the dynamics written out by hand
+from docs/model.md (the two equations of motion, the stuck motion of the
+two-inertia form, the power flows and stored energies).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from seacd_drake.systems.dampers import CaliperDamper, DamperLaw, MrDamper, ViscousDamper
+from seacd_drake.systems.plant import SLIP, STICK, SeaPlant
+
+Jl, k, Jm, bm = 5.0, 80.0, 0.7, 0.3
+B0, B_HIGH = 2.0, 50.0
+
+
+def _fix(plant, context, command, tau_ext=0.0, motion=(0.0, 0.0, 0.0), tau_m=0.0) -> None:
+    plant.get_damper_command_input_port().FixValue(context, [command])
+    plant.get_external_torque_input_port().FixValue(context, [tau_ext])
+    if plant.prescribed:
+        plant.get_motor_motion_input_port().FixValue(context, list(motion))
+    else:
+        plant.get_motor_torque_input_port().FixValue(context, [tau_m])
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(energy_unit=-1.0), "energy_unit = -1.0 is out of range: accepted > 0 J"),
+        (dict(energy_unit=math.inf), "energy_unit = inf is out of range: accepted > 0 J"),
+        (dict(energy_unit=0.0), "energy_unit = 0.0 is out of range: accepted > 0 J"),
+        (dict(Jl=-1.0), "Jl = -1.0 is out of range: accepted > 0"),
+        (dict(Jl=math.inf), "Jl = inf is out of range: accepted > 0"),
+        (dict(k=0.0), "k = 0.0 is out of range: accepted > 0"),
+        (dict(Jm=-1.0), "Jm = -1.0 is out of range: accepted > 0"),
+        (dict(Jm=math.inf), "Jm = inf is out of range: accepted > 0"),
+        (dict(Jm=0.0), "Jm = 0.0 is out of range: accepted > 0"),
+        (dict(bm=-1.0), "bm = -1.0 is out of range: accepted >= 0"),
+        (dict(bm=math.inf), "bm = inf is out of range: accepted >= 0"),
+    ],
+)
+def test_parameters_out_of_range_are_refused_by_name(kwargs: dict, message: str) -> None:
+    """Every parameter outside its documented range, finite or not."""
+    args = dict(Jl=Jl, k=k) | kwargs
+    with pytest.raises(ValueError) as err:
+        SeaPlant(ViscousDamper(B0, B_HIGH), **args)
+    assert str(err.value) == message
+
+
+def test_edge_values_of_the_ranges_are_accepted() -> None:
+    """``bm = 0`` is inside ``>= 0``; tiny positive values inside ``> 0``."""
+    plant = SeaPlant(
+        ViscousDamper(B0, B_HIGH), 1e-300, 1e-300, Jm=1e-300, bm=0.0, energy_unit=1e-300
+    )
+    assert plant.bm == 0.0 and plant.energy_unit == 1e-300
+
+
+def test_initial_state_is_stuck_with_no_direction() -> None:
+    """``set_initial_state``: stuck (0) with direction 0, as a stick switch writes."""
+    for Jm_ in (None, Jm):
+        plant = SeaPlant(MrDamper(), Jl, k, Jm=Jm_)
+        context = plant.CreateDefaultContext()
+        plant.set_initial_state(context, e=0.1)
+        mode = plant.get_damper_mode_output_port().Eval(context)
+        assert list(mode) == [STICK, 0.0]
+        assert plant.is_stuck(context) is True
+        plant.set_slip_mode(context, -1.0)
+        assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, -1.0]
+        assert plant.is_stuck(context) is False
+
+
+def test_a_plant_that_cannot_stick_is_never_stuck() -> None:
+    plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k)
+    context = plant.CreateDefaultContext()
+    assert plant.is_stuck(context) is False
+    assert plant.get_damper_mode_output_port() is None
+
+
+@pytest.mark.parametrize("two_inertia", [False, True], ids=["prescribed", "two-inertia"])
+def test_stored_energy_is_the_kinetic_and_spring_energy(two_inertia: bool) -> None:
+    """``stored_energy = [Jl wl^2 / 2, Jm wm^2 / 2 (0 when prescribed), k e^2 / 2]``."""
+    e, wl, wm = 0.3, -0.4, 1.1
+    if two_inertia:
+        plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k, Jm=Jm, bm=bm)
+        context = plant.CreateDefaultContext()
+        context.SetContinuousState([e, wl, 0.2, wm])
+        _fix(plant, context, 20.0)
+        motor = 0.5 * Jm * wm**2
+    else:
+        plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k)
+        context = plant.CreateDefaultContext()
+        context.SetContinuousState([e, wl])
+        _fix(plant, context, 20.0, motion=(0.2, wm, 0.0))
+        motor = 0.0
+    stored = plant.get_stored_energy_output_port().Eval(context)
+    np.testing.assert_allclose(
+        stored, [0.5 * Jl * wl**2, motor, 0.5 * k * e**2], rtol=1e-15, atol=0.0
+    )
+
+
+def _mode_derivatives(plant, x, command, tau_ext, motion, tau_m, stuck: bool) -> np.ndarray:
+    """The double plant's derivatives with the mode set by hand."""
+    context = plant.CreateDefaultContext()
+    plant.set_initial_state(context)
+    context.SetContinuousState(x)
+    _fix(plant, context, command, tau_ext, motion, tau_m)
+    if not stuck:
+        plant.set_slip_mode(context, 1.0)
+    return plant.EvalTimeDerivatives(context).CopyToVector()
+
+
+@pytest.mark.parametrize("two_inertia", [False, True], ids=["prescribed", "two-inertia"])
+def test_a_symbolic_mode_selects_each_modes_derivatives(two_inertia: bool) -> None:
+    """With the mode a symbolic variable (Drake's feedthrough analysis), the
+    derivatives are ``if_then_else(mode == STICK, stuck, slipping)``: each
+    substituted mode gives the double plant's derivatives in that mode."""
+    from pydrake.symbolic import Expression, Variable
+
+    law = MrDamper()
+    command = 0.5 * law.command_range[1]
+    x = [0.01, 0.3] if not two_inertia else [0.01, 0.3, 0.0, -0.2]
+    motion, tau_m = (0.0, -0.2, 0.7), 0.4
+    plant = SeaPlant(law, Jl, k, Jm=Jm if two_inertia else None, bm=bm)
+    symbolic = plant.ToSymbolic()
+    context = symbolic.CreateDefaultContext()
+    s = Variable("s")
+    context.SetDiscreteState(0, [Expression(s), Expression(1.0)])
+    context.SetContinuousState([Expression(v) for v in x])
+    _fix(
+        symbolic,
+        context,
+        Expression(command),
+        Expression(1.5),
+        [Expression(v) for v in motion],
+        Expression(tau_m),
+    )
+    f = symbolic.EvalTimeDerivatives(context).CopyToVector()
+    for mode, stuck in ((STICK, True), (SLIP, False)):
+        got = [fi.Evaluate({s: mode}) for fi in f]
+        want = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, stuck)
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    stuck_f = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, True)
+    slip_f = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, False)
+    assert abs(stuck_f[1] - slip_f[1]) > 1.0  # the two modes differ where compared
+
+
+class _HalfLimitFriction(DamperLaw):
+    """Coulomb friction whose static limit is half its sliding torque."""
+
+    command_name = "force"
+    command_unit = "N"
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        return (0.0, 10.0)
+
+    @property
+    def can_stick(self) -> bool:
+        return True
+
+    def yield_torque(self, command):
+        return self.clip_command(command)
+
+    def viscous_coefficient(self, command):
+        return 0.0 * command
+
+    def static_limit(self, command):
+        return 0.5 * self.clip_command(command)
+
+
+def _simulate(plant, duration: float, command: float, *, tau_ext: float = 0.0, **initial):
+    """The plant alone, inputs fixed (motor at rest or without torque)."""
+    from pydrake.systems.analysis import Simulator
+
+    simulator = Simulator(plant)
+    context = simulator.get_mutable_context()
+    _fix(plant, context, command, tau_ext)
+    plant.set_initial_state(context, **initial)
+    integrator = simulator.get_mutable_integrator()
+    context.SetAccuracy(1e-10)
+    integrator.set_target_accuracy(1e-10)
+    integrator.set_maximum_step_size(0.01)
+    simulator.Initialize()
+    status = simulator.AdvanceTo(duration)
+    return simulator, context, status
+
+
+def test_an_open_caliper_is_the_free_oscillator_and_locates_no_stop() -> None:
+    """Caliper open (no kinetic nor static torque): ``e = e0 cos(w t)``, and
+    the stop witness stays positive, so no stick/slip event ever fires."""
+    plant = SeaPlant(CaliperDamper(), 1.0, 2.0)
+    simulator, context, status = _simulate(plant, 5.0, 0.0, e=0.2)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    w = math.sqrt(2.0)
+    x = context.get_continuous_state_vector().CopyToVector()
+    np.testing.assert_allclose(x, [0.2 * math.cos(5 * w), -0.2 * w * math.sin(5 * w)], atol=1e-7)
+    assert simulator.get_num_unrestricted_updates() == 0
+
+
+def test_a_stick_keeps_the_two_bodies_momentum() -> None:
+    """Two-inertia, no motor or external torque: the arm slides on the free
+    motor until the caliper grips, then both move at ``Jl wl0 / (Jl + Jm)``
+    (momentum kept by the projection onto ``edot = 0``) and stay stuck."""
+    Jl_, Jm_, wl0 = 1.0, 0.5, 1.0
+    plant = SeaPlant(CaliperDamper(), Jl_, 2.0, Jm=Jm_, energy_accounting=True)
+    simulator, context, status = _simulate(plant, 1.0, 200.0, wl=wl0)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    x = context.get_continuous_state_vector().CopyToVector()
+    common = Jl_ * wl0 / (Jl_ + Jm_)
+    assert plant.is_stuck(plant.GetMyContextFromRoot(context))
+    np.testing.assert_allclose([x[1], x[3]], [common, common], rtol=1e-9)
+    assert simulator.get_num_unrestricted_updates() == 1  # the one stop
+
+
+def test_a_load_beyond_the_sliding_torque_slips_even_with_a_low_static_limit() -> None:
+    """Static limit 0.5, sliding torque 1, a load of 3 from rest: the damper
+    slips (it is not the can-neither-stick-nor-slip gap), and
+    ``Jl e'' = 3 - k e - 1`` gives ``e = (2 / k)(1 - cos(w t))``."""
+    plant = SeaPlant(_HalfLimitFriction(), 1.0, 2.0)
+    _, context, status = _simulate(plant, 1.5, 1.0, tau_ext=3.0)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    w = math.sqrt(2.0)
+    x = context.get_continuous_state_vector().CopyToVector()
+    np.testing.assert_allclose(x, [1.0 - math.cos(1.5 * w), w * math.sin(1.5 * w)], atol=1e-7)
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 1.0]
