@@ -45,6 +45,7 @@ def _fix(plant, context, command, tau_ext=0.0, motion=(0.0, 0.0, 0.0), tau_m=0.0
         (dict(bm=-1.0), "bm = -1.0 is out of range: accepted >= 0"),
         (dict(bm=math.inf), "bm = inf is out of range: accepted >= 0"),
     ],
+    ids=lambda v: "-".join(f"{a}={b}" for a, b in v.items()) if isinstance(v, dict) else "",
 )
 def test_parameters_out_of_range_are_refused_by_name(kwargs: dict, message: str) -> None:
     """Every parameter outside its documented range, finite or not."""
@@ -230,3 +231,21 @@ def test_a_load_beyond_the_sliding_torque_slips_even_with_a_low_static_limit() -
     x = context.get_continuous_state_vector().CopyToVector()
     np.testing.assert_allclose(x, [1.0 - math.cos(1.5 * w), w * math.sin(1.5 * w)], atol=1e-7)
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 1.0]
+
+
+def test_a_stale_direction_is_corrected_even_when_the_slip_is_slow() -> None:
+    """Slipping in +1 while ``edot = -1e-6`` (below the stop tolerance, no
+    switch at this instant), caliper open: the per-step check sets the
+    direction to ``sign(edot) = -1`` at the first step, and it stays so."""
+    from pydrake.systems.analysis import Simulator
+
+    plant = SeaPlant(CaliperDamper(), 1.0, 2.0)
+    simulator = Simulator(plant)
+    context = simulator.get_mutable_context()
+    _fix(plant, context, 0.0)
+    plant.set_initial_state(context, wl=-1e-6)
+    plant.set_slip_mode(context, 1.0)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.05)
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, -1.0]
+    assert plant.get_arm_motor_error_output_port().Eval(context)[1] < 0.0
