@@ -14,7 +14,13 @@ import math
 import numpy as np
 import pytest
 
-from seacd_drake.systems.dampers import CaliperDamper, DamperLaw, MrDamper, ViscousDamper
+from seacd_drake.systems.dampers import (
+    BoucWenMrDamper,
+    CaliperDamper,
+    DamperLaw,
+    MrDamper,
+    ViscousDamper,
+)
 from seacd_drake.systems.plant import SLIP, STICK, SeaPlant
 
 Jl, k, Jm, bm = 5.0, 80.0, 0.7, 0.3
@@ -249,3 +255,84 @@ def test_a_stale_direction_is_corrected_even_when_the_slip_is_slow() -> None:
     simulator.AdvanceTo(0.05)
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, -1.0]
     assert plant.get_arm_motor_error_output_port().Eval(context)[1] < 0.0
+
+
+def test_a_hysteretic_laws_state_starts_last_at_its_initial_value() -> None:
+    law = BoucWenMrDamper()
+    plant = SeaPlant(law, Jl, k, energy_accounting=True)
+    context = plant.CreateDefaultContext()
+    plant.set_initial_state(context, e=0.1, wl=-0.2)
+    x = context.get_continuous_state_vector().CopyToVector()
+    assert list(x) == [0.1, -0.2, 0.0, 0.0, 0.0, 0.0, *law.initial_state()]
+
+
+@pytest.mark.parametrize("two_inertia", [False, True], ids=["prescribed", "two-inertia"])
+def test_joint_state_and_energy_outputs_are_the_state_in_their_units(two_inertia: bool) -> None:
+    """``joint_state = [thm + e, wl, thm, wm]``; ``energy`` = counters x energy_unit."""
+    e, wl, thm, wm = 0.3, -0.4, 0.7, 1.1
+    unit = 4.0
+    law = ViscousDamper(B0, B_HIGH)
+    if two_inertia:
+        plant = SeaPlant(law, Jl, k, Jm=Jm, energy_accounting=True, energy_unit=unit)
+        physical = [e, wl, thm, wm]
+    else:
+        plant = SeaPlant(law, Jl, k, energy_accounting=True, energy_unit=unit)
+        physical = [e, wl]
+    context = plant.CreateDefaultContext()
+    context.SetContinuousState(physical + [1.0, 2.0, 3.0, 5.0])
+    _fix(plant, context, 20.0, motion=(thm, wm, 0.0))
+    joint = plant.get_joint_state_output_port().Eval(context)
+    np.testing.assert_allclose(joint, [thm + e, wl, thm, wm], rtol=1e-15, atol=0.0)
+    energy = plant.get_energy_output_port().Eval(context)
+    assert list(energy) == [4.0, 8.0, 12.0, 20.0]
+
+
+def _exact_caliper() -> CaliperDamper:
+    """Binary-exact torques at command 8: kinetic 1.0, static limit 2.0 N·m."""
+    return CaliperDamper(mu_k=0.25, mu_s=0.5, r_eff=0.5, Fn_max=10.0)
+
+
+def test_a_load_exactly_at_the_static_limit_is_held() -> None:
+    """Holding torque equal to the static limit (2.0 = 2.0): the damper holds,
+    in the derivatives and over a run (docs: it sticks within the limit)."""
+    plant = SeaPlant(_exact_caliper(), 1.0, 2.0)
+    context = plant.CreateDefaultContext()
+    plant.set_initial_state(context)
+    _fix(plant, context, 8.0, tau_ext=2.0)
+    assert list(plant.EvalTimeDerivatives(context).CopyToVector()) == [0.0, 0.0]
+    assert plant.get_damper_torque_output_port().Eval(context)[0] == 2.0
+    _, context, status = _simulate(plant, 0.5, 8.0, tau_ext=2.0)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    assert list(context.get_continuous_state_vector().CopyToVector()) == [0.0, 0.0]
+    assert plant.is_stuck(context) is True
+
+
+def test_a_damper_that_cannot_hold_is_not_stuck_even_without_a_direction() -> None:
+    """Caliper open at rest, no load: the per-step check makes it slip with
+    direction sign(0) = 0 (there is no holding capacity), not stuck."""
+    plant = SeaPlant(CaliperDamper(), 1.0, 2.0)
+    _, context, status = _simulate(plant, 0.1, 0.0)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 0.0]
+    assert plant.is_stuck(context) is False
+
+
+class _ZeroStaticFriction(_HalfLimitFriction):
+    """Coulomb friction with no static limit: it never sticks."""
+
+    def static_limit(self, command):
+        return 0.0 * command
+
+
+def test_a_law_without_static_limit_reverses_at_the_exact_stop() -> None:
+    """Friction 0.2 N·m, no static limit, ``e0 = 1``, ``k = 2``, ``Jl = 1``:
+    ``e = 0.1 + 0.9 cos(wt)`` to the stop at ``t1 = pi / w`` (e = -0.8), where
+    the slip reverses (load 1.6 > 0.2): ``e = -0.1 - 0.7 cos(w (t - t1))``."""
+    w = math.sqrt(2.0)
+    t1 = math.pi / w
+    plant = SeaPlant(_ZeroStaticFriction(), 1.0, 2.0)
+    _, context, status = _simulate(plant, 1.5 * t1, 0.2, e=1.0)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    x = context.get_continuous_state_vector().CopyToVector()
+    np.testing.assert_allclose(x, [-0.1, 0.7 * w], atol=1e-7)
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 1.0]
