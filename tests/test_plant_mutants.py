@@ -336,3 +336,23 @@ def test_a_law_without_static_limit_reverses_at_the_exact_stop() -> None:
     x = context.get_continuous_state_vector().CopyToVector()
     np.testing.assert_allclose(x, [-0.1, 0.7 * w], atol=1e-7)
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 1.0]
+
+
+@pytest.mark.parametrize("law", [_exact_caliper(), _HalfLimitFriction()], ids=["caliper", "half"])
+def test_a_slip_at_rest_without_load_sticks_at_the_first_step(law: DamperLaw) -> None:
+    """Put in slip at rest with no load (holding torque 0, inside any positive
+    static limit): the per-step check sticks it, direction 0, and it stays
+    at rest; a law whose static limit is below its sliding torque too."""
+    from pydrake.systems.analysis import Simulator
+
+    plant = SeaPlant(law, 1.0, 2.0)
+    simulator = Simulator(plant)
+    context = simulator.get_mutable_context()
+    _fix(plant, context, 8.0)
+    plant.set_initial_state(context)
+    plant.set_slip_mode(context, 1.0)
+    simulator.Initialize()
+    status = simulator.AdvanceTo(0.1)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [STICK, 0.0]
+    assert list(context.get_continuous_state_vector().CopyToVector()) == [0.0, 0.0]
