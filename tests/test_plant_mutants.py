@@ -356,3 +356,58 @@ def test_a_slip_at_rest_without_load_sticks_at_the_first_step(law: DamperLaw) ->
     assert status.reason() == status.ReturnReason.kReachedBoundaryTime
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [STICK, 0.0]
     assert list(context.get_continuous_state_vector().CopyToVector()) == [0.0, 0.0]
+
+
+def _two_inertia_at(unit: float = 4.0):
+    """A two-inertia viscous plant with counters, off rest, inputs fixed."""
+    plant = SeaPlant(
+        ViscousDamper(B0, B_HIGH), Jl, k, Jm=Jm, bm=bm, energy_accounting=True, energy_unit=unit
+    )
+    context = plant.CreateDefaultContext()
+    context.SetContinuousState([0.3, -0.4, 0.7, 1.1, 0.0, 0.0, 0.0, 0.0])
+    _fix(plant, context, 20.0, tau_ext=2.5, tau_m=-1.5)
+    return plant, context
+
+
+def test_two_inertia_power_flows_and_counters_in_their_unit() -> None:
+    """Motor ``tau_m wm``, damper ``tau_d edot``, external ``tau_ext wl``,
+    friction ``bm wm^2``: the power output in W, the counters' rates in
+    units of ``energy_unit``; and the equations of motion of docs/model.md."""
+    plant, context = _two_inertia_at(4.0)
+    e, wl, wm, tau_ext, tau_m = 0.3, -0.4, 1.1, 2.5, -1.5
+    tau_d = 20.0 * (wl - wm)
+    power = [tau_m * wm, tau_d * (wl - wm), tau_ext * wl, bm * wm * wm]
+    np.testing.assert_allclose(plant.get_power_output_port().Eval(context), power, rtol=1e-15)
+    xdot = plant.EvalTimeDerivatives(context).CopyToVector()
+    want = [
+        wl - wm,
+        (tau_ext - k * e - tau_d) / Jl,
+        wm,
+        (tau_m - bm * wm + k * e + tau_d) / Jm,
+        *(p / 4.0 for p in power),
+    ]
+    np.testing.assert_allclose(xdot, want, rtol=1e-14)
+
+
+def test_holding_torque_at_a_common_velocity_is_the_stuck_pair_s_balance() -> None:
+    """Stuck at common velocity ``w``, the pair accelerates at
+    ``a = (tau_m - bm w + tau_ext) / (Jl + Jm)``; the damper holds
+    ``tau_ext - k e - Jl a``."""
+    plant, context = _two_inertia_at()
+    w = 0.6
+    a = (-1.5 - bm * w + 2.5) / (Jl + Jm)
+    assert plant.holding_torque(context, w) == pytest.approx(2.5 - k * 0.3 - Jl * a, rel=1e-15)
+
+
+def test_scalar_conversion_keeps_every_parameter() -> None:
+    """The AutoDiffXd copy has the same derivatives and outputs."""
+    plant, context = _two_inertia_at(4.0)
+    ad = plant.ToAutoDiffXd()
+    ad_context = ad.CreateDefaultContext()
+    ad_context.SetTimeStateAndParametersFrom(context)
+    _fix(ad, ad_context, 20.0, tau_ext=2.5, tau_m=-1.5)
+    got = [v.value() for v in ad.EvalTimeDerivatives(ad_context).CopyToVector()]
+    want = plant.EvalTimeDerivatives(context).CopyToVector()
+    np.testing.assert_array_equal(got, want)
+    assert (ad.Jl, ad.k, ad.Jm, ad.bm, ad.energy_unit) == (Jl, k, Jm, bm, 4.0)
+    assert ad.energy_accounting is True and ad.prescribed is False
