@@ -110,6 +110,9 @@ def test_stored_energy_is_the_kinetic_and_spring_energy(two_inertia: bool) -> No
     np.testing.assert_allclose(
         stored, [0.5 * Jl * wl**2, motor, 0.5 * k * e**2], rtol=1e-15, atol=0.0
     )
+    if not two_inertia:  # the prescribed motor's kinetic energy is not stored, at any wm
+        _fix(plant, context, 20.0, motion=(0.2, 0.0, 0.0))
+        assert list(plant.get_stored_energy_output_port().Eval(context))[1] == 0.0
 
 
 def _mode_derivatives(plant, x, command, tau_ext, motion, tau_m, stuck: bool) -> np.ndarray:
@@ -153,6 +156,19 @@ def test_a_symbolic_mode_selects_each_modes_derivatives(two_inertia: bool) -> No
         got = [fi.Evaluate({s: mode}) for fi in f]
         want = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, stuck)
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    tau_d = symbolic.get_damper_torque_output_port().Eval(context)[0]
+    stuck_tau = tau_d.Evaluate({s: STICK})
+    slip_tau = tau_d.Evaluate({s: SLIP})
+    numeric = plant.CreateDefaultContext()
+    plant.set_initial_state(numeric)
+    numeric.SetContinuousState(x)
+    _fix(plant, numeric, command, 1.5, motion, tau_m)
+    assert stuck_tau == pytest.approx(plant.holding_torque(numeric), rel=1e-14)
+    plant.set_slip_mode(numeric, 1.0)
+    assert slip_tau == pytest.approx(
+        plant.get_damper_torque_output_port().Eval(numeric)[0], rel=1e-14
+    )
+    assert abs(stuck_tau - slip_tau) > 1.0
     stuck_f = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, True)
     slip_f = _mode_derivatives(plant, x, command, 1.5, motion, tau_m, False)
     assert abs(stuck_f[1] - slip_f[1]) > 1.0  # the two modes differ where compared
@@ -307,14 +323,30 @@ def test_a_load_exactly_at_the_static_limit_is_held() -> None:
     assert plant.is_stuck(context) is True
 
 
+def test_the_default_initial_state_is_rest() -> None:
+    for Jm_ in (None, Jm):
+        plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k, Jm=Jm_, energy_accounting=True)
+        context = plant.CreateDefaultContext()
+        context.SetContinuousState(np.ones(plant.num_continuous_states()))
+        plant.set_initial_state(context)
+        assert not context.get_continuous_state_vector().CopyToVector().any()
+
+
 def test_a_damper_that_cannot_hold_is_not_stuck_even_without_a_direction() -> None:
     """Caliper open at rest, no load: the per-step check makes it slip with
-    direction sign(0) = 0 (there is no holding capacity), not stuck."""
+    direction sign(0) = 0 (there is no holding capacity), not stuck; closed
+    on the arm at rest, it grips."""
     plant = SeaPlant(CaliperDamper(), 1.0, 2.0)
-    _, context, status = _simulate(plant, 0.1, 0.0)
+    simulator, context, status = _simulate(plant, 0.1, 0.0)
     assert status.reason() == status.ReturnReason.kReachedBoundaryTime
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 0.0]
     assert plant.is_stuck(context) is False
+    # closing the caliper on the arm at rest grips it
+    _fix(plant, context, 200.0)
+    status = simulator.AdvanceTo(0.3)
+    assert status.reason() == status.ReturnReason.kReachedBoundaryTime
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [STICK, 0.0]
+    assert list(context.get_continuous_state_vector().CopyToVector()) == [0.0, 0.0]
 
 
 class _ZeroStaticFriction(_HalfLimitFriction):
