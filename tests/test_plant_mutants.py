@@ -237,7 +237,7 @@ def test_a_stick_keeps_the_two_bodies_momentum() -> None:
     assert status.reason() == status.ReturnReason.kReachedBoundaryTime
     x = context.get_continuous_state_vector().CopyToVector()
     common = Jl_ * wl0 / (Jl_ + Jm_)
-    assert plant.is_stuck(plant.GetMyContextFromRoot(context))
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [STICK, 0.0]
     np.testing.assert_allclose([x[1], x[3]], [common, common], rtol=1e-9)
     assert simulator.get_num_unrestricted_updates() == 1  # the one stop
 
@@ -443,3 +443,14 @@ def test_scalar_conversion_keeps_every_parameter() -> None:
     np.testing.assert_array_equal(got, want)
     assert (ad.Jl, ad.k, ad.Jm, ad.bm, ad.energy_unit) == (Jl, k, Jm, bm, 4.0)
     assert ad.energy_accounting is True and ad.prescribed is False
+
+
+def test_a_load_exactly_at_the_sliding_torque_can_neither_stick_nor_slip() -> None:
+    """Static limit 0.5, sliding torque 1, load exactly 1 from rest: beyond
+    the limit, but slipping would not accelerate ``edot`` (``Jl e'' = 1 - 1``
+    at rest), so the run stops at t = 0 with the Zeno message."""
+    plant = SeaPlant(_HalfLimitFriction(), 1.0, 2.0)
+    _, context, status = _simulate(plant, 0.5, 1.0, tau_ext=1.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert "neither stick nor slip" in status.message()
+    assert context.get_time() == 0.0
