@@ -14,11 +14,14 @@ the run with one deliberately broken mutant) and runs a fast plant test
 selection with ``-x``. A failing or timed-out run kills the mutant.
 
     python benchmarks/plant_mutation.py [--sample N] [--seed S] [--only K ...]
-                                        [--sites] [--timeout-factor F]
+                                        [--sites] [--tests ARG ...]
+                                        [--timeout-factor F]
 
 ``--sample N`` runs N sites drawn with ``random.Random(seed)`` (default
 seed 0); ``--only`` runs the given site numbers (as ``--sites`` lists
-them). Prints killed / total and each survivor with its line and change.
+them); ``--tests`` replaces the test selection (pytest arguments). Prints
+each mutant's status (a killed one with the first test that failed), then
+killed / total and each survivor with its line and change.
 One mutant at a time. Not part of CI: about 5-13 s a mutant.
 """
 
