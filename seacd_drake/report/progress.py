@@ -28,44 +28,46 @@ __all__ = [
     "typical_run_s",
 ]
 
-#: wall time in seconds of one run at the scenario's defaults, one process:
-#: ``seacd bench --workers 1`` on the project's 2-core machine, shared with
-#: other jobs (its results.csv ``wall_s``: build, simulate, metrics; 115 s
-#: for all 24 pairs); ``optimal`` is ``seacd optimal --scenario ideal`` at its
-#: defaults (four starts of the transcription: 169 s wall, 261 MB peak)
+#: wall time in seconds of one run at the scenario's defaults: ``seacd
+#: bench`` on the project's 2-core machine, 2 workers, nothing else running
+#: (its results.csv ``wall_s``: build, simulate, metrics; 22.5 s for all 24
+#: pairs, 2026-12-18); a worker's first MPC compiles its kernels (the test
+#: bed's ~7 s of its 10.2 s). ``optimal`` is ``seacd optimal --scenario
+#: ideal`` at its defaults (four starts of the transcription: 169 s wall,
+#: 261 MB peak)
 TYPICAL_RUN_S: dict[str, dict[str, float]] = {
     "ideal": {
-        "passive": 0.26,
-        "locked": 0.10,
-        "bang-bang": 0.13,
-        "trajectory-aware": 0.13,
-        "clipped-lqr": 4.2,
-        "mpc": 13.0,
+        "passive": 0.08,
+        "locked": 0.05,
+        "bang-bang": 0.03,
+        "trajectory-aware": 0.03,
+        "clipped-lqr": 0.74,
+        "mpc": 4.2,
         "optimal": 170.0,
     },
     "impact": {
-        "passive": 1.5,
-        "locked": 1.1,
-        "bang-bang": 1.8,
-        "trajectory-aware": 1.8,
-        "clipped-lqr": 3.2,
-        "mpc": 10.0,
+        "passive": 0.50,
+        "locked": 0.41,
+        "bang-bang": 0.45,
+        "trajectory-aware": 0.49,
+        "clipped-lqr": 0.97,
+        "mpc": 2.2,
     },
     "mr": {
-        "passive": 0.27,
-        "locked": 0.32,
-        "bang-bang": 0.32,
-        "trajectory-aware": 0.40,
-        "clipped-lqr": 6.4,
-        "mpc": 4.4,
+        "passive": 0.09,
+        "locked": 0.09,
+        "bang-bang": 0.09,
+        "trajectory-aware": 0.10,
+        "clipped-lqr": 2.1,
+        "mpc": 0.61,
     },
     "testbed": {
-        "passive": 5.7,
-        "locked": 4.8,
-        "bang-bang": 7.6,
-        "trajectory-aware": 6.8,
+        "passive": 1.1,
+        "locked": 1.1,
+        "bang-bang": 2.0,
+        "trajectory-aware": 1.5,
         "clipped-lqr": 0.01,
-        "mpc": 26.0,
+        "mpc": 10.2,
     },
 }
 #: wall time in seconds of a whole ``seacd reproduce STUDY`` at its defaults
