@@ -130,32 +130,17 @@ def test_sampled_run_on_rk3_matches_a_tight_reference():
     metrics within 8e-8 relative. The bounds are the run's accuracy target
     (1e-6), which a second-order method at these steps misses (RK2, fixed
     2 ms: e off by 2.5e-5 rad, the crossing by 1.6e-5 s, ISE by 3e-5)."""
-    from seacd_drake.simulation.experiment import simulate
-    from seacd_drake.systems.recording import STEP_END
+    from tight_reference import check_against_tight_reference
 
-    short = ["duration=3.0"]
-    run = simulate(make_scenario("ideal", overrides=short), "clipped-lqr")
-    ref = simulate(
-        make_scenario("ideal", overrides=[*short, "integrator=runge_kutta5", "accuracy=1e-11"]),
+    check_against_tight_reference(
         "clipped-lqr",
+        duration=3.0,
+        period=2e-3,
+        metrics=(
+            "ise_deg2s",
+            "damper_energy_j",
+            "settling_time_s",
+            "ringing_time_s",
+            "max_overshoot_deg",
+        ),
     )
-    assert run.stats["integrator"] == "runge_kutta3" and run.status == ref.status == "ok"
-    assert run.stats["derivative_evaluations"] < 3.1 * run.stats["integrator_steps"]
-    ticks = np.arange(0.0, 3.0, 2e-3)
-
-    def at_ticks(r, column):
-        ends = r.trace.kind == STEP_END
-        return np.interp(ticks, r.trace.time[ends], r.trace[column][ends])
-
-    assert np.max(np.abs(at_ticks(run, "e") - at_ticks(ref, "e"))) < 1e-6
-    np.testing.assert_allclose(run.trace.crossing_times, ref.trace.crossing_times, atol=1e-6)
-    assert run.trace.crossing_times.size == ref.trace.crossing_times.size > 0
-    for key in (
-        "ise_deg2s",
-        "damper_energy_j",
-        "settling_time_s",
-        "ringing_time_s",
-        "max_overshoot_deg",
-    ):
-        assert ref.metrics[key] is not None, key
-        assert run.metrics[key] == pytest.approx(ref.metrics[key], rel=1e-6), key

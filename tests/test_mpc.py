@@ -411,25 +411,11 @@ def test_mpc_run_on_auto_takes_rk3_and_matches_a_tight_reference():
     (three evaluations a step, not RK5's seven). Against RK5 at accuracy
     1e-11 over the move and its ringing (2 s), the run's error, crossing
     and metrics stay within its own 1e-6 accuracy target."""
-    from seacd_drake.systems.recording import STEP_END
+    from tight_reference import check_against_tight_reference
 
-    short = ["duration=2.0"]
-    run = simulate(make_scenario("ideal", overrides=short), "mpc")
-    ref = simulate(
-        make_scenario("ideal", overrides=[*short, "integrator=runge_kutta5", "accuracy=1e-11"]),
+    check_against_tight_reference(
         "mpc",
+        duration=2.0,
+        period=1e-3,
+        metrics=("ise_deg2s", "damping_effort_s", "max_overshoot_deg"),
     )
-    assert run.stats["integrator"] == "runge_kutta3" and run.status == ref.status == "ok"
-    assert run.stats["derivative_evaluations"] < 3.1 * run.stats["integrator_steps"]
-    ticks = np.arange(0.0, 2.0, 1e-3)
-
-    def at_ticks(r, column):
-        ends = r.trace.kind == STEP_END
-        return np.interp(ticks, r.trace.time[ends], r.trace[column][ends])
-
-    assert np.max(np.abs(at_ticks(run, "e") - at_ticks(ref, "e"))) < 1e-6
-    assert run.trace.crossing_times.size == ref.trace.crossing_times.size > 0
-    np.testing.assert_allclose(run.trace.crossing_times, ref.trace.crossing_times, atol=1e-6)
-    for key in ("ise_deg2s", "damping_effort_s", "max_overshoot_deg"):
-        assert ref.metrics[key] is not None, key
-        assert run.metrics[key] == pytest.approx(ref.metrics[key], rel=1e-6), key
