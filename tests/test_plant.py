@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from plant_inputs import fix_inputs
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Variable
 from pydrake.systems.primitives import Linearize
@@ -35,19 +36,10 @@ def two_inertia_plant():
     return SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k, Jm=Jm, bm=bm)
 
 
-def fix_inputs(plant, context, command=B, tau_ext=0.0, motion=(0.0, 0.0, 0.0), tau_m=0.0):
-    plant.get_damper_command_input_port().FixValue(context, [command])
-    plant.get_external_torque_input_port().FixValue(context, [tau_ext])
-    if plant.prescribed:
-        plant.get_motor_motion_input_port().FixValue(context, list(motion))
-    else:
-        plant.get_motor_torque_input_port().FixValue(context, [tau_m])
-
-
 def linearize(plant, port):
     context = plant.CreateDefaultContext()
     context.SetContinuousState(np.zeros(plant.num_continuous_states()))
-    fix_inputs(plant, context)
+    fix_inputs(plant, context, B)
     return Linearize(
         plant,
         context,

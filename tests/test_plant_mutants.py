@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from plant_inputs import fix_inputs
 
 from seacd_drake.systems.dampers import (
     BoucWenMrDamper,
@@ -25,15 +26,6 @@ from seacd_drake.systems.plant import SLIP, STICK, SeaPlant
 
 Jl, k, Jm, bm = 5.0, 80.0, 0.7, 0.3
 B0, B_HIGH = 2.0, 50.0
-
-
-def _fix(plant, context, command, tau_ext=0.0, motion=(0.0, 0.0, 0.0), tau_m=0.0) -> None:
-    plant.get_damper_command_input_port().FixValue(context, [command])
-    plant.get_external_torque_input_port().FixValue(context, [tau_ext])
-    if plant.prescribed:
-        plant.get_motor_motion_input_port().FixValue(context, list(motion))
-    else:
-        plant.get_motor_torque_input_port().FixValue(context, [tau_m])
 
 
 @pytest.mark.parametrize(
@@ -98,20 +90,20 @@ def test_stored_energy_is_the_kinetic_and_spring_energy(two_inertia: bool) -> No
         plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k, Jm=Jm, bm=bm)
         context = plant.CreateDefaultContext()
         context.SetContinuousState([e, wl, 0.2, wm])
-        _fix(plant, context, 20.0)
+        fix_inputs(plant, context, 20.0)
         motor = 0.5 * Jm * wm**2
     else:
         plant = SeaPlant(ViscousDamper(B0, B_HIGH), Jl, k)
         context = plant.CreateDefaultContext()
         context.SetContinuousState([e, wl])
-        _fix(plant, context, 20.0, motion=(0.2, wm, 0.0))
+        fix_inputs(plant, context, 20.0, motion=(0.2, wm, 0.0))
         motor = 0.0
     stored = plant.get_stored_energy_output_port().Eval(context)
     np.testing.assert_allclose(
         stored, [0.5 * Jl * wl**2, motor, 0.5 * k * e**2], rtol=1e-15, atol=0.0
     )
     if not two_inertia:  # the prescribed motor's kinetic energy is not stored, at any wm
-        _fix(plant, context, 20.0, motion=(0.2, 0.0, 0.0))
+        fix_inputs(plant, context, 20.0, motion=(0.2, 0.0, 0.0))
         assert list(plant.get_stored_energy_output_port().Eval(context))[1] == 0.0
 
 
@@ -120,7 +112,7 @@ def _mode_derivatives(plant, x, command, tau_ext, motion, tau_m, stuck: bool) ->
     context = plant.CreateDefaultContext()
     plant.set_initial_state(context)
     context.SetContinuousState(x)
-    _fix(plant, context, command, tau_ext, motion, tau_m)
+    fix_inputs(plant, context, command, tau_ext, motion, tau_m)
     if not stuck:
         plant.set_slip_mode(context, 1.0)
     return plant.EvalTimeDerivatives(context).CopyToVector()
@@ -143,7 +135,7 @@ def test_a_symbolic_mode_selects_each_modes_derivatives(two_inertia: bool) -> No
     s = Variable("s")
     context.SetDiscreteState(0, [Expression(s), Expression(1.0)])
     context.SetContinuousState([Expression(v) for v in x])
-    _fix(
+    fix_inputs(
         symbolic,
         context,
         Expression(command),
@@ -162,7 +154,7 @@ def test_a_symbolic_mode_selects_each_modes_derivatives(two_inertia: bool) -> No
     numeric = plant.CreateDefaultContext()
     plant.set_initial_state(numeric)
     numeric.SetContinuousState(x)
-    _fix(plant, numeric, command, 1.5, motion, tau_m)
+    fix_inputs(plant, numeric, command, 1.5, motion, tau_m)
     assert stuck_tau == pytest.approx(plant.holding_torque(numeric), rel=1e-14)
     plant.set_slip_mode(numeric, 1.0)
     assert slip_tau == pytest.approx(
@@ -204,7 +196,7 @@ def _simulate(plant, duration: float, command: float, *, tau_ext: float = 0.0, *
 
     simulator = Simulator(plant)
     context = simulator.get_mutable_context()
-    _fix(plant, context, command, tau_ext)
+    fix_inputs(plant, context, command, tau_ext)
     plant.set_initial_state(context, **initial)
     integrator = simulator.get_mutable_integrator()
     context.SetAccuracy(1e-10)
@@ -264,7 +256,7 @@ def test_a_stale_direction_is_corrected_even_when_the_slip_is_slow() -> None:
     plant = SeaPlant(CaliperDamper(), 1.0, 2.0)
     simulator = Simulator(plant)
     context = simulator.get_mutable_context()
-    _fix(plant, context, 0.0)
+    fix_inputs(plant, context, 0.0)
     plant.set_initial_state(context, wl=-1e-6)
     plant.set_slip_mode(context, 1.0)
     simulator.Initialize()
@@ -296,7 +288,7 @@ def test_joint_state_and_energy_outputs_are_the_state_in_their_units(two_inertia
         physical = [e, wl]
     context = plant.CreateDefaultContext()
     context.SetContinuousState(physical + [1.0, 2.0, 3.0, 5.0])
-    _fix(plant, context, 20.0, motion=(thm, wm, 0.0))
+    fix_inputs(plant, context, 20.0, motion=(thm, wm, 0.0))
     joint = plant.get_joint_state_output_port().Eval(context)
     np.testing.assert_allclose(joint, [thm + e, wl, thm, wm], rtol=1e-15, atol=0.0)
     energy = plant.get_energy_output_port().Eval(context)
@@ -314,7 +306,7 @@ def test_a_load_exactly_at_the_static_limit_is_held() -> None:
     plant = SeaPlant(_exact_caliper(), 1.0, 2.0)
     context = plant.CreateDefaultContext()
     plant.set_initial_state(context)
-    _fix(plant, context, 8.0, tau_ext=2.0)
+    fix_inputs(plant, context, 8.0, tau_ext=2.0)
     assert list(plant.EvalTimeDerivatives(context).CopyToVector()) == [0.0, 0.0]
     assert plant.get_damper_torque_output_port().Eval(context)[0] == 2.0
     _, context, status = _simulate(plant, 0.5, 8.0, tau_ext=2.0)
@@ -342,7 +334,7 @@ def test_a_damper_that_cannot_hold_is_not_stuck_even_without_a_direction() -> No
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 0.0]
     assert plant.is_stuck(context) is False
     # closing the caliper on the arm at rest grips it
-    _fix(plant, context, 200.0)
+    fix_inputs(plant, context, 200.0)
     status = simulator.AdvanceTo(0.3)
     assert status.reason() == status.ReturnReason.kReachedBoundaryTime
     assert list(plant.get_damper_mode_output_port().Eval(context)) == [STICK, 0.0]
@@ -380,7 +372,7 @@ def test_a_slip_at_rest_without_load_sticks_at_the_first_step(law: DamperLaw) ->
     plant = SeaPlant(law, 1.0, 2.0)
     simulator = Simulator(plant)
     context = simulator.get_mutable_context()
-    _fix(plant, context, 8.0)
+    fix_inputs(plant, context, 8.0)
     plant.set_initial_state(context)
     plant.set_slip_mode(context, 1.0)
     simulator.Initialize()
@@ -397,7 +389,7 @@ def _two_inertia_at(unit: float = 4.0):
     )
     context = plant.CreateDefaultContext()
     context.SetContinuousState([0.3, -0.4, 0.7, 1.1, 0.0, 0.0, 0.0, 0.0])
-    _fix(plant, context, 20.0, tau_ext=2.5, tau_m=-1.5)
+    fix_inputs(plant, context, 20.0, tau_ext=2.5, tau_m=-1.5)
     return plant, context
 
 
@@ -437,7 +429,7 @@ def test_scalar_conversion_keeps_every_parameter() -> None:
     ad = plant.ToAutoDiffXd()
     ad_context = ad.CreateDefaultContext()
     ad_context.SetTimeStateAndParametersFrom(context)
-    _fix(ad, ad_context, 20.0, tau_ext=2.5, tau_m=-1.5)
+    fix_inputs(ad, ad_context, 20.0, tau_ext=2.5, tau_m=-1.5)
     got = [v.value() for v in ad.EvalTimeDerivatives(ad_context).CopyToVector()]
     want = plant.EvalTimeDerivatives(context).CopyToVector()
     np.testing.assert_array_equal(got, want)
