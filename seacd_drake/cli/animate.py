@@ -66,17 +66,15 @@ def _cmd_animate(args) -> int:
     check_strategy(args.strategy)
     duration = scenario.simulation.duration
     t_end, clipped = time_window(args.t_start, args.t_end, duration)
-    default_end = min(duration, scenario.move.move_start + 4.0)  # record_html's default
-    if args.t_start is not None and t_end is None and not default_end > args.t_start:
-        raise ValueError(
-            f"--t-start = {args.t_start:g} is not before the window's default "
-            f"end ({default_end:g} s, move_start + 4): give --t-end too"
-        )
-    from seacd_drake.report.animation import frame_count, record_html
+    from seacd_drake.report.animation import frame_count, record_html, window
     from seacd_drake.simulation.experiment import simulate
 
-    t0 = max(0.0, scenario.move.move_start - 0.3) if args.t_start is None else args.t_start
-    t1 = default_end if t_end is None else t_end
+    t0, t1 = window(scenario.move.move_start, duration, args.t_start, t_end)
+    if args.t_start is not None and t_end is None and not t1 > args.t_start:
+        raise ValueError(
+            f"--t-start = {args.t_start:g} is not before the window's default "
+            f"end ({t1:g} s, move_start + 4): give --t-end too"
+        )
     frames = frame_count(t0, t1, args.fps)
     if frames > args.max_frames:
         raise ValueError(

@@ -50,6 +50,16 @@ def _polar(angle: float, radius: float, z: float = 0.0) -> list[float]:
     return [radius * math.cos(angle), radius * math.sin(angle), z]
 
 
+def window(
+    move_start: float, run_end: float, t_start: float | None = None, t_end: float | None = None
+) -> tuple[float, float]:
+    """The animated window ``[t0, t1]``: by default from 0.3 s before the move
+    to 4 s after it; an end past the run (given or default) clipped to it."""
+    t0 = max(0.0, move_start - 0.3) if t_start is None else t_start
+    t1 = min(run_end, move_start + 4.0 if t_end is None else t_end)
+    return t0, t1
+
+
 def frame_count(t_start: float, t_end: float, fps: float) -> int:
     """Frames of the window ``[t_start, t_end]`` at ``fps``: both ends included."""
     return int(math.floor((t_end - t_start) * fps + 1e-9)) + 1
@@ -233,9 +243,7 @@ def record_html(
     path and the number of frames. A ``t_end`` past the run is clipped to it."""
     scenario = run.scenario
     move_start = scenario.move.move_start
-    t0 = max(0.0, move_start - 0.3) if t_start is None else t_start
-    run_end = float(run.trace.time[-1])
-    t1 = min(run_end, move_start + 4.0) if t_end is None else min(run_end, t_end)
+    t0, t1 = window(move_start, float(run.trace.time[-1]), t_start, t_end)
     if not t1 > t0:
         raise ValueError(f"animation window [{t0:g}, {t1:g}] s is empty")
     frames = _frames(run, fps, t0, t1)
