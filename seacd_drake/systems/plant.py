@@ -948,25 +948,25 @@ class CompiledSeaPlant(Diagram):
         clip = builder.AddNamedSystem("realized_command", Saturation([low], [high]))
         builder.Connect(gate.get_output_port(0), clip.get_input_port())
 
-        def feed(part, target) -> None:
-            """``part`` (an inner output port, or a plant input's name) into ``target``."""
-            if not isinstance(part, str):
-                builder.Connect(part, target)
+        def feed(part: str, target) -> None:
+            """``part`` (``"state"``, or a plant input's name) into ``target``."""
+            if part == "state":
+                builder.Connect(core.get_output_port(), target)
             elif part == "damper_command":
                 builder.Connect(clip.get_output_port(), target)
             else:
                 readers[part].append(target)
 
-        muxes: dict[tuple, Any] = {}  # the parts' keys -> the mux that joins them
+        muxes: dict[tuple, Any] = {}  # the parts' names -> the mux that joins them
 
-        def mux_into(target, parts: list, sizes: list, name: str) -> None:
+        def mux_into(target, parts: list[str], sizes: list, name: str) -> None:
             """The concatenation of ``parts`` (of ``sizes``) into ``target``;
             a single part goes straight in, and readers of the same parts
             share one multiplexer (joint state and arm-motor error do)."""
             if len(parts) == 1:
                 feed(parts[0], target)
                 return
-            key = tuple(p if isinstance(p, str) else id(p) for p in parts)
+            key = tuple(parts)
             if key not in muxes:
                 mux = builder.AddNamedSystem(name, Multiplexer(sizes))
                 for i, part in enumerate(parts):
@@ -979,25 +979,25 @@ class CompiledSeaPlant(Diagram):
             "dynamics",
             SymbolicVectorSystem(
                 state=x,
-                input=np.concatenate([u for _, u in dynamics_reads]) if dynamics_reads else [],
+                # every input enters the equations (the external torque always)
+                input=np.concatenate([u for _, u in dynamics_reads]),
                 dynamics=dynamics,
                 output=x,
             ),
         )
-        if dynamics_reads:
-            mux_into(
-                core.get_input_port(),
-                [n for n, _ in dynamics_reads],
-                [size[n] for n, _ in dynamics_reads],
-                "dynamics_inputs",
-            )
+        mux_into(
+            core.get_input_port(),
+            [n for n, _ in dynamics_reads],
+            [size[n] for n, _ in dynamics_reads],
+            "dynamics_inputs",
+        )
         state = core.get_output_port()
         python = tuple(
             (name, how[1]) for name, how in plan if how is not None and how[0] == "python"
         )
         if python:
             rest = builder.AddNamedSystem("outputs", SeaPlantOutputs_[float](args, python))
-            feed(state, rest.GetInputPort("state"))
+            feed("state", rest.GetInputPort("state"))
             for name in dict.fromkeys(r for _, reads in python for r in reads):
                 feed(name, rest.GetInputPort(name))
         for name, how in plan:  # exported in the plant's order
@@ -1010,22 +1010,19 @@ class CompiledSeaPlant(Diagram):
                 system = builder.AddNamedSystem(name, MatrixGain(gain))
                 mux_into(
                     system.get_input_port(),
-                    [state, *reads],
+                    ["state", *reads],
                     [x.size] + [size[n] for n in reads],
                     f"{name}_inputs",
                 )
                 builder.ExportOutput(system.get_output_port(), name)
-        for name, u in inputs:  # exported in the plant's order
+        for name, _ in inputs:  # exported in the plant's order
             if name == "damper_command":
                 builder.ExportInput(gate.get_input_port(0), name)
-            elif readers[name]:
+            else:  # every other input enters the dynamics: read at least there
                 first, *others = readers[name]
                 builder.ExportInput(first, name)
                 for target in others:
                     builder.ConnectInput(name, target)
-            else:  # read by nothing (it does not enter): a port all the same
-                sink = builder.AddNamedSystem(f"{name}_input", Multiplexer([u.size]))
-                builder.ExportInput(sink.get_input_port(0), name)
         builder.BuildInto(self)
 
     # ---- SeaPlant's port accessors ----
