@@ -15,7 +15,7 @@ selection with ``-x``. A failing or timed-out run kills the mutant.
 
     python benchmarks/plant_mutation.py [--sample N] [--seed S] [--only K ...]
                                         [--sites] [--tests ARG ...]
-                                        [--timeout-factor F]
+                                        [--timeout-factor F] [--template NAME]
 
 ``--sample N`` runs N sites drawn with ``random.Random(seed)`` (default
 seed 0); ``--only`` runs the given site numbers (as ``--sites`` lists
@@ -42,6 +42,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PLANT = Path("seacd_drake/systems/plant.py")
 TEMPLATE = "SeaPlant_"
+#: the other templates in plant.py (``--template``): the compiled plant's
+#: NaN check and its Python outputs
+TEMPLATES = ("SeaPlant_", "SeaPlantOutputs_", "DamperCommandCheck_")
 #: the fast plant tests (the two slowest stick/slip runs left out)
 TESTS = [
     "tests/test_plant_helpers.py",
@@ -163,37 +166,37 @@ def _mutations(node: ast.AST) -> list[tuple[str, object]]:
     return out
 
 
-def _template(tree: ast.Module) -> ast.FunctionDef:
+def _template(tree: ast.Module, name: str) -> ast.FunctionDef:
     for node in tree.body:
-        if isinstance(node, ast.FunctionDef) and node.name == TEMPLATE:
+        if isinstance(node, ast.FunctionDef) and node.name == name:
             return node
-    raise SystemExit(f"{PLANT}: no function {TEMPLATE}")
+    raise SystemExit(f"{PLANT}: no function {name}")
 
 
-def _walk_sites(tree: ast.Module):
-    """``(node, change, apply)`` for every site, in a fixed order."""
-    template = _template(tree)
+def _walk_sites(tree: ast.Module, name: str):
+    """``(node, change, apply)`` for every site of template ``name``, in a fixed order."""
+    template = _template(tree, name)
     for stmt in template.body:
         for node in _nodes(stmt):
             for change, apply in _mutations(node):
                 yield node, change, apply
 
 
-def sites(source: str) -> list[Site]:
-    """Every mutation site of the template's body, numbered from 0."""
+def sites(source: str, name: str = TEMPLATE) -> list[Site]:
+    """Every mutation site of template ``name``'s body, numbered from 0."""
     tree = ast.parse(source)
     lines = source.splitlines()
     found = []
-    for number, (node, change, _) in enumerate(_walk_sites(tree)):
+    for number, (node, change, _) in enumerate(_walk_sites(tree, name)):
         text = lines[node.lineno - 1].strip()
         found.append(Site(number, node.lineno, f"{change}   [{text[:70]}]"))
     return found
 
 
-def mutant(source: str, number: int) -> str:
-    """The source of plant.py with site ``number`` mutated."""
+def mutant(source: str, number: int, name: str = TEMPLATE) -> str:
+    """The source of plant.py with site ``number`` of template ``name`` mutated."""
     tree = ast.parse(source)
-    for k, (node, _, apply) in enumerate(_walk_sites(tree)):
+    for k, (node, _, apply) in enumerate(_walk_sites(tree, name)):
         if k == number:
             apply(node)
             return ast.unparse(ast.fix_missing_locations(tree)) + "\n"
@@ -285,9 +288,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sites", action="store_true", help="list the sites and stop")
     ap.add_argument("--tests", nargs="+", help="pytest arguments instead of the selection")
     ap.add_argument("--timeout-factor", type=float, default=4.0, help="x the clean run's time")
+    ap.add_argument("--template", choices=TEMPLATES, default=TEMPLATE, help="the code to mutate")
     args = ap.parse_args(argv)
     source = (ROOT / PLANT).read_text("utf-8")
-    every = sites(source)
+    every = sites(source, args.template)
     if args.sites:
         for s in every:
             print(f"{s.number:4d} line {s.line:4d}: {s.change}")
@@ -311,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit("the test selection fails on the unmutated plant")
         timeout = args.timeout_factor * clean + 5.0
         print(
-            f"{len(every)} sites in {TEMPLATE}; running {len(chosen)}"
+            f"{len(every)} sites in {args.template}; running {len(chosen)}"
             + (f" (sample, seed {args.seed})" if args.sample and not args.only else "")
             + f"; clean run {clean:.1f} s, timeout {timeout:.0f} s",
             flush=True,
@@ -319,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
         survivors: list[Site] = []
         killed = 0
         for s in chosen:
-            (copy_root / PLANT).write_text(mutant(source, s.number), "utf-8")
+            (copy_root / PLANT).write_text(mutant(source, s.number, args.template), "utf-8")
             status, out = _pytest(copy_root, timeout, args.tests)
             if status == "survived":
                 survivors.append(s)
