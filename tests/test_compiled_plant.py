@@ -239,20 +239,6 @@ def test_damper_torque_rebuilt_after_the_run_is_the_plants_output(overrides):
         assert plant.get_damper_torque_output_port().Eval(context)[0] == trace["damper_torque"][i]
 
 
-def test_slip_torques_is_slip_torque_element_by_element():
-    """The array form of a law's slip torque (default loop and the viscous
-    law's numpy form) gives each scalar call's float exactly."""
-    rng = np.random.default_rng(5)
-    edot = rng.normal(0.0, 3.0, 200)
-    command = rng.uniform(-5.0, 20.0, 200)  # below, inside and above the range
-    mr = MrDamper()
-    for law, commands in ((LAW, command), (mr, rng.uniform(0.0, mr.command_range[1], 200))):
-        expected = [
-            law.slip_torque(float(e), float(c), 0.0) for e, c in zip(edot, commands, strict=True)
-        ]
-        assert law.slip_torques(edot, commands).tolist() == expected
-
-
 @pytest.mark.parametrize("law", [LAW, LAGGED], ids=["viscous", "lagged"])
 @pytest.mark.parametrize("form", [{}, {"Jm": Jm}])
 def test_defaults_attributes_and_initial_state_are_the_python_plants(law, form):

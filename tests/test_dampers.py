@@ -254,3 +254,37 @@ def test_bouc_wen_parts_are_the_bingham_laws_and_its_evolution_law_the_closed_fo
     z, edot = -0.013, 0.4
     expected = edot - gamma * abs(edot) * z * abs(z) ** 2 - beta * edot * abs(z) ** 3
     assert law.state_derivatives(edot, 1e3, [z])[0] == pytest.approx(expected, rel=1e-13)
+
+
+def test_slip_torques_is_slip_torque_element_by_element():
+    """The array form of a law's slip torque (the default loop and the viscous
+    law's numpy form: the compiled plant's damper torque column is rebuilt
+    with it after a run) gives each scalar call's float exactly, in the
+    shape of its input, from float or integer arrays and from lists."""
+    rng = np.random.default_rng(5)
+    edot = rng.normal(0.0, 3.0, 200)
+    command = rng.uniform(-5.0, 20.0, 200)  # below, inside and above the range
+    viscous, mr = ViscousDamper(b0=1.0, b_high=10.0), MrDamper()
+    caliper = CaliperDamper()
+    cases = (
+        (viscous, command),
+        (mr, rng.uniform(0.0, mr.command_range[1], 200)),
+        (caliper, rng.uniform(*caliper.command_range, 200)),
+    )
+    for law, commands in cases:
+        expected = [
+            float(law.slip_torque(float(e), float(c), 0.0))
+            for e, c in zip(edot, commands, strict=True)
+        ]
+        got = law.slip_torques(edot, commands)
+        assert got.dtype == np.float64 and got.tolist() == expected
+        grid = law.slip_torques(edot.reshape(20, 10), commands.reshape(20, 10))
+        assert grid.shape == (20, 10) and grid.ravel().tolist() == expected
+        ints = law.slip_torques(np.array([-3, 0, 2]), np.array([4, 7, 30]))
+        assert ints.dtype == np.float64
+        assert ints.tolist() == [
+            float(law.slip_torque(float(e), float(c), 0.0)) for e, c in ((-3, 4), (0, 7), (2, 30))
+        ]
+        assert law.slip_torques(list(edot[:5]), list(commands[:5])).tolist() == expected[:5]
+        with pytest.raises(ValueError):
+            law.slip_torques(edot[:3], commands[:4])  # one command for each rate

@@ -89,8 +89,8 @@ class DamperLaw(ABC):
             [
                 float(self.slip_torque(e, c, 0.0))
                 for e, c in zip(
-                    np.asarray(edot, float).tolist(),
-                    np.asarray(command, float).tolist(),
+                    np.asarray(edot, float).ravel().tolist(),
+                    np.asarray(command, float).ravel().tolist(),
                     strict=True,
                 )
             ],
