@@ -287,3 +287,32 @@ def test_witness_crossing_at_exactly_the_arm_time_counts():
     # one ulp later an arm time ignores it
     late = BangBangDamperController(LOW, HIGH, 0.25, math.nextafter(t_c, 2.0), 0.01)
     assert _witness_high(late, -1.5, 2.0) == []
+
+
+def test_bang_bang_re_arms_its_crossing_witness_in_its_own_per_step_update(monkeypatch):
+    """One Python callback a step: bang-bang's detector leaves the re-arm to
+    bang-bang's own per-step update (which also closes the window), while a
+    strategy without a detector gets the recorder's, which re-arms itself."""
+    from seacd_drake.scenarios import make_scenario
+    from seacd_drake.simulation.experiment import simulate
+    from seacd_drake.systems.crossings import ErrorCrossingDetector
+
+    calls = {"own": 0, "rearm": 0}
+    own, rearm = ErrorCrossingDetector._on_step_rearm, ErrorCrossingDetector.rearm
+
+    def counted_own(self, context, state):
+        calls["own"] += 1
+        return own(self, context, state)
+
+    def counted_rearm(self, context, state):
+        calls["rearm"] += 1
+        return rearm(self, context, state)
+
+    monkeypatch.setattr(ErrorCrossingDetector, "_on_step_rearm", counted_own)
+    monkeypatch.setattr(ErrorCrossingDetector, "rearm", counted_rearm)
+    scenario = make_scenario("ideal", overrides=["duration=1.5"])
+    run = simulate(scenario, "bang-bang")
+    assert run.status == "ok" and calls["own"] == 0 and calls["rearm"] > 0
+    calls.update(own=0, rearm=0)
+    simulate(scenario, "passive")
+    assert calls["own"] > 0
