@@ -437,12 +437,67 @@ def test_scalar_conversion_keeps_every_parameter() -> None:
     assert ad.energy_accounting is True and ad.prescribed is False
 
 
-def test_a_load_exactly_at_the_sliding_torque_can_neither_stick_nor_slip() -> None:
-    """Static limit 0.5, sliding torque 1, load exactly 1 from rest: beyond
+@pytest.mark.parametrize("load", [1.0, -1.0])
+def test_a_load_exactly_at_the_sliding_torque_can_neither_stick_nor_slip(load: float) -> None:
+    """Static limit 0.5, sliding torque 1, load exactly +-1 from rest: beyond
     the limit, but slipping would not accelerate ``edot`` (``Jl e'' = 1 - 1``
-    at rest), so the run stops at t = 0 with the Zeno message."""
+    at rest), so the run stops at t = 0 with the Zeno message, in either
+    direction."""
     plant = SeaPlant(_HalfLimitFriction(), 1.0, 2.0)
-    _, context, status = _simulate(plant, 0.5, 1.0, tau_ext=1.0)
+    _, context, status = _simulate(plant, 0.5, 1.0, tau_ext=load)
     assert status.reason() == status.ReturnReason.kReachedTerminationCondition
     assert "neither stick nor slip" in status.message()
     assert context.get_time() == 0.0
+
+
+def test_a_stuck_pair_accelerates_together_against_the_motor_friction() -> None:
+    """Stuck (a closed caliper that holds) at a common velocity ``w``, both
+    bodies accelerate at ``a = (tau_m - bm w + tau_ext) / (Jl + Jm)`` and the
+    damper carries ``tau_ext - k e - Jl a`` (docs/model.md's stuck motion)."""
+    caliper = CaliperDamper()
+    plant = SeaPlant(caliper, Jl, k, Jm=Jm, bm=bm)
+    context = plant.CreateDefaultContext()
+    plant.set_initial_state(context)  # stuck
+    e, w, tau_ext, tau_m = 0.05, 0.6, 2.5, -1.5
+    context.SetContinuousState([e, w, 0.7, w])
+    fix_inputs(plant, context, caliper.command_range[1], tau_ext=tau_ext, tau_m=tau_m)
+    a = (tau_m - bm * w + tau_ext) / (Jl + Jm)
+    hold = tau_ext - k * e - Jl * a
+    assert abs(hold) < caliper.static_limit(caliper.command_range[1])  # it holds
+    assert plant.is_stuck(context)
+    xdot = plant.EvalTimeDerivatives(context).CopyToVector()
+    np.testing.assert_allclose(xdot, [0.0, a, w, a], rtol=1e-15, atol=0.0)
+    assert plant.get_damper_torque_output_port().Eval(context)[0] == pytest.approx(hold, rel=1e-15)
+    assert plant.holding_torque(context) == pytest.approx(hold, rel=1e-15)
+
+
+@pytest.mark.parametrize("two_inertia", [False, True], ids=["prescribed", "two-inertia"])
+def test_the_holding_torque_of_a_law_that_cannot_stick_is_the_stuck_balance(
+    two_inertia: bool,
+) -> None:
+    """A plant without modes still answers ``holding_torque``: the torque
+    that would keep ``edot = 0`` now, ``tau_ext - k e - Jl a`` with ``a`` the
+    motor's acceleration (prescribed) or the pair's (two-inertia, at the
+    motor's velocity), whatever the law could hold."""
+    law = ViscousDamper(B0, B_HIGH)
+    e, tau_ext, tau_m, wm, am = 0.3, 2.5, -1.5, 1.1, 0.8
+    if two_inertia:
+        plant, context = _two_inertia_at()
+        a = (tau_m - bm * wm + tau_ext) / (Jl + Jm)
+    else:
+        plant = SeaPlant(law, Jl, k)
+        context = plant.CreateDefaultContext()
+        context.SetContinuousState([e, -0.4])
+        fix_inputs(plant, context, 20.0, tau_ext=tau_ext, motion=(0.7, wm, am))
+        a = am
+    assert plant.holding_torque(context) == pytest.approx(tau_ext - k * e - Jl * a, rel=1e-15)
+
+
+def test_slip_mode_defaults_to_the_positive_direction() -> None:
+    plant = SeaPlant(MrDamper(), Jl, k, Jm=Jm)
+    context = plant.CreateDefaultContext()
+    plant.set_initial_state(context)
+    plant.set_slip_mode(context)
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, 1.0]
+    plant.set_slip_mode(context, -1.0)
+    assert list(plant.get_damper_mode_output_port().Eval(context)) == [SLIP, -1.0]

@@ -329,8 +329,8 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
             return to_float(mode.GetAtIndex(0)) == STICK
 
         def _direction(self, context) -> float:
-            if self._mode_index is None:
-                return 0.0
+            """The slip direction (a plant with a mode: only its witness and
+            per-step check read it)."""
             return to_float(context.get_discrete_state(self._mode_index).GetAtIndex(1))
 
         def _x(self, context):
@@ -378,7 +378,9 @@ def SeaPlant_(T):  # noqa: N802 (Drake template naming)
                 self._command(context)  # raises the NaN error
             guard_hold = False
             if self._mode_index is None:
-                stuck, direction = False, 0.0
+                # no mode: slipping, unless the stuck motion is asked for
+                # (holding_torque: what would keep edot = 0)
+                stuck, direction = stuck is True, 0.0
             else:
                 mode = context.get_discrete_state(self._mode_index)
                 flag, direction = mode.GetAtIndex(0), mode.GetAtIndex(1)
