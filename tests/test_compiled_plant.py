@@ -9,13 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from plant_inputs import fix_inputs
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
 
 import seacd_drake.systems.plant as plant_module
 from seacd_drake.analysis.closed_form import solve_scenario
 from seacd_drake.scenarios import make_scenario
 from seacd_drake.simulation.experiment import simulate
-from seacd_drake.systems.dampers import BoucWenMrDamper, DamperLaw, MrDamper, ViscousDamper
+from seacd_drake.systems.dampers import BoucWenMrDamper, MrDamper, ViscousDamper
 from seacd_drake.systems.plant import (
     CompiledSeaPlant,
     DamperCommandError,
@@ -29,36 +30,16 @@ LAW = ViscousDamper(b0=1.0, b_high=10.0)
 ROUND_OFF = 1e-12
 
 
-@dataclass
-class LaggedViscousDamper(DamperLaw):
-    """A viscous damper whose torque lags its rate, ``dtau/dt = (b edot - tau) / lag``:
-    a smooth law with a state of its own (no built-in law that cannot stick has
-    one), and a plain dataclass, so unhashable, as a plugin's law may be."""
+@dataclass(frozen=True)
+class LaggedViscousDamper(ViscousDamper):
+    """The viscous law with its torque lagging its rate, ``dtau/dt = (b edot -
+    tau) / lag``: a smooth law with a state of its own (no built-in law that
+    cannot stick has one), and unhashable, as a plugin's law may be."""
 
-    b0: float = 1.0
-    b_high: float = 10.0
     lag: float = 0.05
-    command_name = "b"
-    command_unit = "N·m·s/rad"
     num_states = 1
     state_names = ("tau_lag",)
-
-    @property
-    def command_range(self) -> tuple[float, float]:
-        return (self.b0, self.b0 + self.b_high)
-
-    @property
-    def can_stick(self) -> bool:
-        return False
-
-    def yield_torque(self, command):
-        return 0.0 * command
-
-    def viscous_coefficient(self, command):
-        return self.clip_command(command)
-
-    def static_limit(self, command):
-        return 0.0 * command
+    __hash__ = None  # type: ignore[assignment]
 
     def initial_state(self) -> list[float]:
         return [0.25]  # not at rest: the plant must take the law's own value
@@ -70,7 +51,7 @@ class LaggedViscousDamper(DamperLaw):
         return [(self.clip_command(command) * edot - state[0]) / self.lag]
 
 
-LAGGED = LaggedViscousDamper()
+LAGGED = LaggedViscousDamper(b0=1.0, b_high=10.0)
 
 
 @dataclass(frozen=True)
@@ -102,12 +83,7 @@ def _pair(law=LAW, **kw):
 def _everything(plant, x, command, tau_ext, motor):
     context = plant.CreateDefaultContext()
     context.SetContinuousState(x)
-    plant.get_damper_command_input_port().FixValue(context, [command])
-    plant.get_external_torque_input_port().FixValue(context, [tau_ext])
-    if plant.prescribed:
-        plant.get_motor_motion_input_port().FixValue(context, motor)
-    else:
-        plant.get_motor_torque_input_port().FixValue(context, motor[:1])
+    fix_inputs(plant, context, command, tau_ext, motion=motor, tau_m=motor[0])
     values = [plant.EvalTimeDerivatives(context).CopyToVector()]
     values += [plant.get_output_port(i).Eval(context) for i in range(plant.num_output_ports())]
     return np.concatenate(values)
@@ -246,7 +222,7 @@ def test_defaults_attributes_and_initial_state_are_the_python_plants(law, form):
     by the constructor and by make_plant, the compiled plant has the Python
     plant's attributes, derivatives and initial states; its damper is the
     caller's law (the damper torque is rebuilt after a run by that law)."""
-    full = dict(form, bm=bm, energy_accounting=True, energy_unit=7.0) if form else dict(form)
+    full = dict(form, bm=bm, energy_accounting=True, energy_unit=7.0)
     for kw in (form, full, dict(form, energy_accounting=True)):
         python = SeaPlant(law, Jl, k, **kw)
         for compiled in (CompiledSeaPlant(law, Jl, k, **kw), make_plant(law, Jl, k, **kw)):
