@@ -32,7 +32,10 @@ from seacd_drake.controllers.switching import (
     make_bang_bang,
     make_trajectory_aware,
 )
+from seacd_drake.scenarios import make_scenario
+from seacd_drake.simulation.experiment import simulate
 from seacd_drake.simulation.isolation import WitnessStepLimiter, stop_sources
+from seacd_drake.systems.crossings import ErrorCrossingDetector
 from seacd_drake.systems.motion import MotionReference, PiecewiseLinearMotion
 
 LOW, HIGH = 2.0, 52.0
@@ -293,10 +296,6 @@ def test_bang_bang_re_arms_its_crossing_witness_in_its_own_per_step_update(monke
     """One Python callback a step: bang-bang's detector leaves the re-arm to
     bang-bang's own per-step update (which also closes the window), while a
     strategy without a detector gets the recorder's, which re-arms itself."""
-    from seacd_drake.scenarios import make_scenario
-    from seacd_drake.simulation.experiment import simulate
-    from seacd_drake.systems.crossings import ErrorCrossingDetector
-
     calls = {"own": 0, "rearm": 0}
     own, rearm = ErrorCrossingDetector._on_step_rearm, ErrorCrossingDetector.rearm
 
